@@ -1,0 +1,37 @@
+# Taskstack — `make run` serves the playground, `make test` runs every test.
+# Both create .venv on a fresh machine and install the project first.
+
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: install run test lint bench clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+install: $(STAMP)
+
+# The server arrives with the simulation/server issues; until then `run`
+# shows the CLI (solve, bench).
+run: install
+	$(VENV)/bin/taskstack --help
+
+lint: install
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check tasks server benchmarks tests
+
+test: lint
+	$(PY) -m pytest -q
+
+bench: install
+	$(VENV)/bin/taskstack bench accuracy
+	$(VENV)/bin/taskstack bench dt
+	$(VENV)/bin/taskstack bench hotstart
+
+clean:
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis benchmarks/out

@@ -1,0 +1,98 @@
+"""``taskstack`` command line.
+
+Exit codes: 0 when the input was valid (each result carries its own status),
+2 with a one-line-per-field message on stderr when it was not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from tasks.hlp.document import DocumentError, parse_documents
+from tasks.hlp.settings import Method, Regularization
+from tasks.hlp.solver import Solver
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0.0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="taskstack",
+        description="Strictly hierarchical task specifications solved as one weighted LP.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("solve", help="solve a problem document (or a JSON array of them)")
+    p.add_argument("file", help="problem document JSON ('-' for stdin)")
+    p.add_argument("--method", choices=[m.value for m in Method], default=Method.WLP.value)
+    p.add_argument("--gamma", type=_positive_float, default=None,
+                   help="γ for levels without one (adaptive: the starting γ)")  # fmt: skip
+    p.add_argument("--regularization", choices=[r.value for r in Regularization],
+                   default=Regularization.NONE.value)  # fmt: skip
+    p.add_argument("--indent", type=int, default=None, help="pretty-print the JSON output")
+    try:
+        from benchmarks.cli import add_bench_parser
+    except ImportError:  # benchmarks are not installed with a wheel build
+        pass
+    else:
+        add_bench_parser(sub)
+    return parser
+
+
+def cmd_solve(args: argparse.Namespace) -> int:
+    try:
+        if args.file == "-":
+            text = sys.stdin.read()
+        else:
+            with open(args.file, encoding="utf-8") as fh:
+                text = fh.read()
+    except OSError as err:
+        print(f"taskstack solve: cannot read {args.file}: {err.strerror}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        print(f"taskstack solve: {args.file}: invalid JSON: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        docs, batch = parse_documents(data)
+    except DocumentError as err:
+        print(f"taskstack solve: {args.file}: invalid problem document:", file=sys.stderr)
+        for line in err.errors:
+            print(f"  {line}", file=sys.stderr)
+        return EXIT_USAGE
+    solver = Solver(args.method, regularization=args.regularization, gamma=args.gamma)
+    results = [solver.solve(d.to_problem(), rate_bounds=d.to_rate_bounds()).to_json() for d in docs]
+    json.dump(results if batch else results[0], sys.stdout, indent=args.indent)
+    sys.stdout.write("\n")
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)  # argparse exits with 2 on bad usage
+    if args.command == "solve":
+        return cmd_solve(args)
+    if args.command == "bench":
+        from benchmarks.cli import run_bench
+
+        return run_bench(args)
+    parser.error(f"unknown command {args.command}")
+    return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Solver backends, one module each: HiGHS (LP) and ProxSuite (QP)."""

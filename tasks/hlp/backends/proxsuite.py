@@ -1,0 +1,77 @@
+"""ProxSuite backend: a persistent dense QP with warm starts.
+
+Rows with ``row_lb == row_ub`` become equalities, the others two-sided
+inequalities, and column bounds ProxSuite's box constraints. When the
+dimensions repeat, the kept ``QP`` is updated and warm-started from its previous
+result; otherwise it is rebuilt. ``eps_abs`` is tight (``QP_EPS_ABS``): at 1e-6
+ProxSuite drifted to wrong priorities while reporting SOLVED.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import proxsuite
+
+from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
+from tasks.tolerances import QP_EPS_ABS, QP_EPS_PRIMAL_INF, QP_EPS_REL
+
+_QPOut = proxsuite.proxqp.QPSolverOutput
+_STATUS = {
+    _QPOut.PROXQP_SOLVED: BackendStatus.OPTIMAL,
+    _QPOut.PROXQP_MAX_ITER_REACHED: BackendStatus.ITERATION_LIMIT,
+    _QPOut.PROXQP_PRIMAL_INFEASIBLE: BackendStatus.INFEASIBLE,
+    _QPOut.PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE: BackendStatus.INFEASIBLE,
+    _QPOut.PROXQP_DUAL_INFEASIBLE: BackendStatus.UNBOUNDED,
+}
+
+
+class ProxQP:
+    """A kept ProxSuite dense QP."""
+
+    def __init__(self, *, max_iter: int = 20_000) -> None:
+        self._qp: proxsuite.proxqp.dense.QP | None = None
+        self._dims: tuple[int, int, int] | None = None
+        self._max_iter = max_iter
+
+    def solve(self, model: LinearModel, *, strict_infeasibility: bool = False) -> BackendSolution:
+        """Solve ``model`` (which must carry ``H``), warm-started when possible.
+
+        Args:
+            model: the QP.
+            strict_infeasibility: use ``QP_EPS_PRIMAL_INF`` instead of ProxSuite's
+                default test, which calls optimum sets of a single point infeasible.
+        """
+        if model.H is None:
+            raise ValueError("ProxQP needs a Hessian; use the HiGHS backend for LPs")
+        eq = model.row_lb == model.row_ub
+        A, b = model.A[eq], model.row_lb[eq]
+        C, lo, hi = model.A[~eq], model.row_lb[~eq], model.row_ub[~eq]
+        ncol = model.A.shape[1]
+        dims = (ncol, int(eq.sum()), int((~eq).sum()))
+        args = (model.H, model.c, A, b, C, lo, hi, model.col_lb, model.col_ub)
+        if self._qp is not None and dims == self._dims:
+            self._qp.update(*args)
+        else:
+            qp = proxsuite.proxqp.dense.QP(*dims, True)
+            s = qp.settings
+            s.eps_abs, s.eps_rel = QP_EPS_ABS, QP_EPS_REL
+            s.max_iter, s.verbose = self._max_iter, False
+            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            qp.init(*args)
+            self._qp, self._dims = qp, dims
+        self._qp.settings.eps_primal_inf = QP_EPS_PRIMAL_INF if strict_infeasibility else 1e-4
+        t0 = time.perf_counter()
+        self._qp.solve()
+        elapsed = time.perf_counter() - t0
+        info = self._qp.results.info
+        status = _STATUS.get(info.status, BackendStatus.ERROR)
+        if status != BackendStatus.OPTIMAL:
+            # A failed solve leaves a useless iterate: restart cold next time.
+            self._qp, self._dims = None, None
+            return BackendSolution(
+                status, None, float("nan"), int(info.iter), elapsed, str(info.status)
+            )
+        z = np.array(self._qp.results.x)
+        return BackendSolution(status, z, float(info.objValue), int(info.iter), elapsed)

@@ -1,0 +1,241 @@
+"""The elastic LP shared by SLP, WLP and adaptive WLP.
+
+For a hierarchy with hard rows, box bounds and relaxable levels ``k = 1..p``
+(ℓ1 regularisation appended as a last level ``x = 0``), one LP carries all of it:
+
+* columns ``z = [x | slacks of level 1 | … | slacks of level p]``;
+* every soft row ``lb ≤ a·x ≤ ub`` is scaled to unit norm (``â = a/‖a‖``) and
+  relaxed by ``p, q ≥ 0``:  ``lb/‖a‖ ≤ â·x + p − q ≤ ub/‖a‖``; ``p`` exists only
+  when ``lb`` is finite, ``q`` only when ``ub`` is. At the optimum the row's
+  violation in the problem's own units is ``‖a‖·(p + q)``, so a slack's cost in
+  level ``k`` is ``‖a‖``: the level objective is exactly the document's ℓ1 violation;
+* hard rows with one non-zero (joint limits, rate bounds) are folded into the
+  column bounds of ``x``; the others stay rows;
+* one *sum row* per level, ``Σ_j ‖a_j‖ (p_j + q_j) ≤ u_k`` with ``u_k = +∞`` until
+  a method bounds it (SLP keeps earlier optima this way; adaptive WLP verifies).
+
+All methods only change costs and sum-row bounds of this model, so HiGHS keeps
+its basis between the solves of one call and across calls.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from tasks.hlp.model import LinearModel
+from tasks.hlp.problem import HierarchicalProblem, Rows, row_norms
+from tasks.hlp.settings import RateBounds, Regularization
+
+REGULARIZATION_LEVEL = "regularization"
+
+
+class HardInfeasible(Exception):
+    """The hard level is contradictory before any LP is solved."""
+
+    def __init__(self, rows: list[str], message: str) -> None:
+        super().__init__(message)
+        self.rows = rows
+
+
+@dataclass
+class LevelBlock:
+    """Where one relaxable level sits in the elastic LP."""
+
+    name: str
+    slack_cols: np.ndarray  # column indices of its slacks
+    slack_cost: np.ndarray  # ‖a‖ of the row each slack belongs to
+    norm_sum: float  # Σ_j ‖a_j‖ over its non-zero rows (letter eq. 8)
+    norm_min: float  # min_j ‖a_j‖ over its non-zero rows
+    m: int  # number of non-zero rows
+    sum_row: int  # index of its sum row
+    gamma: float | None  # γ from the document, if any
+
+
+class ElasticLP:
+    """Build the elastic LP of a hierarchical problem (see module docstring)."""
+
+    def __init__(
+        self,
+        problem: HierarchicalProblem,
+        *,
+        regularization: Regularization = Regularization.NONE,
+        rate_bounds: RateBounds | None = None,
+        l2_Q: np.ndarray | None = None,
+    ) -> None:
+        n = problem.n
+        self.problem = problem
+        self.n = n
+        self.regularization = regularization
+        self.x_lb, self.x_ub, hard, self.hard_row_index = _fold_hard(problem, rate_bounds)
+
+        levels: list[tuple[str, Rows, float | None]] = [
+            (lv.name, lv.rows, lv.gamma) for lv in problem.levels
+        ]
+        if regularization == Regularization.L1:
+            levels.append((REGULARIZATION_LEVEL, Rows(np.eye(n), np.zeros(n), np.zeros(n)), None))
+        self.Q = None
+        if regularization == Regularization.L2:
+            self.Q = np.eye(n) if l2_Q is None else np.asarray(l2_Q, dtype=float)
+
+        # Rows: hard, soft per level, sum per level.
+        soft: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        ncol = n
+        for _, rows, _ in levels:
+            norms = row_norms(rows.A)
+            keep = norms > 0.0
+            nrm = norms[keep]
+            A = rows.A[keep] / nrm[:, None]
+            lb, ub = rows.lb[keep] / nrm, rows.ub[keep] / nrm
+            soft.append((A, lb, ub, nrm))
+            ncol += int(np.isfinite(lb).sum() + np.isfinite(ub).sum())
+        nhard = hard.m
+        nsoft = sum(s[0].shape[0] for s in soft)
+        p = len(levels)
+        nrow = nhard + nsoft + p
+        M = np.zeros((nrow, ncol))
+        hnorm = row_norms(hard.A)  # > 0: zero rows were removed by _fold_hard
+        M[:nhard, :n] = hard.A / hnorm[:, None]
+        rlb = np.full(nrow, -np.inf)
+        rub = np.full(nrow, np.inf)
+        rlb[:nhard], rub[:nhard] = hard.lb / hnorm, hard.ub / hnorm
+
+        self.blocks: list[LevelBlock] = []
+        r, col = nhard, n
+        for k, ((name, _, gamma), (A, lb, ub, nrm)) in enumerate(zip(levels, soft, strict=True)):
+            m = A.shape[0]
+            M[r : r + m, :n] = A
+            rlb[r : r + m], rub[r : r + m] = lb, ub
+            cols, costs = [], []
+            for j in range(m):
+                if np.isfinite(lb[j]):  # p: lifts a·x up to lb
+                    M[r + j, col] = 1.0
+                    cols.append(col)
+                    costs.append(nrm[j])
+                    col += 1
+                if np.isfinite(ub[j]):  # q: pulls a·x down to ub
+                    M[r + j, col] = -1.0
+                    cols.append(col)
+                    costs.append(nrm[j])
+                    col += 1
+            sum_row = nhard + nsoft + k
+            cols_a = np.array(cols, dtype=int)
+            cost_a = np.array(costs, dtype=float)
+            M[sum_row, cols_a] = cost_a
+            self.blocks.append(
+                LevelBlock(
+                    name=name,
+                    slack_cols=cols_a,
+                    slack_cost=cost_a,
+                    norm_sum=float(nrm.sum()),
+                    norm_min=float(nrm.min()) if m else 1.0,
+                    m=m,
+                    sum_row=sum_row,
+                    gamma=gamma,
+                )
+            )
+            r += m
+        col_lb = np.concatenate([self.x_lb, np.zeros(ncol - n)])
+        col_ub = np.concatenate([self.x_ub, np.full(ncol - n, np.inf)])
+        self.model = LinearModel(np.zeros(ncol), M, rlb, rub, col_lb, col_ub)
+        self._soft = soft
+        self.n_hard_rows = nhard
+        self.sum_rows = np.array([b.sum_row for b in self.blocks], dtype=np.int32)
+
+    @property
+    def p(self) -> int:
+        """Number of LP levels (relaxable levels, plus ℓ1 regularisation)."""
+        return len(self.blocks)
+
+    @property
+    def level_names(self) -> list[str]:
+        return [b.name for b in self.blocks]
+
+    def level_costs(self, k: int) -> np.ndarray:
+        """Cost vector whose objective is level ``k``'s ℓ1 violation."""
+        c = np.zeros(self.model.A.shape[1])
+        b = self.blocks[k]
+        c[b.slack_cols] = b.slack_cost
+        return c
+
+    def weighted_costs(self, weights: np.ndarray) -> np.ndarray:
+        """Cost vector ``Σ_k ε_k · level_costs(k)``."""
+        c = np.zeros(self.model.A.shape[1])
+        for b, eps in zip(self.blocks, weights, strict=True):
+            c[b.slack_cols] = eps * b.slack_cost
+        return c
+
+    def level_values(self, z: np.ndarray) -> np.ndarray:
+        """Each level's slack objective at LP point ``z``."""
+        return np.array([float(b.slack_cost @ z[b.slack_cols]) for b in self.blocks])
+
+    def level_values_at(self, x: np.ndarray) -> np.ndarray:
+        """Each level's slack objective at the best slacks for ``x`` (all-zero rows excluded)."""
+        out = np.zeros(self.p)
+        for k, (A, lb, ub, nrm) in enumerate(self._soft):
+            ax = A @ x
+            out[k] = float(nrm @ (np.maximum(0.0, lb - ax) + np.maximum(0.0, ax - ub)))
+        return out
+
+    def x_box_radius(self) -> float:
+        """‖x‖₂ bound implied by finite column bounds (1 where unbounded)."""
+        r = np.maximum(np.abs(self.x_lb), np.abs(self.x_ub))
+        return float(np.linalg.norm(r)) if np.all(np.isfinite(r)) else 1.0
+
+    def qp_model(self, c: np.ndarray, l2_scale: float) -> LinearModel:
+        """The model with cost ``c`` and ``½·l2_scale·xᵀQx`` on the x block."""
+        ncol = self.model.A.shape[1]
+        H = np.zeros((ncol, ncol))
+        H[: self.n, : self.n] = l2_scale * self.Q
+        m = self.model
+        return LinearModel(c, m.A, m.row_lb.copy(), m.row_ub.copy(), m.col_lb, m.col_ub, H)
+
+
+def _fold_hard(
+    problem: HierarchicalProblem, rate_bounds: RateBounds | None
+) -> tuple[np.ndarray, np.ndarray, Rows, np.ndarray]:
+    """Intersect box, singleton hard rows and rate bounds; keep the other hard rows.
+
+    Raises:
+        HardInfeasible: an all-zero hard row excludes 0, or a variable's folded
+            bounds cross.
+    """
+    n = problem.n
+    lo, hi = problem.x_lb.astype(float).copy(), problem.x_ub.astype(float).copy()
+    source_lo = [f"bounds[{i}]" if np.isfinite(lo[i]) else "" for i in range(n)]
+    source_hi = [f"bounds[{i}]" if np.isfinite(hi[i]) else "" for i in range(n)]
+    if rate_bounds is not None:
+        rlo, rhi = rate_bounds.box()
+        for i in range(n):
+            if rlo[i] > lo[i]:
+                lo[i], source_lo[i] = rlo[i], f"rate_bounds[{i}]"
+            if rhi[i] < hi[i]:
+                hi[i], source_hi[i] = rhi[i], f"rate_bounds[{i}]"
+    A, lb, ub = problem.hard
+    keep = []
+    norms = row_norms(A)
+    for r in range(A.shape[0]):
+        nz = np.flatnonzero(A[r])
+        if norms[r] == 0.0:
+            if lb[r] > 0.0 or ub[r] < 0.0:
+                raise HardInfeasible([f"hard[{r}]"], f"hard row {r} is all zero and excludes 0")
+            continue
+        if nz.size == 1:
+            i, a = int(nz[0]), float(A[r, nz[0]])
+            blo, bhi = (lb[r] / a, ub[r] / a) if a > 0 else (ub[r] / a, lb[r] / a)
+            if blo > lo[i]:
+                lo[i], source_lo[i] = blo, f"hard[{r}]"
+            if bhi < hi[i]:
+                hi[i], source_hi[i] = bhi, f"hard[{r}]"
+            continue
+        keep.append(r)
+    crossed = np.flatnonzero(lo > hi)
+    if crossed.size:
+        i = int(crossed[0])
+        rows = [s for s in (source_lo[i], source_hi[i]) if s]
+        raise HardInfeasible(
+            rows, f"x[{i}] must lie in [{lo[i]:.6g}, {hi[i]:.6g}]: {' and '.join(rows)} conflict"
+        )
+    k = np.array(keep, dtype=int)
+    return lo, hi, Rows(A[k].reshape(-1, n), lb[k], ub[k]), k

@@ -1,0 +1,1 @@
+"""One module per hierarchical method; each exposes a persistent solver class."""

@@ -1,0 +1,174 @@
+"""Adaptive weighted LP (letter §III-B), made exact.
+
+Each call solves the WLP once, then checks it level by level, top down. A level
+``i`` with a violation is checked by one hot-started LP on the same model:
+
+    min  v_i(x)   s.t.  v_k(x) ≤ v_k(x_wlp)  for k < i        (sum rows bounded)
+
+started from the WLP's optimal basis; when the WLP answer is right this takes
+few or no pivots. Levels above ``i`` were already checked or are unviolated, so
+a check that finds no better ``v_i`` proves level ``i`` optimal, and passing all
+checks proves the WLP answer lexicographically optimal (the last level needs no
+check: with every higher level at its optimum the weighted objective makes it
+optimal). A check that finds a better ``v_i`` is a *hierarchy failure*: γ_i is
+raised (kept for later calls: the failure is likely to recur), and — unlike the
+letter, which only re-solves with the raised γ — levels ``≤ i`` are pinned at their
+verified optima through their sum rows so the re-solve cannot fail there again.
+``pin=False`` gives the letter's plain γ-raising loop. If the budget runs out,
+SLP finishes the call (as it does when a pinned re-solve fails numerically),
+so the answer stays exact and the report says so.
+
+γ persists across calls by level name and only grows (bounded so that the
+weights span at most ``ADAPT_MAX_WEIGHT_SPAN``). A call whose WLP optimum has
+the same basis (active set), the same weights, and no violation jump as the
+last verified call skips the checks (``Verification.CACHED``): the letter's rule
+"re-verify only when the active set or violations change". With ℓ2
+regularisation the verified LP levels are followed by one QP ``min ½ xᵀQx`` over
+their optimum set (the letter's single weighted QP is ``wlp`` with ``l2``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from tasks.hlp.backends.highs import HighsLP
+from tasks.hlp.backends.proxsuite import ProxQP
+from tasks.hlp.elastic import ElasticLP
+from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound
+from tasks.hlp.methods.slp import SequentialLP, l2_step
+from tasks.hlp.methods.wlp import level_weights
+from tasks.hlp.model import BackendStatus
+from tasks.hlp.result import Verification
+from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0
+from tasks.tolerances import (
+    ADAPT_GAMMA_FACTOR,
+    ADAPT_IMPROVEMENT,
+    ADAPT_IMPROVEMENT_REL,
+    ADAPT_MAX_ITER,
+    ADAPT_MAX_WEIGHT_SPAN,
+    ADAPT_VIOLATED_ROW,
+)
+
+
+class AdaptiveWLP:
+    """Persistent adaptive WLP: kept HiGHS model, γ per level name, verified cache."""
+
+    def __init__(
+        self,
+        *,
+        gamma0: float = DEFAULT_ADAPTIVE_GAMMA0,
+        factor: float = ADAPT_GAMMA_FACTOR,
+        max_iter: int = ADAPT_MAX_ITER,
+        pin: bool = True,
+        use_cache: bool = True,
+    ) -> None:
+        self.gamma0 = gamma0
+        self.factor = factor
+        self.max_iter = max_iter
+        self.pin = pin
+        self.use_cache = use_cache
+        self.gammas: dict[str, float] = {}
+        self._lp = HighsLP()
+        self._qp = ProxQP()
+        self._fallback: SequentialLP | None = None
+        self._cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
+
+    def reset(self) -> None:
+        """Forget γ state and the verified cache."""
+        self.gammas.clear()
+        self._cache = None
+
+    def _gammas(self, el: ElasticLP) -> np.ndarray:
+        return np.array(
+            [self.gammas.get(b.name, b.gamma if b.gamma is not None else self.gamma0)
+             for b in el.blocks],
+            dtype=float,
+        )  # fmt: skip
+
+    def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
+        lp = self._lp
+        gam = self._gammas(el)
+        eps = level_weights(el, gam)
+        lp.load(dataclasses.replace(el.model, c=el.weighted_costs(eps)))
+        tally.lp_size = (*el.model.shape, el.model.nnz)
+        pinned = np.full(el.p, np.inf)
+        verification = Verification.VERIFIED
+        for _ in range(self.max_iter):
+            sol = tally.add(lp.solve())
+            if sol.status != BackendStatus.OPTIMAL:
+                if verification == Verification.CORRECTED:  # pinned LP numerically hard
+                    break
+                return failed(sol, "adaptive WLP")
+            z = sol.z
+            assert z is not None
+            v = el.level_values(z)
+            sig = lp.basis_signature()
+            if el.Q is None and verification == Verification.VERIFIED and self._cached(sig, eps, v):
+                return Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
+                               verification=Verification.CACHED)  # fmt: skip
+            failure = self._check(el, v, eps, pinned, tally)
+            if failure is None:
+                self._cache = (sig, eps.copy(), v.copy()) if self.use_cache else None
+                out = Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
+                              verification=verification)  # fmt: skip
+                if el.Q is not None:  # ℓ2: one QP over the verified optimum set
+                    l2 = l2_step(el, v, self._qp, tally)
+                    out = l2._replace(weights=eps, gammas=gam, verification=verification)
+                return out
+            i, better = failure
+            verification = Verification.CORRECTED
+            gam, eps = self._raise(el, gam, eps, i)
+            if self.pin:
+                pinned[:i] = np.minimum(pinned[:i], [kept_bound(x) for x in v[:i]])
+                pinned[i] = kept_bound(better)
+                lp.set_row_bounds(el.sum_rows, np.full(el.p, -np.inf), pinned)
+            lp.set_costs(el.weighted_costs(eps))
+        # Budget exhausted or pinned re-solve failed: finish exactly with SLP
+        # rather than return a doubtful x.
+        self._fallback = self._fallback or SequentialLP()
+        out = self._fallback.solve(el, tally)
+        return out._replace(weights=eps, gammas=gam, verification=Verification.SLP_FALLBACK)
+
+    def _cached(self, sig: bytes, eps: np.ndarray, v: np.ndarray) -> bool:
+        if not self.use_cache or self._cache is None:
+            return False
+        c_sig, c_eps, c_v = self._cache
+        if sig != c_sig or c_eps.shape != eps.shape or not np.array_equal(c_eps, eps):
+            return False
+        return bool(np.all(v <= 2.0 * c_v + ADAPT_VIOLATED_ROW))  # no violation jump
+
+    def _check(
+        self, el: ElasticLP, v: np.ndarray, eps: np.ndarray, pinned: np.ndarray, tally: Tally
+    ) -> tuple[int, float] | None:
+        """First level whose violation a hot-started test LP can lower, or None."""
+        lp = self._lp
+        weighted = el.weighted_costs(eps)
+        for i in range(el.p - 1):
+            if v[i] <= ADAPT_VIOLATED_ROW or np.isfinite(pinned[i]):
+                continue
+            start = lp.basis()
+            rows = el.sum_rows[:i]
+            lp.set_costs(el.level_costs(i))
+            lp.set_row_bounds(rows, np.full(i, -np.inf), [kept_bound(x) for x in v[:i]])
+            test = tally.add(lp.solve())
+            lp.set_row_bounds(rows, np.full(i, -np.inf), pinned[:i])
+            lp.set_costs(weighted)
+            margin = ADAPT_IMPROVEMENT + ADAPT_IMPROVEMENT_REL * abs(v[i])
+            if test.status == BackendStatus.OPTIMAL and test.objective < v[i] - margin:
+                return i, test.objective  # keep the test basis: feasible for the pinned LP
+            lp.set_basis(start)
+        return None
+
+    def _raise(
+        self, el: ElasticLP, gam: np.ndarray, eps: np.ndarray, i: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """γ_i ← factor·γ_i unless the weights would span more than the cap."""
+        trial = gam.copy()
+        trial[i] *= self.factor
+        trial_eps = level_weights(el, trial)
+        if trial_eps.max() / max(trial_eps.min(), 1e-300) > ADAPT_MAX_WEIGHT_SPAN:
+            return gam, eps
+        self.gammas[el.blocks[i].name] = float(trial[i])
+        return trial, trial_eps

@@ -1,0 +1,65 @@
+"""What every method returns to the dispatcher, and its solve tally."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from tasks.hlp.model import BackendSolution, BackendStatus
+from tasks.hlp.result import Verification
+from tasks.tolerances import SLP_KEEP_ABS, SLP_KEEP_REL
+
+
+@dataclass
+class Tally:
+    """Counts of one call: solves, iterations, time inside the solver."""
+
+    solves: int = 0
+    iterations: int = 0
+    solver_time_s: float = 0.0
+    lp_size: tuple[int, int, int] | None = None
+
+    def add(self, sol: BackendSolution) -> BackendSolution:
+        self.solves += 1
+        self.iterations += max(sol.iterations, 0)
+        self.solver_time_s += sol.solver_time_s
+        return sol
+
+
+class Outcome(NamedTuple):
+    """A method's answer: ``x`` only when ``status`` is OPTIMAL."""
+
+    status: BackendStatus
+    x: np.ndarray | None
+    message: str = ""
+    weights: np.ndarray | None = None
+    gammas: np.ndarray | None = None
+    verification: Verification | None = None
+
+
+@dataclass
+class BasisBank:
+    """Saved HiGHS bases by key, valid only for the LP shape they came from."""
+
+    shape: tuple[int, int] | None = None
+    bases: dict[int, object] = field(default_factory=dict)
+
+    def get(self, key: int, shape: tuple[int, int]) -> object | None:
+        if shape != self.shape:
+            self.bases.clear()
+            self.shape = shape
+        return self.bases.get(key)
+
+    def put(self, key: int, basis: object) -> None:
+        self.bases[key] = basis
+
+
+def kept_bound(optimum: float, widen: float = 1.0) -> float:
+    """Upper bound that keeps a solved level at its optimum (SLP eq. 3c)."""
+    return optimum + widen * (SLP_KEEP_ABS + SLP_KEEP_REL * abs(optimum))
+
+
+def failed(sol: BackendSolution, what: str) -> Outcome:
+    return Outcome(sol.status, None, f"{what}: {sol.message or sol.status.value}")

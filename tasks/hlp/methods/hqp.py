@@ -1,0 +1,74 @@
+"""Lexicographic least squares (HQP baseline): a cascade of QPs with ProxSuite.
+
+Level ``k`` solves, over ``(x, v)`` with ``v`` free,
+
+    min ½‖v‖²   s.t.  lb_k ≤ A_k x − v ≤ ub_k,  hard rows and bounds,
+                      lb_j + v_j* ≤ A_j x ≤ ub_j + v_j*   (j < k, optima fixed),
+
+in the problem's own units, then ``min ½ xᵀQx`` over the fixed set (the
+Tikhonov step of HQP; ``l1`` and ``l2`` regularisation both mean it here, since
+the least-squares version of the rows ``x = 0`` is ``½‖x‖²``). This is the ℓ2
+hierarchy the letter compares sparsity against; its ℓ1 violations are reported
+but are not those of the ℓ1 hierarchy. One kept ProxSuite QP per stage.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tasks.hlp.backends.proxsuite import ProxQP
+from tasks.hlp.elastic import ElasticLP
+from tasks.hlp.methods.common import Outcome, Tally, failed
+from tasks.hlp.model import BackendStatus, LinearModel
+from tasks.hlp.problem import Rows
+from tasks.tolerances import HQP_FIX_TOL
+
+
+class LexLeastSquares:
+    """Persistent cascade of least-squares QPs."""
+
+    def __init__(self) -> None:
+        self._qps: dict[int, ProxQP] = {}
+
+    def _qp(self, k: int) -> ProxQP:
+        return self._qps.setdefault(k, ProxQP())
+
+    def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
+        n = el.n
+        fixed: list[Rows] = [_hard_rows_folded(el)]
+        levels = [lv for lv in el.problem.levels if lv.rows.m > 0]
+        x = None
+        for k, lv in enumerate(levels):
+            A, lb, ub = lv.rows
+            m = A.shape[0]
+            F = Rows.stack(fixed, n)
+            ncol = n + m
+            H = np.zeros((ncol, ncol))
+            H[n:, n:] = np.eye(m)
+            rows_A = np.vstack([np.hstack([F.A, np.zeros((F.m, m))]), np.hstack([A, -np.eye(m)])])
+            model = LinearModel(
+                np.zeros(ncol), rows_A, np.concatenate([F.lb, lb]), np.concatenate([F.ub, ub]),
+                np.concatenate([el.x_lb, np.full(m, -np.inf)]),
+                np.concatenate([el.x_ub, np.full(m, np.inf)]), H,
+            )  # fmt: skip
+            sol = tally.add(self._qp(k).solve(model))
+            if sol.status != BackendStatus.OPTIMAL:
+                return failed(sol, f"HQP level {lv.name!r}")
+            x, v = sol.z[:n], sol.z[n:]  # type: ignore[index]
+            fixed.append(Rows(A, lb + v - HQP_FIX_TOL, ub + v + HQP_FIX_TOL))
+        Q = el.Q if el.Q is not None else np.eye(n)
+        if el.regularization.value != "none" or x is None:
+            F = Rows.stack(fixed, n)
+            model = LinearModel(np.zeros(n), F.A, F.lb, F.ub, el.x_lb, el.x_ub, Q)
+            sol = tally.add(self._qp(len(levels)).solve(model))
+            if sol.status != BackendStatus.OPTIMAL:
+                return failed(sol, "HQP regularisation")
+            x = sol.z
+        return Outcome(BackendStatus.OPTIMAL, np.asarray(x, dtype=float).copy())
+
+
+def _hard_rows_folded(el: ElasticLP) -> Rows:
+    """The hard rows that stay rows after folding (normalised), as in the elastic LP."""
+    h = el.n_hard_rows
+    m = el.model
+    return Rows(m.A[:h, : el.n], m.row_lb[:h], m.row_ub[:h])

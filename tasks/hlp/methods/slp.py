@@ -1,0 +1,89 @@
+"""Sequential LP (letter eq. 3): the lexicographic reference.
+
+Level ``i`` minimises its ℓ1 violation subject to the hard level and to every
+earlier level's slack sum kept at its optimum. All levels live in one elastic LP
+(see ``tasks.hlp.elastic``): moving to the next level changes only costs and
+one sum-row bound, so each level starts from the previous level's optimal
+basis. Across calls each level also restarts from its own basis of the previous
+call (same LP shape), which is the hot start a control loop gets.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tasks.hlp.backends.highs import HighsLP
+from tasks.hlp.backends.proxsuite import ProxQP
+from tasks.hlp.elastic import ElasticLP
+from tasks.hlp.methods.common import BasisBank, Outcome, Tally, failed, kept_bound
+from tasks.hlp.model import BackendStatus
+from tasks.tolerances import SLP_MAX_WIDEN
+
+
+class SequentialLP:
+    """Persistent SLP: one kept HiGHS model, one saved basis per level."""
+
+    def __init__(self) -> None:
+        self._lp = HighsLP()
+        self._qp = ProxQP()
+        self._bank = BasisBank()
+
+    def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
+        lp = self._lp
+        shape = el.model.shape
+        lp.load(el.model, basis=self._bank.get(0, shape))  # type: ignore[arg-type]
+        tally.lp_size = (*shape, el.model.nnz)
+        kept_ub = np.full(el.p, np.inf)
+        sol = None
+        active = [k for k, b in enumerate(el.blocks) if b.m > 0]
+        if not active:  # only hard rows: any feasible point
+            lp.set_costs(np.zeros(shape[1]))
+            sol = tally.add(lp.solve())
+        optima = np.full(el.p, np.nan)
+        for pos, k in enumerate(active):
+            lp.set_costs(el.level_costs(k))
+            if pos > 0 and (saved := self._bank.get(k, shape)) is not None:
+                lp.set_basis(saved)  # type: ignore[arg-type]
+            sol = tally.add(lp.solve())
+            widen = 1.0
+            while sol.status == BackendStatus.INFEASIBLE and pos > 0 and widen < SLP_MAX_WIDEN:
+                # Kept optima can be a hair too tight for the LP's own tolerances.
+                widen *= 10.0
+                done = active[:pos]
+                kept_ub[done] = [kept_bound(optima[j], widen) for j in done]
+                lp.set_row_bounds(el.sum_rows[done], np.full(len(done), -np.inf), kept_ub[done])
+                sol = tally.add(lp.solve())
+            if sol.status != BackendStatus.OPTIMAL:
+                return failed(sol, f"SLP level {el.blocks[k].name!r}")
+            self._bank.put(k, lp.basis())
+            optima[k] = sol.objective
+            kept_ub[k] = kept_bound(sol.objective)
+            lp.set_row_bounds([el.blocks[k].sum_row], [-np.inf], [kept_ub[k]])
+        assert sol is not None
+        if el.Q is None:
+            return Outcome(BackendStatus.OPTIMAL, sol.z[: el.n].copy())  # type: ignore[index]
+        return l2_step(el, optima, self._qp, tally)
+
+
+def l2_step(el: ElasticLP, optima: np.ndarray, qp: ProxQP, tally: Tally) -> Outcome:
+    """``min ½ xᵀQx`` over the lexicographic optimum set (each level kept at its optimum).
+
+    ProxSuite's residual tolerance is close to the keep tolerance, so the keep is
+    widened ×10 first; a PRIMAL_INFEASIBLE is retried with the strict
+    infeasibility test (one-point optimum sets), then with the keep ×10 again
+    (up to ``SLP_MAX_WIDEN``).
+    """
+    model = el.qp_model(np.zeros(el.model.shape[1]), 1.0)
+    widen = 10.0
+    while True:
+        model.row_ub[el.sum_rows] = [kept_bound(v, widen) if np.isfinite(v) else np.inf
+                                     for v in optima]  # fmt: skip
+        sol = tally.add(qp.solve(model))
+        if sol.status == BackendStatus.INFEASIBLE:  # maybe a one-point optimum set
+            sol = tally.add(qp.solve(model, strict_infeasibility=True))
+        if sol.status == BackendStatus.OPTIMAL or widen >= SLP_MAX_WIDEN:
+            break
+        widen *= 10.0
+    if sol.status != BackendStatus.OPTIMAL:
+        return failed(sol, "ℓ2 regularisation step")
+    return Outcome(BackendStatus.OPTIMAL, sol.z[: el.n].copy())  # type: ignore[index]

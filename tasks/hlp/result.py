@@ -1,0 +1,87 @@
+"""The frozen report every solve returns."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import StrEnum
+from typing import Any
+
+import numpy as np
+
+
+class Status(StrEnum):
+    """Outcome of one hierarchical solve. Only ``OPTIMAL`` carries an ``x``."""
+
+    OPTIMAL = "optimal"
+    INFEASIBLE_HARD = "infeasible_hard"  # level 0 (hard rows, bounds, rate bounds) contradictory
+    ITERATION_LIMIT = "iteration_limit"
+    UNBOUNDED = "unbounded"
+    SOLVER_ERROR = "solver_error"
+
+
+class Verification(StrEnum):
+    """How adaptive WLP knows its answer is lexicographically optimal."""
+
+    VERIFIED = "verified"  # every violated level re-checked this call, no better point
+    CACHED = "cached"  # same active set as the last verified call: check skipped
+    CORRECTED = "corrected"  # a failure was found, γ raised, level pinned, re-solved
+    SLP_FALLBACK = "slp_fallback"  # budget exhausted or pinned LP failed: SLP answered
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Report of one solve.
+
+    ``violations[k]`` is the ℓ1 violation of level ``level_names[k]`` in the
+    problem's own units; with regularisation the last entry is ``‖x‖₁`` (l1) or
+    ``½ xᵀQx`` (l2), named ``"regularization"``.
+    """
+
+    status: Status
+    method: str
+    regularization: str
+    x: np.ndarray | None
+    level_names: tuple[str, ...]
+    violations: tuple[float, ...]
+    hard_violation: float  # max violation of hard rows/bounds at x (≈ solver tolerance)
+    solves: int  # LP/QP solves, verification solves included
+    iterations: int  # simplex / QP iterations, all solves
+    solver_time_s: float  # [s] inside the solver's run calls
+    wall_time_s: float  # [s] whole call: build, solves, extraction
+    weights: tuple[float, ...] | None = None
+    gammas: tuple[float, ...] | None = None
+    verification: Verification | None = None
+    infeasible_rows: tuple[str, ...] = ()
+    lp_size: tuple[int, int, int] | None = None  # (rows, cols, nonzeros) of the largest LP
+    message: str = ""
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.status == Status.OPTIMAL
+
+    def to_json(self) -> dict[str, Any]:
+        """JSON-ready dict (``x`` is null unless optimal; non-finite numbers become null)."""
+        return {
+            "status": self.status.value,
+            "method": self.method,
+            "regularization": self.regularization,
+            "x": None if self.x is None else [float(v) for v in self.x],
+            "levels": list(self.level_names),
+            "violations": [_num(v) for v in self.violations],
+            "hard_violation": _num(self.hard_violation),
+            "solves": self.solves,
+            "iterations": self.iterations,
+            "solve_time_s": self.solver_time_s,
+            "wall_time_s": self.wall_time_s,
+            "weights": None if self.weights is None else [float(w) for w in self.weights],
+            "gammas": None if self.gammas is None else [float(g) for g in self.gammas],
+            "verification": None if self.verification is None else self.verification.value,
+            "infeasible_rows": list(self.infeasible_rows),
+            "lp_size": None if self.lp_size is None else list(self.lp_size),
+            "message": self.message,
+        }
+
+
+def _num(v: float) -> float | None:
+    return float(v) if np.isfinite(v) else None

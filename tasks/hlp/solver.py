@@ -1,0 +1,176 @@
+"""One entry point for every method: ``Solver`` (persistent) and ``solve`` (one-shot).
+
+What persists in a ``Solver`` between calls (the hot start of a control loop):
+
+* ``wlp``, ``wlp-adaptive``: one HiGHS model, reloaded each call with the
+  previous optimal basis (same LP shape) — usually 0–5 simplex iterations;
+  adaptive WLP also keeps γ per level name and its verified-active-set cache.
+* ``slp``: one HiGHS model; each level starts from its own basis of the last call.
+* ``dt``: one HiGHS model, basis kept when the folded LP keeps its shape.
+* ``hqp`` and every ℓ2 step: ProxSuite QPs warm-started from their last result.
+
+Changing the method or regularisation of a ``Solver`` discards that state.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from tasks.hlp.diagnose import infeasible_hard_rows
+from tasks.hlp.elastic import REGULARIZATION_LEVEL, ElasticLP, HardInfeasible
+from tasks.hlp.methods.adaptive import AdaptiveWLP
+from tasks.hlp.methods.common import Outcome, Tally
+from tasks.hlp.methods.dt import DualityTrickLP
+from tasks.hlp.methods.hqp import LexLeastSquares
+from tasks.hlp.methods.slp import SequentialLP
+from tasks.hlp.methods.wlp import WeightedLP
+from tasks.hlp.model import BackendStatus
+from tasks.hlp.problem import HierarchicalProblem
+from tasks.hlp.result import SolveResult, Status
+from tasks.hlp.settings import Method, RateBounds, Regularization
+from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
+
+_STATUS = {
+    BackendStatus.OPTIMAL: Status.OPTIMAL,
+    BackendStatus.INFEASIBLE: Status.INFEASIBLE_HARD,
+    BackendStatus.UNBOUNDED: Status.UNBOUNDED,
+    BackendStatus.ITERATION_LIMIT: Status.ITERATION_LIMIT,
+    BackendStatus.ERROR: Status.SOLVER_ERROR,
+}
+
+
+class Solver:
+    """A persistent hierarchical solver.
+
+    Args:
+        method: ``slp``, ``wlp``, ``wlp-adaptive``, ``dt`` or ``hqp``.
+        regularization: ``none``, ``l1`` (rows ``x = 0`` last) or ``l2`` (``½ xᵀQx``).
+        gamma: γ for levels whose document gives none (fixed WLP: the γ; adaptive:
+            the starting γ). Defaults: ``DEFAULT_GAMMA``, ``DEFAULT_ADAPTIVE_GAMMA0``.
+        l2_Q: ``Q`` of the ℓ2 term (identity when None).
+        adaptive_pin: adaptive WLP pins verified levels after a failure (exact);
+            False is the letter's plain γ-raising loop.
+    """
+
+    def __init__(
+        self,
+        method: Method | str = Method.WLP,
+        *,
+        regularization: Regularization | str = Regularization.NONE,
+        gamma: float | None = None,
+        l2_Q: np.ndarray | None = None,
+        adaptive_pin: bool = True,
+        adaptive_cache: bool = True,
+    ) -> None:
+        self.method = Method(method)
+        self.regularization = Regularization(regularization)
+        self.l2_Q = l2_Q
+        if self.method == Method.WLP:
+            self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma)
+        elif self.method == Method.WLP_ADAPTIVE:
+            g0 = DEFAULT_ADAPTIVE_GAMMA0 if gamma is None else gamma
+            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin, use_cache=adaptive_cache)
+        elif self.method == Method.SLP:
+            self._impl = SequentialLP()
+        elif self.method == Method.DT:
+            self._impl = DualityTrickLP()
+        else:
+            self._impl = LexLeastSquares()
+
+    def solve(
+        self, problem: HierarchicalProblem, *, rate_bounds: RateBounds | None = None
+    ) -> SolveResult:
+        """Solve ``problem``; see ``SolveResult`` for what comes back."""
+        t0 = time.perf_counter()
+        tally = Tally()
+        names = [lv.name for lv in problem.levels]
+        if self.regularization != Regularization.NONE:
+            names.append(REGULARIZATION_LEVEL)
+        try:
+            el = ElasticLP(
+                problem,
+                regularization=self.regularization,
+                rate_bounds=rate_bounds,
+                l2_Q=self.l2_Q,
+            )
+        except HardInfeasible as err:
+            return self._report(problem, names, Outcome(BackendStatus.INFEASIBLE, None, str(err)),
+                                tally, t0, rows=err.rows)  # fmt: skip
+        out = self._impl.solve(el, tally)
+        rows: list[str] = []
+        if out.status in (BackendStatus.INFEASIBLE, BackendStatus.ITERATION_LIMIT):
+            # QP solvers may only run out of iterations on an infeasible hard level.
+            found = infeasible_hard_rows(el)
+            if found:
+                rows = found
+                msg = f"hard level infeasible; conflicting: {', '.join(found)}"
+                out = out._replace(status=BackendStatus.INFEASIBLE, message=msg)
+            elif out.status == BackendStatus.INFEASIBLE:
+                note = "the hard level is feasible: numerical failure"
+                out = out._replace(status=BackendStatus.ERROR, message=f"{out.message} ({note})")
+        return self._report(problem, names, out, tally, t0, rows=rows, el=el)
+
+    def _report(
+        self,
+        problem: HierarchicalProblem,
+        names: list[str],
+        out: Outcome,
+        tally: Tally,
+        t0: float,
+        *,
+        rows: list[str],
+        el: ElasticLP | None = None,
+    ) -> SolveResult:
+        x = out.x if out.status == BackendStatus.OPTIMAL else None
+        if x is not None and not np.all(np.isfinite(x)):
+            x, out = None, out._replace(status=BackendStatus.ERROR, message="non-finite x")
+        if x is None:
+            viol = tuple(float("nan") for _ in names)
+            hard = float("nan")
+        else:
+            v = list(problem.violations(x))
+            if self.regularization == Regularization.L1:
+                v.append(float(np.abs(x).sum()))
+            elif self.regularization == Regularization.L2:
+                Q = el.Q if el is not None and el.Q is not None else np.eye(problem.n)
+                v.append(float(0.5 * x @ Q @ x))
+            viol = tuple(float(a) for a in v)
+            hard = problem.hard_violation(x)
+            if el is not None:  # rate bounds are hard too
+                hard = max(hard, float(np.max(np.maximum(el.x_lb - x, x - el.x_ub), initial=0.0)))
+        return SolveResult(
+            status=_STATUS[out.status],
+            method=self.method.value,
+            regularization=self.regularization.value,
+            x=x,
+            level_names=tuple(names),
+            violations=viol,
+            hard_violation=hard,
+            solves=tally.solves,
+            iterations=tally.iterations,
+            solver_time_s=tally.solver_time_s,
+            wall_time_s=time.perf_counter() - t0,
+            weights=None if out.weights is None else tuple(float(w) for w in out.weights),
+            gammas=None if out.gammas is None else tuple(float(g) for g in out.gammas),
+            verification=out.verification,
+            infeasible_rows=tuple(rows),
+            lp_size=tally.lp_size,
+            message=out.message,
+        )
+
+
+def solve(
+    problem: HierarchicalProblem,
+    *,
+    method: Method | str = Method.WLP,
+    regularization: Regularization | str = Regularization.NONE,
+    gamma: float | None = None,
+    rate_bounds: RateBounds | None = None,
+    l2_Q: np.ndarray | None = None,
+) -> SolveResult:
+    """Solve once with a fresh (cold) solver. Use ``Solver`` in a loop."""
+    return Solver(method, regularization=regularization, gamma=gamma, l2_Q=l2_Q).solve(
+        problem, rate_bounds=rate_bounds
+    )

@@ -1,0 +1,21 @@
+"""Robot models and kinematics: :class:`Robot` over Pinocchio, MJCF scenes in ``models/``."""
+
+from tasks.robot.models import (
+    ACCELERATION_LIMIT,
+    VELOCITY_LIMIT,
+    dual_iiwa_path,
+    iiwa_path,
+    model_path,
+)
+from tasks.robot.robot import Robot, UnknownFrameError, UnknownJointError
+
+__all__ = [
+    "ACCELERATION_LIMIT",
+    "VELOCITY_LIMIT",
+    "Robot",
+    "UnknownFrameError",
+    "UnknownJointError",
+    "dual_iiwa_path",
+    "iiwa_path",
+    "model_path",
+]

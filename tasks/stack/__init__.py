@@ -1,0 +1,29 @@
+"""The task library: one task type per file, a validated stack document, the problem builder.
+
+See ``docs/STACK.md``. Public entry points::
+
+    from tasks.stack import StackDocument, StackState, compile_stack, build_problem
+"""
+
+from tasks.stack.build import CompiledStack, build_problem, compile_stack
+from tasks.stack.context import Context, StackState, VariableLayout
+from tasks.stack.document import TASK_TYPES, LevelSpec, SolverSettings, StackDocument
+from tasks.stack.normalize import normalize_problem, normalize_rows
+from tasks.stack.task import Task, TaskSpec
+
+__all__ = [
+    "TASK_TYPES",
+    "CompiledStack",
+    "Context",
+    "LevelSpec",
+    "SolverSettings",
+    "StackDocument",
+    "StackState",
+    "Task",
+    "TaskSpec",
+    "VariableLayout",
+    "build_problem",
+    "compile_stack",
+    "normalize_problem",
+    "normalize_rows",
+]

@@ -1,0 +1,191 @@
+"""The task-stack document (JSON / YAML; later ``PUT /api/stack``), validated with pydantic v2.
+
+Shape::
+
+    name: dual_arm_assembly
+    robot: dual_iiwa                  # informative: the scene the stack was written for
+    variables: [s_left, s_right]      # extra decision variables (progress); optional
+    solver:
+      method: wlp                     # slp | wlp | wlp-adaptive | dt | hqp
+      regularization: l1              # none | l1 | l2 (the core adds the term)
+      ts: 0.005                       # [s] control period Ts
+      rate_bound: null                # [rad/s²] optional |q̇ − q̇_prev| ≤ rate_bound·Ts, hard
+      gamma: null                     # default γ of levels without their own
+    levels:                           # highest priority first; levels[0] is the HARD level
+      - name: limits
+        tasks:
+          - {name: vel, type: joint_velocity_limit, limit: 0.8727}
+      - name: level1
+        gamma: 150
+        tasks: [...]
+
+Every task has ``name`` (unique in the document) and ``type``; the other fields depend on the
+type (see the ``*Spec`` classes, one per file in ``tasks/stack/``). Errors are
+``pydantic.ValidationError`` whose location names the field, e.g.
+``levels.1.tasks.0.frame_position.gain``. Frame and joint names are checked against a robot when
+the document is validated with one (:meth:`StackDocument.for_robot`, done by the builder).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import pkgutil
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from tasks.robot.robot import Robot
+from tasks.stack.task import TaskSpec
+
+_NOT_TASK_MODULES = {"document", "build", "normalize", "context", "task", "limit"}
+
+
+def _walk(cls: type) -> Iterator[type]:
+    for sub in cls.__subclasses__():
+        yield sub
+        yield from _walk(sub)
+
+
+def _discover_task_specs() -> dict[str, type[TaskSpec]]:
+    """Import every module of ``tasks.stack`` and collect the TaskSpec classes with a ``type``."""
+    pkg = importlib.import_module("tasks.stack")
+    for info in pkgutil.iter_modules(pkg.__path__):
+        if info.name not in _NOT_TASK_MODULES:
+            importlib.import_module(f"tasks.stack.{info.name}")
+    found: dict[str, type[TaskSpec]] = {}
+    for cls in _walk(TaskSpec):
+        field = cls.model_fields.get("type")
+        if field is None:
+            continue
+        (tag,) = field.annotation.__args__  # type: ignore[union-attr]
+        if tag in found and found[tag] is not cls:
+            raise TypeError(f"task type {tag!r} is defined twice: {found[tag]} and {cls}")
+        found[tag] = cls
+    return dict(sorted(found.items()))
+
+
+TASK_TYPES: dict[str, type[TaskSpec]] = _discover_task_specs()
+"""Every task type of the library, by its document tag."""
+
+TaskSpecUnion = Annotated[
+    Union[tuple(TASK_TYPES.values())],  # noqa: UP007 — built at import time
+    Field(discriminator="type"),
+]
+
+Method = Literal["slp", "wlp", "wlp-adaptive", "dt", "hqp"]
+Regularization = Literal["none", "l1", "l2"]
+
+
+class SolverSettings(BaseModel):
+    """Solver settings carried by the document (the core reads ``method``/``regularization``)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    method: Method = "wlp"
+    regularization: Regularization = "l1"
+    ts: Annotated[float, Field(gt=0.0)] = 0.005  # [s]
+    rate_bound: Annotated[float, Field(ge=0.0)] | None = None  # [rad/s²], hard rows if set
+    gamma: Annotated[float, Field(gt=0.0)] | None = None  # default γ per level
+
+
+class LevelSpec(BaseModel):
+    """One priority level: a name, an optional γ and its tasks."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(min_length=1)
+    gamma: Annotated[float, Field(gt=0.0)] | None = None
+    tasks: list[TaskSpecUnion] = Field(default_factory=list)
+
+
+class StackDocument(BaseModel):
+    """A whole task stack; ``levels[0]`` is the hard level, the rest relaxable, highest first."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = "stack"
+    robot: str | None = None
+    variables: list[str] | None = None
+    solver: SolverSettings = Field(default_factory=SolverSettings)
+    levels: list[LevelSpec] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _check_names_and_variables(self) -> StackDocument:
+        seen: dict[str, str] = {}
+        level_names: set[str] = set()
+        for i, level in enumerate(self.levels):
+            if level.name in level_names:
+                raise ValueError(f"levels.{i}.name: duplicate level name {level.name!r}")
+            level_names.add(level.name)
+            for j, task in enumerate(level.tasks):
+                where = f"levels.{i}.tasks.{j}.name"
+                if task.name in seen:
+                    raise ValueError(
+                        f"{where}: duplicate task name {task.name!r} (also at {seen[task.name]})"
+                    )
+                seen[task.name] = where
+                if self.variables is not None:
+                    for var in task.progress_variables():
+                        if var not in self.variables:
+                            raise ValueError(
+                                f"levels.{i}.tasks.{j}.progress: variable {var!r} is not "
+                                f"declared in variables {self.variables}"
+                            )
+        if self.variables is not None and len(set(self.variables)) != len(self.variables):
+            raise ValueError(f"variables: duplicate names in {self.variables}")
+        return self
+
+    # ----------------------------------------------------------------- layout
+    def progress_variables(self) -> tuple[str, ...]:
+        """Extra decision variables: ``variables`` if given, else by first use in the levels."""
+        if self.variables is not None:
+            return tuple(self.variables)
+        out: list[str] = []
+        for level in self.levels:
+            for task in level.tasks:
+                for var in task.progress_variables():
+                    if var not in out:
+                        out.append(var)
+        return tuple(out)
+
+    @property
+    def hard_level(self) -> LevelSpec:
+        return self.levels[0]
+
+    @property
+    def relaxable_levels(self) -> list[LevelSpec]:
+        return self.levels[1:]
+
+    # ----------------------------------------------------------------- loading
+    @classmethod
+    def parse(cls, data: dict[str, Any], robot: Robot | None = None) -> StackDocument:
+        """Validate a mapping; with ``robot``, frame and joint names are checked too."""
+        return cls.model_validate(data, context={"robot": robot} if robot is not None else None)
+
+    @classmethod
+    def from_json(cls, text: str, robot: Robot | None = None) -> StackDocument:
+        return cls.parse(json.loads(text), robot)
+
+    @classmethod
+    def from_yaml(cls, text: str, robot: Robot | None = None) -> StackDocument:
+        return cls.parse(yaml.safe_load(text), robot)
+
+    @classmethod
+    def load(cls, path: str | Path, robot: Robot | None = None) -> StackDocument:
+        """Load a ``.json``, ``.yaml`` or ``.yml`` file."""
+        path = Path(path)
+        text = path.read_text()
+        if path.suffix == ".json":
+            return cls.from_json(text, robot)
+        return cls.from_yaml(text, robot)
+
+    def for_robot(self, robot: Robot) -> StackDocument:
+        """Re-validate against ``robot`` (unknown frames/joints, per-joint vector lengths)."""
+        return type(self).parse(self.model_dump(mode="python"), robot)
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.model_dump(mode="json", exclude_none=True), sort_keys=False)

@@ -1,0 +1,97 @@
+"""Frame linear velocity on a subset of axes: ``S·v_frame = v_target``.
+
+``v_frame`` is the velocity of the frame origin, in world axes (``reference: world``) or in the
+frame's own axes (``reference: local``, ``v = Rᵀ·J_lin·q̇``). Rows [m/s]::
+
+    S·J_lin·q̇ = v_target            (world)
+    S·Rᵀ·J_lin·q̇ = v_target         (local)
+
+Error (for the Jacobian tests): the displacement of the origin from the anchor pose
+``(p₀, R₀)`` of the context, ``e = S·(p − p₀)`` (world) or ``e = S·R₀ᵀ(p − p₀)`` (local) [m];
+at ``q`` with ``R = R₀`` its time derivative is the velocity above.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import field_validator
+
+from tasks.hlp.problem import Rows
+from tasks.robot.robot import Robot
+from tasks.stack.context import Context, VariableLayout
+from tasks.stack.task import (
+    Axes,
+    FrameName,
+    Task,
+    TaskSpec,
+    axis_indices,
+    check_axes_length,
+    equality_rows,
+)
+
+Reference = Literal["world", "local"]
+
+
+class FrameLinearVelocityTask(Task):
+    """``S·v_frame = v_target`` for the axes ``axes`` of ``reference``."""
+
+    row_units = "m/s"
+
+    def __init__(
+        self,
+        name: str,
+        robot: Robot,
+        layout: VariableLayout,
+        frame: str,
+        axes: tuple[str, ...],
+        target: np.ndarray,
+        reference: Reference = "world",
+    ) -> None:
+        super().__init__(name, len(axes))
+        self.frame = frame
+        self.fid = robot.frame_id(frame)
+        self.axes = tuple(axes)
+        self.rows_sel = axis_indices(self.axes)
+        self.target = np.asarray(target, dtype=float)  # [m/s]
+        self.reference = reference
+        self.layout = layout
+
+    def compute_error(self, ctx: Context) -> np.ndarray:
+        p0, R0 = ctx.anchor(self.frame)
+        d = ctx.robot.frame_position(self.fid) - p0
+        if self.reference == "local":
+            d = R0.T @ d
+        return d[self.rows_sel]
+
+    def compute_jacobian(self, ctx: Context) -> np.ndarray:
+        J = ctx.robot.frame_jacobian(self.fid)[:3]
+        if self.reference == "local":
+            J = ctx.robot.frame_rotation(self.fid).T @ J
+        out = np.zeros((self.m, self.layout.n))
+        out[:, : self.layout.nv] = J[self.rows_sel]
+        return out
+
+    def compute_rows(self, ctx: Context) -> Rows:
+        return equality_rows(self.compute_jacobian(ctx), self.target)
+
+    def row_labels(self) -> list[str]:
+        return [f"{self.name}[v{a}]" for a in self.axes]
+
+
+class FrameLinearVelocitySpec(TaskSpec):
+    """``type: frame_linear_velocity`` — ``target`` [m/s] has one value per axis."""
+
+    type: Literal["frame_linear_velocity"]
+    frame: FrameName
+    axes: Axes = ("x", "y", "z")
+    target: list[float]  # [m/s], one per axis
+    reference: Reference = "world"
+
+    _check_target_length = field_validator("target")(check_axes_length)
+
+    def make(self, robot: Robot, layout: VariableLayout) -> FrameLinearVelocityTask:
+        return FrameLinearVelocityTask(
+            self.name, robot, layout, self.frame, self.axes, np.array(self.target), self.reference
+        )

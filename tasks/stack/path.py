@@ -1,0 +1,92 @@
+"""Path following on a straight segment with a progress variable (letter §V-D, level 2).
+
+Path ``p*(s) = A + s·(B − A)``, ``s ∈ [0, 1]`` (bounded by :mod:`progress_limit` rows). Error
+[m] and Jacobian over ``x = (q̇, ṡ)``::
+
+    e = p(q) − A − s·(B − A)
+    ė = J_lin·q̇ − (B − A)·ṡ
+
+Three equality rows [m/s]: ``J_lin·q̇ − (B − A)·ṡ = −K·e``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+
+from tasks.hlp.problem import Rows
+from tasks.robot.robot import Robot
+from tasks.stack.context import Context, VariableLayout
+from tasks.stack.task import FrameName, Gain, Task, TaskSpec, Vec3, equality_rows
+
+
+class PathFollowingTask(Task):
+    """Keep the frame origin on the segment A→B at progress ``s``, with gain ``K`` [1/s]."""
+
+    row_units = "m/s"
+
+    def __init__(
+        self,
+        name: str,
+        robot: Robot,
+        layout: VariableLayout,
+        frame: str,
+        start: np.ndarray,
+        end: np.ndarray,
+        progress: str,
+        gain: float,
+    ) -> None:
+        super().__init__(name, 3)
+        self.fid = robot.frame_id(frame)
+        self.start = np.asarray(start, dtype=float)  # [m]
+        self.end = np.asarray(end, dtype=float)  # [m]
+        self.progress = progress
+        self.col = layout.index(progress)
+        self.gain = float(gain)  # [1/s]
+        self.layout = layout
+
+    def point(self, s: float) -> np.ndarray:
+        """``p*(s)`` [m]."""
+        return self.start + s * (self.end - self.start)
+
+    def compute_error(self, ctx: Context) -> np.ndarray:
+        return ctx.robot.frame_position(self.fid) - self.point(ctx.progress(self.progress))
+
+    def compute_jacobian(self, ctx: Context) -> np.ndarray:
+        out = np.zeros((3, self.layout.n))
+        out[:, : self.layout.nv] = ctx.robot.frame_jacobian(self.fid)[:3]
+        out[:, self.col] = -(self.end - self.start)
+        return out
+
+    def compute_rows(self, ctx: Context) -> Rows:
+        return equality_rows(self.compute_jacobian(ctx), -self.gain * self.compute_error(ctx))
+
+    def row_labels(self) -> list[str]:
+        return [f"{self.name}[{a}]" for a in "xyz"]
+
+
+class PathFollowingSpec(TaskSpec):
+    """``type: path_following`` — ``start``/``end`` [m], ``progress`` variable, ``gain`` [1/s]."""
+
+    type: Literal["path_following"]
+    frame: FrameName
+    start: Vec3  # [m]
+    end: Vec3  # [m]
+    progress: str
+    gain: Gain = 1.0  # [1/s]
+
+    def progress_variables(self) -> tuple[str, ...]:
+        return (self.progress,)
+
+    def make(self, robot: Robot, layout: VariableLayout) -> PathFollowingTask:
+        return PathFollowingTask(
+            self.name,
+            robot,
+            layout,
+            self.frame,
+            np.array(self.start),
+            np.array(self.end),
+            self.progress,
+            self.gain,
+        )

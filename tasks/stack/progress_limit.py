@@ -1,0 +1,65 @@
+"""Progress bounds one step ahead: ``lower ≤ s + ṡ·Ts ≤ upper`` (default [0, 1]; hard).
+
+Error ``e = s`` [–], Jacobian ``e_s``; one row [–]: ``lower − s ≤ Ts·ṡ ≤ upper − s``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import model_validator
+
+from tasks.hlp.problem import Rows
+from tasks.robot.robot import Robot
+from tasks.stack.context import Context, VariableLayout
+from tasks.stack.task import Task, TaskSpec
+
+
+class ProgressLimitTask(Task):
+    """``lower ≤ s + ṡ·Ts ≤ upper`` for one progress variable."""
+
+    row_units = "1"
+
+    def __init__(
+        self, name: str, layout: VariableLayout, progress: str, lower: float, upper: float
+    ) -> None:
+        super().__init__(name, 1)
+        self.progress = progress
+        self.lower = float(lower)
+        self.upper = float(upper)
+        J = np.zeros((1, layout.n))
+        J[0, layout.index(progress)] = 1.0
+        J.setflags(write=False)
+        self._J = J
+
+    def compute_error(self, ctx: Context) -> np.ndarray:
+        return np.array([ctx.progress(self.progress)])
+
+    def compute_jacobian(self, ctx: Context) -> np.ndarray:
+        return self._J.copy()
+
+    def compute_rows(self, ctx: Context) -> Rows:
+        s = ctx.progress(self.progress)
+        return Rows(ctx.dt * self._J, np.array([self.lower - s]), np.array([self.upper - s]))
+
+
+class ProgressLimitSpec(TaskSpec):
+    """``type: progress_limit`` — bounds of ``progress`` [–] (default 0 and 1)."""
+
+    type: Literal["progress_limit"]
+    progress: str
+    lower: float = 0.0
+    upper: float = 1.0
+
+    @model_validator(mode="after")
+    def _ordered(self) -> ProgressLimitSpec:
+        if self.lower > self.upper:
+            raise ValueError(f"lower ({self.lower}) must not exceed upper ({self.upper})")
+        return self
+
+    def progress_variables(self) -> tuple[str, ...]:
+        return (self.progress,)
+
+    def make(self, robot: Robot, layout: VariableLayout) -> ProgressLimitTask:
+        return ProgressLimitTask(self.name, layout, self.progress, self.lower, self.upper)

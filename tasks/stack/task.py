@@ -1,0 +1,176 @@
+"""Base classes of the task library (the shape of mink's ``Task``).
+
+A task type is two classes in one file:
+
+* a :class:`TaskSpec` — the pydantic model of its parameters in a stack document, with a
+  ``type`` literal (the document's tag) and :meth:`TaskSpec.make`;
+* a :class:`Task` — the runtime object that :meth:`TaskSpec.make` builds once per stack, with
+
+  - ``compute_error(ctx) → e`` (m,) in the task's physical units,
+  - ``compute_jacobian(ctx) → J`` (m, n) over the whole decision vector, such that
+    ``d/dt e(q(t), s(t)) = J·x`` for ``x = (q̇, ṡ)`` — the finite-difference tests check exactly
+    this,
+  - ``compute_rows(ctx) → Rows(A, lb, ub)`` — the rows ``lb ≤ A x ≤ ub`` the task adds to its
+    level, in physical units (see ``row_units``).
+
+Typical rows: feedback equality ``J x = −K e`` (position, orientation, path), velocity equality
+``J x = v`` (velocity tasks), one-step-ahead limits ``lo ≤ e + Ts·J x ≤ hi``.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Annotated, Any, ClassVar, Literal
+
+import numpy as np
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo
+
+from tasks.hlp.problem import Rows
+from tasks.robot.robot import Robot, name_hint
+from tasks.stack.context import Context, VariableLayout
+
+
+class Task(abc.ABC):
+    """A runtime task: error, Jacobian and rows at a :class:`Context`.
+
+    Attributes:
+        name: the task's name in its stack document.
+        m: number of rows.
+        row_units: units of the rows' bounds (what a violation of this task is measured in).
+    """
+
+    row_units: ClassVar[str] = ""
+
+    def __init__(self, name: str, m: int) -> None:
+        self.name = name
+        self.m = m
+
+    @abc.abstractmethod
+    def compute_error(self, ctx: Context) -> np.ndarray:
+        """Task error ``e(q, s)`` (m,), physical units."""
+
+    @abc.abstractmethod
+    def compute_jacobian(self, ctx: Context) -> np.ndarray:
+        """``J`` (m, n) with ``ė = J x`` over the whole decision vector."""
+
+    @abc.abstractmethod
+    def compute_rows(self, ctx: Context) -> Rows:
+        """Rows ``lb ≤ A x ≤ ub`` (m of them) in physical units."""
+
+    def row_labels(self) -> list[str]:
+        """One label per row, ``"<task>[i]"``."""
+        return [f"{self.name}[{i}]" for i in range(self.m)]
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r}, m={self.m})"
+
+
+# --------------------------------------------------------------------- helpers for tasks
+def embed_joint_jacobian(J: np.ndarray, layout: VariableLayout) -> np.ndarray:
+    """Pad an (m, nv) joint-space Jacobian with zero columns for the extra variables."""
+    out = np.zeros((J.shape[0], layout.n))
+    out[:, : layout.nv] = J
+    return out
+
+
+def equality_rows(A: np.ndarray, b: np.ndarray) -> Rows:
+    """``A x = b``."""
+    b = np.asarray(b, dtype=float)
+    return Rows(A, b, b.copy())
+
+
+AXIS_INDEX = {"x": 0, "y": 1, "z": 2}
+
+
+def axis_indices(axes: tuple[str, ...]) -> np.ndarray:
+    """Row indices of a subset of ``("x", "y", "z")``."""
+    return np.array([AXIS_INDEX[a] for a in axes], dtype=int)
+
+
+def check_axes_length(values: list[float] | None, info: ValidationInfo) -> list[float] | None:
+    """Field validator: one value per axis of the (already validated) ``axes`` field."""
+    axes = info.data.get("axes")
+    if values is not None and axes is not None and len(values) != len(axes):
+        raise ValueError(
+            f"expected {len(axes)} values (one per axis {''.join(axes)!r}), got {len(values)}"
+        )
+    return values
+
+
+# --------------------------------------------------------------------- document field types
+def _check_frame(value: str, info: ValidationInfo) -> str:
+    robot = (info.context or {}).get("robot")
+    if robot is not None and not robot.has_frame(value):
+        hint = name_hint(value, robot.frame_names, robot.site_names)
+        raise ValueError(f"unknown frame {value!r} on robot {robot.name!r} ({hint})")
+    return value
+
+
+def _check_joint(value: str, info: ValidationInfo) -> str:
+    robot = (info.context or {}).get("robot")
+    if robot is not None and value not in robot.joint_names:
+        raise ValueError(
+            f"unknown joint {value!r} on robot {robot.name!r} "
+            f"(joints: {', '.join(robot.joint_names)})"
+        )
+    return value
+
+
+def _parse_axes(value: Any) -> Any:
+    if isinstance(value, str):
+        return tuple(value)
+    return value
+
+
+def _unique_axes(value: tuple[str, ...]) -> tuple[str, ...]:
+    if len(set(value)) != len(value):
+        raise ValueError(f"axes must be distinct, got {''.join(value)!r}")
+    return value
+
+
+FrameName = Annotated[str, AfterValidator(_check_frame)]
+"""A frame of the robot (checked when the document is validated with a robot in context)."""
+
+JointName = Annotated[str, AfterValidator(_check_joint)]
+"""A 1-DoF joint of the robot (checked like :data:`FrameName`)."""
+
+Axes = Annotated[
+    tuple[Literal["x", "y", "z"], ...],
+    BeforeValidator(_parse_axes),
+    AfterValidator(_unique_axes),
+    Field(min_length=1, max_length=3),
+]
+"""A non-empty subset of the axes, written ``"xy"`` or ``["x", "y"]``."""
+
+Gain = Annotated[float, Field(ge=0.0)]
+"""A feedback gain K ≥ 0 [1/s]."""
+
+
+def _three_values(value: Any) -> Any:
+    if isinstance(value, list | tuple) and len(value) != 3:
+        raise ValueError(f"expected 3 values (x, y, z), got {len(value)}")
+    return value
+
+
+Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_three_values)]
+"""A 3-vector, e.g. a point [m]."""
+
+
+class TaskSpec(BaseModel):
+    """Parameters of one task in a stack document (subclass per task type).
+
+    Subclasses set ``type: Literal["..."]`` and implement :meth:`make`. A subclass defined in
+    any module of ``tasks.stack`` becomes a valid ``type`` of the document automatically.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str = Field(min_length=1)
+
+    def make(self, robot: Robot, layout: VariableLayout) -> Task:
+        """Build the runtime task for ``robot`` and ``layout``."""
+        raise NotImplementedError
+
+    def progress_variables(self) -> tuple[str, ...]:
+        """Extra decision variables this task refers to (declared into the layout)."""
+        return ()

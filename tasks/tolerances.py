@@ -1,0 +1,39 @@
+"""Every numerical tolerance of Taskstack, named, in one place.
+
+Change a value here and every solver, test and benchmark follows.
+"""
+
+# Solvers
+LP_PRIMAL_FEASIBILITY = 1e-9  # HiGHS primal_feasibility_tolerance
+LP_DUAL_FEASIBILITY = 1e-9  # HiGHS dual_feasibility_tolerance
+QP_EPS_ABS = 1e-9  # ProxSuite eps_abs (1e-6 drifts to wrong priorities, see toolnotes)
+QP_EPS_REL = 0.0  # ProxSuite eps_rel
+QP_EPS_PRIMAL_INF = 1e-12  # ProxSuite's default 1e-4 declared optimum sets of one point infeasible
+ZERO_ROW_NORM = 1e-12  # a row with a smaller norm is all-zero: constant violation
+
+# Sequential reference: slack sum of a solved level kept as  1ᵀw ≤ v* (1 + rel) + abs
+SLP_KEEP_ABS = 1e-9
+SLP_KEEP_REL = 1e-9
+SLP_MAX_WIDEN = 1e3  # a level LP infeasible by tolerance retries with the keep ×10, ×100, ×1000
+
+# Adaptive WLP
+ADAPT_VIOLATED_ROW = 1e-6  # a row with slack above this is "violated" (its set is cached)
+ADAPT_IMPROVEMENT = 1e-6  # test solve better than this (abs, + rel below) = hierarchy failure
+ADAPT_IMPROVEMENT_REL = 1e-6  # (10× below LEVEL_MATCH: every failure it would count is caught)
+ADAPT_GAMMA_FACTOR = 10.0  # γ_i ← factor·γ_i on a detected failure
+ADAPT_MAX_ITER = 30  # WLP re-solves per call, test solves excluded
+ADAPT_MAX_WEIGHT_SPAN = 1e13  # never let max ε / min ε exceed this (HiGHS: costs ≥ 1e20 = inf)
+
+# Correctness of a method against the sequential reference, per level:
+# |v_k − v_k^SLP| ≤ ABS + REL·|v_k^SLP|. The letter's random family has nearly
+# singular equalities: a 1e-9 slack kept at one level moves the next level's
+# optimum by up to ~1e-5 (measured), so 1e-6 would count SLP's own noise. The
+# authors used 1e-5 and 1e-4.
+LEVEL_MATCH_ABS = 1e-5
+LEVEL_MATCH_REL = 1e-5
+
+# Robot metrics
+JOINT_ACTUATED = 1e-3  # [rad/s] a joint moves when |q̇| is at least this
+
+# HQP baseline: a solved level's least-squares residual is fixed to within this
+HQP_FIX_TOL = 1e-9

@@ -1,0 +1,75 @@
+"""The Robot interface: unknown names, example-robot-data robots, caching."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tasks.robot import models
+from tasks.robot.robot import Robot, UnknownFrameError, UnknownJointError
+
+
+@pytest.fixture(scope="module")
+def dual() -> Robot:
+    return Robot.from_mjcf(models.dual_iiwa_path())
+
+
+def test_unknown_frame_is_a_clear_key_error(dual: Robot) -> None:
+    with pytest.raises(KeyError) as info:
+        dual.frame_position("left_flang")
+    assert isinstance(info.value, UnknownFrameError)
+    assert "left_flang" in str(info.value) and "left_flange" in str(info.value)
+    with pytest.raises(UnknownFrameError):
+        dual.frame_jacobian("nope")
+
+
+def test_unknown_joint(dual: Robot) -> None:
+    with pytest.raises(UnknownJointError, match="left_joint9"):
+        dual.joint_velocity_index("left_joint9")
+
+
+def test_wrong_q_shape(dual: Robot) -> None:
+    with pytest.raises(ValueError, match="shape"):
+        dual.update(np.zeros(7))
+
+
+def test_jacobian_cache_is_invalidated_on_update(dual: Robot) -> None:
+    dual.update(np.zeros(15))
+    J0 = dual.frame_jacobian("left_flange").copy()
+    q = np.full(15, 0.4)
+    dual.update(q)
+    J1 = dual.frame_jacobian("left_flange")
+    assert J1.shape == (6, 15)
+    assert np.abs(J1 - J0).max() > 1e-3
+    with pytest.raises(ValueError):
+        J1[0, 0] = 1.0  # read-only: cached per update
+
+
+@pytest.mark.parametrize(("name", "nv", "frame"), [("panda", 9, "panda_hand"), ("ur5", 6, "tool0")])
+def test_example_robot_data_loads(name: str, nv: int, frame: str) -> None:
+    robot = Robot.from_example_robot_data(name)
+    assert robot.nv == nv
+    assert np.all(np.isfinite(robot.v_max)) and np.all(robot.v_max > 0)
+    q = robot.random_configuration(np.random.default_rng(1))
+    robot.update(q)
+    J = robot.frame_jacobian(frame)
+    assert J.shape == (6, nv)
+    # the linear Jacobian predicts the finite-difference motion of the frame
+    v = np.random.default_rng(2).standard_normal(nv)
+    h = 1e-6
+    robot.update(robot.integrate(q, v, h))
+    p_plus = robot.frame_position(frame)
+    robot.update(robot.integrate(q, v, -h))
+    p_minus = robot.frame_position(frame)
+    np.testing.assert_allclose((p_plus - p_minus) / (2 * h), J[:3] @ v, atol=1e-7)
+
+
+def test_unknown_example_robot() -> None:
+    with pytest.raises(KeyError, match="iiwa"):
+        Robot.from_example_robot_data("iiwa")
+
+
+def test_model_names() -> None:
+    assert Robot.from_model_name("iiwa").nv == 7
+    with pytest.raises(KeyError, match="unknown model"):
+        models.model_path("triple_iiwa")
