@@ -35,5 +35,7 @@ LEVEL_MATCH_REL = 1e-5
 # Robot metrics
 JOINT_ACTUATED = 1e-3  # [rad/s] a joint moves when |q̇| is at least this
 
-# HQP baseline: a solved level's least-squares residual is fixed to within this
-HQP_FIX_TOL = 1e-9
+# HQP baseline: a solved level's least-squares residual is fixed to within HQP_FIX_TOL;
+# Tikhonov damping δ of the last level (the letter's ℓ2 weight was 1e-6)
+HQP_DAMPING = 1e-6
+HQP_FIX_TOL = 1e-7  # ProxSuite residuals are ~1e-9: tighter fixes over-determine the set

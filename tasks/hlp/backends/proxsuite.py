@@ -18,6 +18,7 @@ from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
 from tasks.tolerances import QP_EPS_ABS, QP_EPS_PRIMAL_INF, QP_EPS_REL
 
 _QPOut = proxsuite.proxqp.QPSolverOutput
+_GUESS = proxsuite.proxqp.InitialGuess
 _STATUS = {
     _QPOut.PROXQP_SOLVED: BackendStatus.OPTIMAL,
     _QPOut.PROXQP_MAX_ITER_REACHED: BackendStatus.ITERATION_LIMIT,
@@ -27,22 +28,31 @@ _STATUS = {
 }
 
 
+PROXSUITE_DEFAULT_PRIMAL_INF = 1e-4  # ProxSuite's own default
+
+
 class ProxQP:
     """A kept ProxSuite dense QP."""
 
-    def __init__(self, *, max_iter: int = 20_000) -> None:
+    def __init__(self, *, max_iter: int = 5_000) -> None:
         self._qp: proxsuite.proxqp.dense.QP | None = None
         self._dims: tuple[int, int, int] | None = None
         self._max_iter = max_iter
 
-    def solve(self, model: LinearModel, *, strict_infeasibility: bool = False) -> BackendSolution:
+    def solve(self, model: LinearModel) -> BackendSolution:
         """Solve ``model`` (which must carry ``H``), warm-started when possible.
 
-        Args:
-            model: the QP.
-            strict_infeasibility: use ``QP_EPS_PRIMAL_INF`` instead of ProxSuite's
-                default test, which calls optimum sets of a single point infeasible.
+        ProxSuite's default infeasibility test calls optimum sets of a single
+        point (a lexicographic step often has one) infeasible; such an answer is
+        retried once with the strict test ``QP_EPS_PRIMAL_INF``.
         """
+        sol = self._solve(model, strict=False)
+        if sol.status == BackendStatus.INFEASIBLE:
+            retry = self._solve(model, strict=True)
+            sol = retry._replace(solver_time_s=sol.solver_time_s + retry.solver_time_s)
+        return sol
+
+    def _solve(self, model: LinearModel, *, strict: bool) -> BackendSolution:
         if model.H is None:
             raise ValueError("ProxQP needs a Hessian; use the HiGHS backend for LPs")
         eq = model.row_lb == model.row_ub
@@ -53,15 +63,16 @@ class ProxQP:
         args = (model.H, model.c, A, b, C, lo, hi, model.col_lb, model.col_ub)
         if self._qp is not None and dims == self._dims:
             self._qp.update(*args)
+            self._qp.settings.initial_guess = _GUESS.WARM_START_WITH_PREVIOUS_RESULT
         else:
             qp = proxsuite.proxqp.dense.QP(*dims, True)
             s = qp.settings
             s.eps_abs, s.eps_rel = QP_EPS_ABS, QP_EPS_REL
             s.max_iter, s.verbose = self._max_iter, False
-            s.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            s.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS  # nothing to warm from
             qp.init(*args)
             self._qp, self._dims = qp, dims
-        self._qp.settings.eps_primal_inf = QP_EPS_PRIMAL_INF if strict_infeasibility else 1e-4
+        self._qp.settings.eps_primal_inf = QP_EPS_PRIMAL_INF if strict else PROXSUITE_DEFAULT_PRIMAL_INF
         t0 = time.perf_counter()
         self._qp.solve()
         elapsed = time.perf_counter() - t0

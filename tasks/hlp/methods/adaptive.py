@@ -20,7 +20,7 @@ so the answer stays exact and the report says so.
 
 γ persists across calls by level name and only grows (bounded so that the
 weights span at most ``ADAPT_MAX_WEIGHT_SPAN``). A call whose WLP optimum has
-the same basis (active set), the same weights, and no violation jump as the
+the same basis (active set), the same γ, and no violation jump as the
 last verified call skips the checks (``Verification.CACHED``): the letter's rule
 "re-verify only when the active set or violations change". With ℓ2
 regularisation the verified LP levels are followed by one QP ``min ½ xᵀQx`` over
@@ -105,12 +105,12 @@ class AdaptiveWLP:
             assert z is not None
             v = el.level_values(z)
             sig = lp.basis_signature()
-            if el.Q is None and verification == Verification.VERIFIED and self._cached(sig, eps, v):
+            if el.Q is None and verification == Verification.VERIFIED and self._cached(sig, gam, v):
                 return Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
                                verification=Verification.CACHED)  # fmt: skip
             failure = self._check(el, v, eps, pinned, tally)
             if failure is None:
-                self._cache = (sig, eps.copy(), v.copy()) if self.use_cache else None
+                self._cache = (sig, gam.copy(), v.copy()) if self.use_cache else None
                 out = Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
                               verification=verification)  # fmt: skip
                 if el.Q is not None:  # ℓ2: one QP over the verified optimum set
@@ -131,11 +131,11 @@ class AdaptiveWLP:
         out = self._fallback.solve(el, tally)
         return out._replace(weights=eps, gammas=gam, verification=Verification.SLP_FALLBACK)
 
-    def _cached(self, sig: bytes, eps: np.ndarray, v: np.ndarray) -> bool:
+    def _cached(self, sig: bytes, gam: np.ndarray, v: np.ndarray) -> bool:
         if not self.use_cache or self._cache is None:
             return False
-        c_sig, c_eps, c_v = self._cache
-        if sig != c_sig or c_eps.shape != eps.shape or not np.array_equal(c_eps, eps):
+        c_sig, c_gam, c_v = self._cache
+        if sig != c_sig or c_gam.shape != gam.shape or not np.array_equal(c_gam, gam):
             return False
         return bool(np.all(v <= 2.0 * c_v + ADAPT_VIOLATED_ROW))  # no violation jump
 

@@ -5,9 +5,11 @@ Level ``k`` solves, over ``(x, v)`` with ``v`` free,
     min ½‖v‖²   s.t.  lb_k ≤ A_k x − v ≤ ub_k,  hard rows and bounds,
                       lb_j + v_j* ≤ A_j x ≤ ub_j + v_j*   (j < k, optima fixed),
 
-in the problem's own units, then ``min ½ xᵀQx`` over the fixed set (the
-Tikhonov step of HQP; ``l1`` and ``l2`` regularisation both mean it here, since
-the least-squares version of the rows ``x = 0`` is ``½‖x‖²``). This is the ℓ2
+in the problem's own units. Regularisation is HQP's Tikhonov damping: the last
+level adds ``½ δ xᵀQx`` (``δ = HQP_DAMPING``; ``l1`` and ``l2`` both mean it here,
+since the least-squares version of the rows ``x = 0`` is ``½‖x‖²``). A separate
+last QP over the fixed set would be exact but is often a single point, which
+ProxSuite then calls infeasible. This is the ℓ2
 hierarchy the letter compares sparsity against; its ℓ1 violations are reported
 but are not those of the ℓ1 hierarchy. One kept ProxSuite QP per stage.
 """
@@ -21,7 +23,7 @@ from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import Outcome, Tally, failed
 from tasks.hlp.model import BackendStatus, LinearModel
 from tasks.hlp.problem import Rows
-from tasks.tolerances import HQP_FIX_TOL
+from tasks.tolerances import HQP_DAMPING, HQP_FIX_TOL
 
 
 class LexLeastSquares:
@@ -38,6 +40,8 @@ class LexLeastSquares:
         fixed: list[Rows] = [_hard_rows_folded(el)]
         levels = [lv for lv in el.problem.levels if lv.rows.m > 0]
         x = None
+        Q = el.Q if el.Q is not None else np.eye(n)
+        damping = el.regularization.value != "none"
         for k, lv in enumerate(levels):
             A, lb, ub = lv.rows
             m = A.shape[0]
@@ -45,6 +49,8 @@ class LexLeastSquares:
             ncol = n + m
             H = np.zeros((ncol, ncol))
             H[n:, n:] = np.eye(m)
+            if k == len(levels) - 1 and damping:  # Tikhonov step folded into the last level
+                H[:n, :n] = HQP_DAMPING * Q
             rows_A = np.vstack([np.hstack([F.A, np.zeros((F.m, m))]), np.hstack([A, -np.eye(m)])])
             model = LinearModel(
                 np.zeros(ncol), rows_A, np.concatenate([F.lb, lb]), np.concatenate([F.ub, ub]),
@@ -56,8 +62,7 @@ class LexLeastSquares:
                 return failed(sol, f"HQP level {lv.name!r}")
             x, v = sol.z[:n], sol.z[n:]  # type: ignore[index]
             fixed.append(Rows(A, lb + v - HQP_FIX_TOL, ub + v + HQP_FIX_TOL))
-        Q = el.Q if el.Q is not None else np.eye(n)
-        if el.regularization.value != "none" or x is None:
+        if x is None:  # no relaxable level: the min-norm point of the hard level
             F = Rows.stack(fixed, n)
             model = LinearModel(np.zeros(n), F.A, F.lb, F.ub, el.x_lb, el.x_ub, Q)
             sol = tally.add(self._qp(len(levels)).solve(model))

@@ -69,9 +69,8 @@ def l2_step(el: ElasticLP, optima: np.ndarray, qp: ProxQP, tally: Tally) -> Outc
     """``min ½ xᵀQx`` over the lexicographic optimum set (each level kept at its optimum).
 
     ProxSuite's residual tolerance is close to the keep tolerance, so the keep is
-    widened ×10 first; a PRIMAL_INFEASIBLE is retried with the strict
-    infeasibility test (one-point optimum sets), then with the keep ×10 again
-    (up to ``SLP_MAX_WIDEN``).
+    widened ×10 first, and ×10 again (up to ``SLP_MAX_WIDEN``) while ProxSuite
+    still finds the set infeasible.
     """
     model = el.qp_model(np.zeros(el.model.shape[1]), 1.0)
     widen = 10.0
@@ -79,8 +78,6 @@ def l2_step(el: ElasticLP, optima: np.ndarray, qp: ProxQP, tally: Tally) -> Outc
         model.row_ub[el.sum_rows] = [kept_bound(v, widen) if np.isfinite(v) else np.inf
                                      for v in optima]  # fmt: skip
         sol = tally.add(qp.solve(model))
-        if sol.status == BackendStatus.INFEASIBLE:  # maybe a one-point optimum set
-            sol = tally.add(qp.solve(model, strict_infeasibility=True))
         if sol.status == BackendStatus.OPTIMAL or widen >= SLP_MAX_WIDEN:
             break
         widen *= 10.0

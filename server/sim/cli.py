@@ -1,0 +1,135 @@
+"""``taskstack run PRESET_OR_FILE --headless …`` (argparse wiring for the lead's CLI).
+
+Usage from ``server/cli.py``::
+
+    from server.sim.cli import add_run_parser, run_headless
+    add_run_parser(sub)                    # in build_parser(), sub = the subparsers
+    ...
+    if args.command == "run":
+        return run_headless(args)
+
+Exit codes: 0 when the run completed (solve failures are counted in the metrics, not fatal),
+2 with a message on stderr for bad input (unknown preset, unreadable/invalid file, a scene
+without MuJoCo model, a non-positive duration) or without ``--headless`` (the interactive
+server arrives with issue 5).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from tasks.hlp.settings import Method, Regularization
+
+EXIT_OK = 0
+EXIT_USAGE = 2
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not value > 0.0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
+def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``run`` to ``subparsers`` and return its parser."""
+    p = subparsers.add_parser(
+        "run",
+        help="simulate a preset or a preset/stack file (--headless: as fast as possible)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("target", metavar="PRESET_OR_FILE",
+                   help="preset (dual_arm_assembly, didactical) or .yaml/.json file")  # fmt: skip
+    p.add_argument("--headless", action="store_true", help="no server: run and report")
+    p.add_argument("--duration", type=_positive_float, default=None,
+                   help="simulated time [s] (default: the preset's, else 5)")  # fmt: skip
+    p.add_argument("--method", choices=[m.value for m in Method], default=None,
+                   help="override the stack's solver method")  # fmt: skip
+    p.add_argument("--regularization", choices=[r.value for r in Regularization], default=None,
+                   help="override the stack's regularisation")  # fmt: skip
+    p.add_argument("--gamma", type=_positive_float, default=None,
+                   help="γ for levels without one (adaptive: the starting γ)")  # fmt: skip
+    p.add_argument("--metrics", metavar="OUT.json", default=None,
+                   help="write the metrics JSON here ('-' = stdout)")  # fmt: skip
+    p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots into DIR")
+    p.set_defaults(func=run_headless)
+    return p
+
+
+def _summary(m: dict) -> str:
+    dist = m["min_distance"]
+    return (
+        f"{m['preset']}: {m['steps']} steps of {m['Ts']} s with {m['method']}+"
+        f"{m['regularization']} in {m['wall_time_s']:.2f} s wall "
+        f"(real-time factor {m['real_time_factor']:.2f}); step "
+        f"{m['step_time_us']['median']:.0f} µs median, solver "
+        f"{m['solve_time_us']['median']:.0f} µs; joints actuated "
+        f"{m['joints_actuated_mean']:.2f}; failures {m['failures']}; "
+        f"min distance {'-' if dist is None else f'{dist:.4f} m'}; progress "
+        + ", ".join(f"{k}={v:.3f}" for k, v in m["progress_final"].items())
+    )
+
+
+def run_headless(args: argparse.Namespace) -> int:
+    """Run ``taskstack run`` from parsed arguments; the exit code."""
+    if not getattr(args, "headless", False):
+        print("taskstack run: the interactive server arrives with issue 5; use --headless",
+              file=sys.stderr)  # fmt: skip
+        return EXIT_USAGE
+    from server.sim.headless import SessionError, TargetError, clearance_of, load_target, run_preset
+
+    try:
+        preset = load_target(args.target)
+        run = run_preset(
+            preset,
+            duration=args.duration,
+            method=args.method,
+            regularization=args.regularization,
+            gamma=args.gamma,
+        )
+    except (TargetError, SessionError) as err:
+        print(f"taskstack run: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    metrics = run.metrics.to_json()
+    if args.metrics == "-":
+        json.dump(metrics, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    elif args.metrics:
+        out = Path(args.metrics)
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+        except OSError as err:
+            print(f"taskstack run: cannot write {out}: {err.strerror}", file=sys.stderr)
+            return EXIT_USAGE
+    if args.plots:
+        from server.sim.plots import write_plots
+
+        try:
+            write_plots(run.records, run.joint_names, args.plots,
+                        clearance=clearance_of(preset.stack))  # fmt: skip
+        except OSError as err:
+            print(f"taskstack run: cannot write plots to {args.plots}: {err}", file=sys.stderr)
+            return EXIT_USAGE
+    print(_summary(metrics), file=sys.stderr if args.metrics == "-" else sys.stdout)
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry: ``python -m server.sim.cli run PRESET --headless …``."""
+    parser = argparse.ArgumentParser(prog="taskstack")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_run_parser(sub)
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
