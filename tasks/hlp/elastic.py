@@ -107,21 +107,16 @@ class ElasticLP:
             m = A.shape[0]
             M[r : r + m, :n] = A
             rlb[r : r + m], rub[r : r + m] = lb, ub
-            cols, costs = [], []
-            for j in range(m):
-                if np.isfinite(lb[j]):  # p: lifts a·x up to lb
-                    M[r + j, col] = 1.0
-                    cols.append(col)
-                    costs.append(nrm[j])
-                    col += 1
-                if np.isfinite(ub[j]):  # q: pulls a·x down to ub
-                    M[r + j, col] = -1.0
-                    cols.append(col)
-                    costs.append(nrm[j])
-                    col += 1
+            # Slack columns, consecutive: per row p (finite lb) then q (finite ub).
+            has_p, has_q = np.isfinite(lb), np.isfinite(ub)
+            cnt = has_p.astype(int) + has_q
+            first = col + np.concatenate([[0], np.cumsum(cnt)[:-1]]).astype(int)
+            M[r + np.flatnonzero(has_p), first[has_p]] = 1.0  # p lifts a·x up to lb
+            M[r + np.flatnonzero(has_q), (first + has_p)[has_q]] = -1.0  # q pulls it down to ub
+            cols_a = np.arange(col, col + int(cnt.sum()))
+            cost_a = np.repeat(nrm, cnt)
+            col += cols_a.size
             sum_row = nhard + nsoft + k
-            cols_a = np.array(cols, dtype=int)
-            cost_a = np.array(costs, dtype=float)
             M[sum_row, cols_a] = cost_a
             self.blocks.append(
                 LevelBlock(
@@ -197,45 +192,81 @@ def _fold_hard(
 ) -> tuple[np.ndarray, np.ndarray, Rows, np.ndarray]:
     """Intersect box, singleton hard rows and rate bounds; keep the other hard rows.
 
+    Returns:
+        Column bounds of x, the hard rows that stay rows, and their indices.
+
     Raises:
         HardInfeasible: an all-zero hard row excludes 0, or a variable's folded
-            bounds cross.
+            bounds cross (the message names the rows and bounds involved).
     """
     n = problem.n
+    A, lb, ub = problem.hard
     lo, hi = problem.x_lb.astype(float).copy(), problem.x_ub.astype(float).copy()
-    source_lo = [f"bounds[{i}]" if np.isfinite(lo[i]) else "" for i in range(n)]
-    source_hi = [f"bounds[{i}]" if np.isfinite(hi[i]) else "" for i in range(n)]
     if rate_bounds is not None:
         rlo, rhi = rate_bounds.box()
-        for i in range(n):
-            if rlo[i] > lo[i]:
-                lo[i], source_lo[i] = rlo[i], f"rate_bounds[{i}]"
-            if rhi[i] < hi[i]:
-                hi[i], source_hi[i] = rhi[i], f"rate_bounds[{i}]"
-    A, lb, ub = problem.hard
-    keep = []
+        np.maximum(lo, rlo, out=lo)
+        np.minimum(hi, rhi, out=hi)
     norms = row_norms(A)
-    for r in range(A.shape[0]):
-        nz = np.flatnonzero(A[r])
-        if norms[r] == 0.0:
-            if lb[r] > 0.0 or ub[r] < 0.0:
-                raise HardInfeasible([f"hard[{r}]"], f"hard row {r} is all zero and excludes 0")
-            continue
-        if nz.size == 1:
-            i, a = int(nz[0]), float(A[r, nz[0]])
-            blo, bhi = (lb[r] / a, ub[r] / a) if a > 0 else (ub[r] / a, lb[r] / a)
-            if blo > lo[i]:
-                lo[i], source_lo[i] = blo, f"hard[{r}]"
-            if bhi < hi[i]:
-                hi[i], source_hi[i] = bhi, f"hard[{r}]"
-            continue
-        keep.append(r)
-    crossed = np.flatnonzero(lo > hi)
-    if crossed.size:
-        i = int(crossed[0])
-        rows = [s for s in (source_lo[i], source_hi[i]) if s]
-        raise HardInfeasible(
-            rows, f"x[{i}] must lie in [{lo[i]:.6g}, {hi[i]:.6g}]: {' and '.join(rows)} conflict"
-        )
-    k = np.array(keep, dtype=int)
-    return lo, hi, Rows(A[k].reshape(-1, n), lb[k], ub[k]), k
+    zero = norms == 0.0
+    bad_zero = np.flatnonzero(zero & ((lb > 0.0) | (ub < 0.0)))
+    if bad_zero.size:
+        r = int(bad_zero[0])
+        raise HardInfeasible([f"hard[{r}]"], f"hard row {r} is all zero and excludes 0")
+    nnz = np.count_nonzero(A, axis=1)
+    single = np.flatnonzero(nnz == 1)
+    if single.size:
+        idx = np.argmax(A[single] != 0.0, axis=1)
+        a = A[single, idx]
+        with np.errstate(invalid="ignore"):
+            blo = np.where(a > 0, lb[single] / a, ub[single] / a)
+            bhi = np.where(a > 0, ub[single] / a, lb[single] / a)
+        np.maximum.at(lo, idx, blo)
+        np.minimum.at(hi, idx, bhi)
+    if np.any(lo > hi):
+        _raise_crossing(problem, rate_bounds, lo, hi)
+    keep = np.flatnonzero((nnz > 1) & ~zero)
+    return lo, hi, Rows(A[keep].reshape(-1, n), lb[keep], ub[keep]), keep
+
+
+def _raise_crossing(
+    problem: HierarchicalProblem, rate_bounds: RateBounds | None, lo: np.ndarray, hi: np.ndarray
+) -> None:
+    """Name the bounds and singleton rows that cross for the first such variable."""
+    i = int(np.flatnonzero(lo > hi)[0])
+    names: list[str] = []
+    if np.isfinite(problem.x_lb[i]) or np.isfinite(problem.x_ub[i]):
+        names.append(f"bounds[{i}]")
+    if rate_bounds is not None:
+        names.append(f"rate_bounds[{i}]")
+    A = problem.hard.A
+    for r in np.flatnonzero((np.count_nonzero(A, axis=1) == 1) & (A[:, i] != 0.0)):
+        names.append(f"hard[{int(r)}]")
+    # Keep only the sources whose own bound takes part in the crossing.
+    tight = [s for s in names if _bound_of(problem, rate_bounds, s, i, lo[i], hi[i])]
+    rows = tight or names
+    raise HardInfeasible(
+        rows, f"x[{i}] must lie in [{lo[i]:.6g}, {hi[i]:.6g}]: {' and '.join(rows)} conflict"
+    )
+
+
+def _bound_of(
+    problem: HierarchicalProblem,
+    rate_bounds: RateBounds | None,
+    name: str,
+    i: int,
+    lo: float,
+    hi: float,
+) -> bool:
+    """Does source ``name`` supply the (crossed) lower or upper bound of x[i]?"""
+    if name.startswith("bounds"):
+        cands = (problem.x_lb[i], problem.x_ub[i])
+    elif name.startswith("rate_bounds"):
+        assert rate_bounds is not None
+        rlo, rhi = rate_bounds.box()
+        cands = (rlo[i], rhi[i])
+    else:
+        r = int(name[5:-1])
+        a = problem.hard.A[r, i]
+        b = (problem.hard.lb[r] / a, problem.hard.ub[r] / a)
+        cands = (min(b), max(b))
+    return bool(np.isclose(cands[0], lo) or np.isclose(cands[1], hi))

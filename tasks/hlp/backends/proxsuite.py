@@ -72,7 +72,9 @@ class ProxQP:
             s.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS  # nothing to warm from
             qp.init(*args)
             self._qp, self._dims = qp, dims
-        self._qp.settings.eps_primal_inf = QP_EPS_PRIMAL_INF if strict else PROXSUITE_DEFAULT_PRIMAL_INF
+        self._qp.settings.eps_primal_inf = (
+            QP_EPS_PRIMAL_INF if strict else PROXSUITE_DEFAULT_PRIMAL_INF
+        )
         t0 = time.perf_counter()
         self._qp.solve()
         elapsed = time.perf_counter() - t0

@@ -1,0 +1,7 @@
+"""``python -m benchmarks accuracy|dt|hotstart [options]``."""
+
+import sys
+
+from benchmarks.cli import main
+
+sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,53 @@
+"""``taskstack bench accuracy|dt|hotstart`` (argparse wiring for the lead's CLI).
+
+Usage from the main CLI::
+
+    from benchmarks.cli import add_bench_parser, run_bench
+    add_bench_parser(subparsers)          # adds "bench" with its sub-commands
+    ...
+    if args.command == "bench":
+        return run_bench(args)
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from types import ModuleType
+
+from benchmarks import accuracy, dt_vs_slp, hotstart
+
+BENCHMARKS: dict[str, tuple[ModuleType, str]] = {
+    "accuracy": (accuracy, "letter Table I: accuracy of WLP variants vs SLP, random family"),
+    "dt": (dt_vs_slp, "letter Fig. 3: duality-trick LP vs SLP, time and LP size"),
+    "hotstart": (hotstart, "hot-started control loop on a dual-arm-sized stack"),
+}
+
+
+def add_bench_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``bench`` (with ``accuracy``, ``dt``, ``hotstart``) to ``subparsers``."""
+    bench = subparsers.add_parser("bench", help="run a benchmark (tables, CSV, PNG)")
+    sub = bench.add_subparsers(dest="bench", required=True)
+    for name, (module, help_text) in BENCHMARKS.items():
+        p = sub.add_parser(name, help=help_text, description=module.__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+        module.add_arguments(p)
+        p.set_defaults(bench_run=module.run)
+    bench.set_defaults(func=run_bench)
+    return bench
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    """Run the benchmark selected by ``add_bench_parser``'s arguments; its exit code."""
+    runner: Callable[[argparse.Namespace], int] | None = getattr(args, "bench_run", None)
+    if runner is None:
+        runner = BENCHMARKS[args.bench][0].run
+    return runner(args)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Stand-alone entry: ``python -m benchmarks accuracy|dt|hotstart …``."""
+    parser = argparse.ArgumentParser(prog="python -m benchmarks")
+    sub = parser.add_subparsers(dest="command", required=True)
+    add_bench_parser(sub)
+    return run_bench(parser.parse_args(["bench", *(argv if argv is not None else [])]))
