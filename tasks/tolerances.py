@@ -11,10 +11,11 @@ QP_EPS_REL = 0.0  # ProxSuite eps_rel
 QP_EPS_PRIMAL_INF = 1e-12  # ProxSuite's default 1e-4 declared optimum sets of one point infeasible
 ZERO_ROW_NORM = 1e-12  # a row with a smaller norm is all-zero: constant violation
 
-# Sequential reference: slack sum of a solved level kept as  1ᵀw ≤ v* (1 + rel) + abs
+# Sequential reference: a solved level is kept at exactly 1ᵀw ≤ v*; only when the next LP is
+# infeasible by tolerance is the keep widened to v* + w·(abs + rel·|v*|), w = 1, 10, 100, 1000
 SLP_KEEP_ABS = 1e-9
 SLP_KEEP_REL = 1e-9
-SLP_MAX_WIDEN = 1e3  # a level LP infeasible by tolerance retries with the keep ×10, ×100, ×1000
+SLP_MAX_WIDEN = 1e3
 
 # Adaptive WLP
 ADAPT_VIOLATED_ROW = 1e-6  # a row with slack above this is "violated" (its set is cached)

@@ -56,8 +56,13 @@ class BasisBank:
         self.bases[key] = basis
 
 
-def kept_bound(optimum: float, widen: float = 1.0) -> float:
-    """Upper bound that keeps a solved level at its optimum (SLP eq. 3c)."""
+def kept_bound(optimum: float, widen: float = 0.0) -> float:
+    """Upper bound that keeps a solved level at its optimum (SLP eq. 3c).
+
+    Exact by default: on the letter's nearly singular family a keep of only
+    1e-9 lets the next level drop by ~5e-4 (measured against DT's zero gap).
+    ``widen > 0`` adds ``widen·(SLP_KEEP_ABS + SLP_KEEP_REL·|v|)`` for retries.
+    """
     return optimum + widen * (SLP_KEEP_ABS + SLP_KEEP_REL * abs(optimum))
 
 

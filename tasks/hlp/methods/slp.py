@@ -45,7 +45,7 @@ class SequentialLP:
             if pos > 0 and (saved := self._bank.get(k, shape)) is not None:
                 lp.set_basis(saved)  # type: ignore[arg-type]
             sol = tally.add(lp.solve())
-            widen = 1.0
+            widen = 0.1
             while sol.status == BackendStatus.INFEASIBLE and pos > 0 and widen < SLP_MAX_WIDEN:
                 # Kept optima can be a hair too tight for the LP's own tolerances.
                 widen *= 10.0
