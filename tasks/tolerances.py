@@ -19,11 +19,15 @@ SLP_MAX_WIDEN = 1e3
 
 # Adaptive WLP
 ADAPT_VIOLATED_ROW = 1e-6  # a row with slack above this is "violated" (its set is cached)
-ADAPT_IMPROVEMENT = 1e-6  # test solve better than this (abs, + rel below) = hierarchy failure
-ADAPT_IMPROVEMENT_REL = 1e-6  # (10× below LEVEL_MATCH: every failure it would count is caught)
+# A test solve better than ABS + REL·|v| is a hierarchy failure. It must sit at the LP's own
+# tolerance: on nearly singular problems a level left 3e-7 too high lets the weighted
+# objective buy a 4e-4 gain at a lower level (measured), far outside LEVEL_MATCH.
+ADAPT_IMPROVEMENT = 1e-9
+ADAPT_IMPROVEMENT_REL = 1e-9
 ADAPT_GAMMA_FACTOR = 10.0  # γ_i ← factor·γ_i on a detected failure
 ADAPT_MAX_ITER = 30  # WLP re-solves per call, test solves excluded
-ADAPT_MAX_WEIGHT_SPAN = 1e13  # never let max ε / min ε exceed this (HiGHS: costs ≥ 1e20 = inf)
+ADAPT_MAX_WEIGHT_SPAN = 1e13  # adaptive never lets max ε / min ε exceed this
+WLP_MAX_WEIGHT = 1e19  # fixed-γ WLP refuses larger weights (HiGHS: costs ≥ 1e20 are infinite)
 
 # Correctness of a method against the sequential reference, per level:
 # |v_k − v_k^SLP| ≤ ABS + REL·|v_k^SLP|. The letter's random family has nearly

@@ -79,64 +79,69 @@ class ElasticLP:
         if regularization == Regularization.L2:
             self.Q = np.eye(n) if l2_Q is None else np.asarray(l2_Q, dtype=float)
 
-        # Rows: hard, soft per level, sum per level.
-        soft: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-        ncol = n
-        for _, rows, _ in levels:
-            norms = row_norms(rows.A)
-            keep = norms > 0.0
-            nrm = norms[keep]
-            A = rows.A[keep] / nrm[:, None]
-            lb, ub = rows.lb[keep] / nrm, rows.ub[keep] / nrm
-            soft.append((A, lb, ub, nrm))
-            ncol += int(np.isfinite(lb).sum() + np.isfinite(ub).sum())
-        nhard = hard.m
-        nsoft = sum(s[0].shape[0] for s in soft)
+        # One vectorised pass over all soft rows (this runs every control step).
         p = len(levels)
+        m_all = np.array([rows.m for _, rows, _ in levels], dtype=int)
+        soft = Rows.stack([rows for _, rows, _ in levels], n)
+        norms = row_norms(soft.A)
+        keep = norms > 0.0  # all-zero rows: constant violation, no slack
+        zl = ~keep
+        self.zero_row_violation = np.bincount(
+            np.repeat(np.arange(p), m_all)[zl],
+            weights=np.maximum(0.0, soft.lb[zl]) + np.maximum(0.0, -soft.ub[zl]),
+            minlength=p,
+        )  # constant part of each level's violation, from its all-zero rows
+        lid = np.repeat(np.arange(p), m_all)[keep]
+        nrm = norms[keep]
+        A = soft.A[keep] / nrm[:, None]
+        lb, ub = soft.lb[keep] / nrm, soft.ub[keep] / nrm
+        has_p, has_q = np.isfinite(lb), np.isfinite(ub)
+        cnt = has_p.astype(int) + has_q
+        nslack = int(cnt.sum())
+        nhard, nsoft = hard.m, A.shape[0]
+        ncol = n + nslack
         nrow = nhard + nsoft + p
         M = np.zeros((nrow, ncol))
         hnorm = row_norms(hard.A)  # > 0: zero rows were removed by _fold_hard
         M[:nhard, :n] = hard.A / hnorm[:, None]
+        M[nhard : nhard + nsoft, :n] = A
         rlb = np.full(nrow, -np.inf)
         rub = np.full(nrow, np.inf)
         rlb[:nhard], rub[:nhard] = hard.lb / hnorm, hard.ub / hnorm
+        rlb[nhard : nhard + nsoft], rub[nhard : nhard + nsoft] = lb, ub
+        # Slack columns, consecutive and grouped by level: per row p (finite lb) then q.
+        first = n + np.concatenate([[0], np.cumsum(cnt)[:-1]]).astype(int)
+        rows_idx = nhard + np.arange(nsoft)
+        M[rows_idx[has_p], first[has_p]] = 1.0  # p lifts a·x up to lb
+        M[rows_idx[has_q], (first + has_p)[has_q]] = -1.0  # q pulls a·x down to ub
+        self.slack_level = np.repeat(lid, cnt)
+        self.slack_cost = np.repeat(nrm, cnt)  # [document units per normalised unit]
+        M[nhard + nsoft + self.slack_level, np.arange(n, ncol)] = self.slack_cost
 
-        self.blocks: list[LevelBlock] = []
-        r, col = nhard, n
-        for k, ((name, _, gamma), (A, lb, ub, nrm)) in enumerate(zip(levels, soft, strict=True)):
-            m = A.shape[0]
-            M[r : r + m, :n] = A
-            rlb[r : r + m], rub[r : r + m] = lb, ub
-            # Slack columns, consecutive: per row p (finite lb) then q (finite ub).
-            has_p, has_q = np.isfinite(lb), np.isfinite(ub)
-            cnt = has_p.astype(int) + has_q
-            first = col + np.concatenate([[0], np.cumsum(cnt)[:-1]]).astype(int)
-            M[r + np.flatnonzero(has_p), first[has_p]] = 1.0  # p lifts a·x up to lb
-            M[r + np.flatnonzero(has_q), (first + has_p)[has_q]] = -1.0  # q pulls it down to ub
-            cols_a = np.arange(col, col + int(cnt.sum()))
-            cost_a = np.repeat(nrm, cnt)
-            col += cols_a.size
-            sum_row = nhard + nsoft + k
-            M[sum_row, cols_a] = cost_a
-            self.blocks.append(
-                LevelBlock(
-                    name=name,
-                    slack_cols=cols_a,
-                    slack_cost=cost_a,
-                    norm_sum=float(nrm.sum()),
-                    norm_min=float(nrm.min()) if m else 1.0,
-                    m=m,
-                    sum_row=sum_row,
-                    gamma=gamma,
-                )
+        m_kept = np.bincount(lid, minlength=p)
+        norm_sum = np.bincount(lid, weights=nrm, minlength=p)
+        norm_min = np.full(p, np.inf)
+        np.minimum.at(norm_min, lid, nrm)
+        bounds = n + np.searchsorted(self.slack_level, np.arange(p + 1))
+        self.blocks: list[LevelBlock] = [
+            LevelBlock(
+                name=name,
+                slack_cols=np.arange(bounds[k], bounds[k + 1]),
+                slack_cost=self.slack_cost[bounds[k] - n : bounds[k + 1] - n],
+                norm_sum=float(norm_sum[k]),
+                norm_min=float(norm_min[k]) if m_kept[k] else 1.0,
+                m=int(m_kept[k]),
+                sum_row=nhard + nsoft + k,
+                gamma=gamma,
             )
-            r += m
-        col_lb = np.concatenate([self.x_lb, np.zeros(ncol - n)])
-        col_ub = np.concatenate([self.x_ub, np.full(ncol - n, np.inf)])
+            for k, (name, _, gamma) in enumerate(levels)
+        ]
+        col_lb = np.concatenate([self.x_lb, np.zeros(nslack)])
+        col_ub = np.concatenate([self.x_ub, np.full(nslack, np.inf)])
         self.model = LinearModel(np.zeros(ncol), M, rlb, rub, col_lb, col_ub)
-        self._soft = soft
+        self._soft = (A, lb, ub, nrm, lid)
         self.n_hard_rows = nhard
-        self.sum_rows = np.array([b.sum_row for b in self.blocks], dtype=np.int32)
+        self.sum_rows = np.arange(nhard + nsoft, nrow, dtype=np.int32)
 
     @property
     def p(self) -> int:
@@ -150,28 +155,43 @@ class ElasticLP:
     def level_costs(self, k: int) -> np.ndarray:
         """Cost vector whose objective is level ``k``'s ℓ1 violation."""
         c = np.zeros(self.model.A.shape[1])
-        b = self.blocks[k]
-        c[b.slack_cols] = b.slack_cost
+        c[self.n :] = np.where(self.slack_level == k, self.slack_cost, 0.0)
         return c
 
     def weighted_costs(self, weights: np.ndarray) -> np.ndarray:
         """Cost vector ``Σ_k ε_k · level_costs(k)``."""
         c = np.zeros(self.model.A.shape[1])
-        for b, eps in zip(self.blocks, weights, strict=True):
-            c[b.slack_cols] = eps * b.slack_cost
+        c[self.n :] = np.asarray(weights)[self.slack_level] * self.slack_cost
         return c
 
     def level_values(self, z: np.ndarray) -> np.ndarray:
         """Each level's slack objective at LP point ``z``."""
-        return np.array([float(b.slack_cost @ z[b.slack_cols]) for b in self.blocks])
+        w = self.slack_cost * z[self.n :]
+        return np.bincount(self.slack_level, weights=w, minlength=self.p)
+
+    def violations_at(self, x: np.ndarray) -> np.ndarray:
+        """Each LP level's ℓ1 violation at ``x`` in the problem's units (all-zero rows included)."""
+        return self.level_values_at(x) + self.zero_row_violation
 
     def level_values_at(self, x: np.ndarray) -> np.ndarray:
         """Each level's slack objective at the best slacks for ``x`` (all-zero rows excluded)."""
-        out = np.zeros(self.p)
-        for k, (A, lb, ub, nrm) in enumerate(self._soft):
-            ax = A @ x
-            out[k] = float(nrm @ (np.maximum(0.0, lb - ax) + np.maximum(0.0, ax - ub)))
-        return out
+        A, lb, ub, nrm, lid = self._soft
+        ax = A @ x
+        v = nrm * (np.maximum(0.0, lb - ax) + np.maximum(0.0, ax - ub))
+        return np.bincount(lid, weights=v, minlength=self.p)
+
+    def active_set(self, z: np.ndarray) -> bytes:
+        """Fingerprint of the active set at ``z``: violated slacks and x at a bound."""
+        tol = 1e-9
+        x = z[: self.n]
+        at_lo = x <= self.x_lb + tol
+        at_hi = x >= self.x_ub - tol
+        h = self.n_hard_rows
+        ax = self.model.A[:h, : self.n] @ x
+        rows_lo = ax <= self.model.row_lb[:h] + tol
+        rows_hi = ax >= self.model.row_ub[:h] - tol
+        slack = z[self.n :] > tol
+        return np.packbits(np.concatenate([at_lo, at_hi, rows_lo, rows_hi, slack])).tobytes()
 
     def x_box_radius(self) -> float:
         """‖x‖₂ bound implied by finite column bounds (1 where unbounded)."""
@@ -220,8 +240,13 @@ def _fold_hard(
         with np.errstate(invalid="ignore"):
             blo = np.where(a > 0, lb[single] / a, ub[single] / a)
             bhi = np.where(a > 0, ub[single] / a, lb[single] / a)
-        np.maximum.at(lo, idx, blo)
-        np.minimum.at(hi, idx, bhi)
+        # Several rows may bound one variable: scatter into (rows × n), reduce.
+        L = np.full((single.size, n), -np.inf)
+        U = np.full((single.size, n), np.inf)
+        L[np.arange(single.size), idx] = blo
+        U[np.arange(single.size), idx] = bhi
+        np.maximum(lo, L.max(axis=0), out=lo)
+        np.minimum(hi, U.min(axis=0), out=hi)
     if np.any(lo > hi):
         _raise_crossing(problem, rate_bounds, lo, hi)
     keep = np.flatnonzero((nnz > 1) & ~zero)

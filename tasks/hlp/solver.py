@@ -130,8 +130,9 @@ class Solver:
             viol = tuple(float("nan") for _ in names)
             hard = float("nan")
         else:
-            v = list(problem.violations(x))
-            if self.regularization == Regularization.L1:
+            # The elastic LP holds every level's normalised rows already: one pass.
+            v = list(el.violations_at(x)) if el is not None else list(problem.violations(x))
+            if self.regularization == Regularization.L1 and el is None:
                 v.append(float(np.abs(x).sum()))
             elif self.regularization == Regularization.L2:
                 Q = el.Q if el is not None and el.Q is not None else np.eye(problem.n)

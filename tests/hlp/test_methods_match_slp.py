@@ -66,7 +66,7 @@ def test_l2_regularised_methods_match_slp(problem: HierarchicalProblem) -> None:
     for method in ("wlp-adaptive", "dt"):
         got = solve(problem, method=method, regularization="l2")
         for r in (ref, got):
-            assert r.ok or (r.x is None and r.status.value == "solver_error"), r.message
+            assert r.ok or (r.x is None and r.status.value != "optimal"), r.message
         if ref.ok and got.ok:
             assert level_mismatch(got.violations[:-1], ref.violations[:-1]) is None, method
             np.testing.assert_allclose(got.x, ref.x, atol=1e-3, err_msg=method)

@@ -7,7 +7,6 @@ Direction x = (v, ṡ): q ← q ⊕ h·v on the configuration and s ← s + h·�
 from __future__ import annotations
 
 import zlib
-
 from collections.abc import Callable
 
 import numpy as np

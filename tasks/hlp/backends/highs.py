@@ -136,7 +136,25 @@ class HighsLP:
         return bytes(int(s) for s in b.col_status) + b"|" + bytes(int(s) for s in b.row_status)
 
     def solve(self) -> BackendSolution:
-        """Run the simplex from the current basis and return the solution."""
+        """Run the simplex from the current basis and return the solution.
+
+        A run that ends in an error status (HiGHS "Not Set", "Unknown", "Solve
+        error": seen after hot starts from a stale basis and on badly scaled
+        LPs) is retried once from scratch with the primal simplex.
+        """
+        sol = self._run()
+        if sol.status == BackendStatus.ERROR:
+            self._h.clearSolver()
+            self._h.setOptionValue("simplex_strategy", 4)  # primal
+            retry = self._run()
+            self._h.setOptionValue("simplex_strategy", 1)  # back to dual (HiGHS's choice)
+            sol = retry._replace(
+                iterations=sol.iterations + retry.iterations,
+                solver_time_s=sol.solver_time_s + retry.solver_time_s,
+            )
+        return sol
+
+    def _run(self) -> BackendSolution:
         h = self._h
         h.setOptionValue("time_limit", h.getRunTime() + self._time_limit_s)
         t0 = time.perf_counter()

@@ -104,7 +104,7 @@ class AdaptiveWLP:
             z = sol.z
             assert z is not None
             v = el.level_values(z)
-            sig = lp.basis_signature()
+            sig = el.active_set(z)
             if el.Q is None and verification == Verification.VERIFIED and self._cached(sig, gam, v):
                 return Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
                                verification=Verification.CACHED)  # fmt: skip

@@ -18,6 +18,7 @@ from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import Outcome, Tally, failed
 from tasks.hlp.model import BackendStatus
 from tasks.hlp.weights import DEFAULT_GAMMA, heuristic_weights
+from tasks.tolerances import WLP_MAX_WEIGHT
 
 
 def level_weights(el: ElasticLP, gammas: np.ndarray) -> np.ndarray:
@@ -49,6 +50,10 @@ class WeightedLP:
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
         gammas = default_gammas(el, self.gamma)
         eps = level_weights(el, gammas)
+        if eps.max(initial=1.0) > WLP_MAX_WEIGHT:
+            msg = (f"WLP weights reach {eps.max():.1e} > {WLP_MAX_WEIGHT:.0e}: HiGHS would treat "
+                   "them as infinite; lower γ or use wlp-adaptive")  # fmt: skip
+            return Outcome(BackendStatus.ERROR, None, msg, weights=eps, gammas=gammas)
         c = el.weighted_costs(eps)
         tally.lp_size = (*el.model.shape, el.model.nnz)
         if el.Q is None:
