@@ -81,7 +81,7 @@ METHODS: tuple[MethodSpec, ...] = (
     MethodSpec(ADAPTIVE, ADAPTIVE, note="default settings"),
     MethodSpec("adaptive-nopin", ADAPTIVE, pin=False, note="letter-style γ loop"),
     MethodSpec("adaptive-g0.2", ADAPTIVE, gamma=0.2),
-    MethodSpec("adaptive-g10", ADAPTIVE, gamma=10.0),
+    MethodSpec("adaptive-g1", ADAPTIVE, gamma=1.0),
 )
 
 
@@ -151,17 +151,6 @@ class Cell:
 def problem_rng(seed: int, levels: int, index: int) -> np.random.Generator:
     """Independent stream per (seed, level count, problem index)."""
     return np.random.default_rng(np.random.SeedSequence((seed, levels, index)))
-
-
-def select_methods(labels: Sequence[str] | None) -> tuple[MethodSpec, ...]:
-    """The named methods (SLP, the reference, always included first)."""
-    if not labels:
-        return METHODS
-    known = {m.label: m for m in METHODS}
-    unknown = [lab for lab in labels if lab not in known]
-    if unknown:
-        raise ValueError(f"unknown method label(s) {unknown}; known: {list(known)}")
-    return (known["slp"], *(known[lab] for lab in labels if lab != "slp"))
 
 
 def _warm_up(methods: Sequence[MethodSpec]) -> None:
@@ -297,14 +286,7 @@ def plot(summaries: Sequence[dict[str, Any]], path: Path) -> Path:
     ax1.set(xlabel="levels (incl. hard)", ylabel="fraction matching SLP", title="accuracy")
     ax2.set(xlabel="levels (incl. hard)", ylabel="mean wall time [ms]", yscale="log",
             title="mean wall time per cold solve")  # fmt: skip
-    ax1.legend(fontsize=7)
-    ax2.legend(fontsize=7)
-    ax1.grid(alpha=0.3)
-    ax2.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return common.save_figure(fig, (ax1, ax2), path)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -312,12 +294,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"problems per level count (default {DEFAULT_PROBLEMS})")  # fmt: skip
     p.add_argument("--levels", type=int, nargs="+", default=list(LEVELS),
                    help="level counts, hard level included (default 2…10)")  # fmt: skip
-    p.add_argument("--seed", type=int, default=0, help="base seed of the problem streams")
     p.add_argument("--methods", nargs="+", default=None,
                    help=f"method labels (slp always runs); default all: "
                         f"{' '.join(m.label for m in METHODS)}")  # fmt: skip
-    p.add_argument("--out", default=str(common.DEFAULT_OUT), help="output directory")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    common.add_common_arguments(p, seed_help="base seed of the problem streams")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -326,7 +306,7 @@ def run(args: argparse.Namespace) -> int:
         print("accuracy: --problems must be ≥ 1 and every level count ≥ 2")
         return 2
     try:
-        methods = select_methods(args.methods)
+        methods = common.select_methods(args.methods, METHODS)
     except ValueError as err:
         print(f"accuracy: {err}")
         return 2

@@ -19,10 +19,12 @@ from typing import Any, TypeVar
 
 import numpy as np
 
+from tasks.hlp.compare import levels_match
 from tasks.hlp.result import SolveResult
 from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
 T = TypeVar("T")
+M = TypeVar("M")
 
 DEFAULT_OUT = Path("benchmarks/out")
 
@@ -129,16 +131,41 @@ def level_errors(res: SolveResult, ref: SolveResult) -> np.ndarray:
 
 def matches(res: SolveResult, ref: SolveResult, *, abs_tol: float = LEVEL_MATCH_ABS,
             rel_tol: float = LEVEL_MATCH_REL) -> bool:  # fmt: skip
-    """Level-wise match: ``|v_k − v_k^ref| ≤ abs + rel·|v_k^ref|`` at every level.
-
-    Both results must be optimal and report the same levels; a non-optimal
-    ``res`` never matches.
-    """
+    """Level-wise match (``tasks.hlp.compare``); a non-optimal ``res`` never matches."""
     if not (res.ok and ref.ok) or len(res.violations) != len(ref.violations):
         return False
-    v = np.asarray(res.violations, dtype=float)
-    r = np.asarray(ref.violations, dtype=float)
-    return bool(np.all(np.abs(v - r) <= abs_tol + rel_tol * np.abs(r)))
+    return levels_match(res.violations, ref.violations, abs_tol=abs_tol, rel_tol=rel_tol)
+
+
+def select_methods(labels: Sequence[str] | None, methods: Sequence[M]) -> tuple[M, ...]:
+    """The labelled methods, the reference ``slp`` always first (all when ``labels`` is empty)."""
+    if not labels:
+        return tuple(methods)
+    known = {m.label: m for m in methods}  # type: ignore[attr-defined]
+    unknown = [lab for lab in labels if lab not in known]
+    if unknown:
+        raise ValueError(f"unknown method label(s) {unknown}; known: {list(known)}")
+    return (known["slp"], *(known[lab] for lab in labels if lab != "slp"))
+
+
+def add_common_arguments(p: Any, *, seed_help: str = "base seed of the problem streams") -> None:
+    """``--seed``, ``--out`` and ``--no-progress``, shared by every benchmark."""
+    p.add_argument("--seed", type=int, default=0, help=seed_help)
+    p.add_argument("--out", default=str(DEFAULT_OUT), help="output directory")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def save_figure(fig: Any, axes: Sequence[Any], path: Path) -> Path:
+    """Grid + legend on every axis, tight layout, write PNG, close."""
+    import matplotlib.pyplot as plt
+
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
 
 def mean(xs: Sequence[float]) -> float:

@@ -165,13 +165,7 @@ def plot(summaries: Sequence[dict[str, Any]], path: Path) -> Path:
         ax2.plot(lv, [s[f"slp_{key}"] for s in summaries], style.replace("-", ":"),
                  color="gray", label=f"SLP {key}")  # fmt: skip
     ax2.set(xlabel="levels (incl. hard)", ylabel="size", yscale="log", title="LP size")
-    for ax in (ax1, ax2):
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return common.save_figure(fig, (ax1, ax2), path)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -179,9 +173,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help=f"problems per level count (default {DEFAULT_PROBLEMS})")  # fmt: skip
     p.add_argument("--levels", type=int, nargs="+", default=list(LEVELS),
                    help="level counts, hard level included (default 2…8)")  # fmt: skip
-    p.add_argument("--seed", type=int, default=0, help="base seed of the problem streams")
-    p.add_argument("--out", default=str(common.DEFAULT_OUT), help="output directory")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    common.add_common_arguments(p, seed_help="base seed of the problem streams")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -279,34 +279,16 @@ def plot(traces: Sequence[Trace], path: Path) -> Path:
     for tr in traces:
         ax2.hist(tr.wall_us, bins=bins, histtype="step", label=tr.spec.label)
     ax2.set(xscale="log", xlabel="wall time per step [µs]", ylabel="steps", title="histogram")
-    for ax in (ax1, ax2):
-        ax.grid(alpha=0.3, which="both")
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return common.save_figure(fig, (ax1, ax2), path)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", "--problems", dest="steps", type=int, default=DEFAULT_STEPS,
                    help=f"control steps (default {DEFAULT_STEPS})")  # fmt: skip
-    p.add_argument("--seed", type=int, default=0, help="seed of the synthetic blocks")
     p.add_argument("--methods", nargs="+", default=None,
                    help="method labels (slp always runs); default: "
                         + " ".join(m.label for m in METHODS))  # fmt: skip
-    p.add_argument("--out", default=str(common.DEFAULT_OUT), help="output directory")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-
-
-def select_methods(labels: Sequence[str] | None) -> tuple[MethodSpec, ...]:
-    if not labels:
-        return METHODS
-    known = {m.label: m for m in METHODS}
-    unknown = [lab for lab in labels if lab not in known]
-    if unknown:
-        raise ValueError(f"unknown method label(s) {unknown}; known: {list(known)}")
-    return (known["slp"], *(known[lab] for lab in labels if lab != "slp"))
+    common.add_common_arguments(p, seed_help="seed of the synthetic blocks")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -315,7 +297,7 @@ def run(args: argparse.Namespace) -> int:
         print("hotstart: --steps must be ≥ 1")
         return 2
     try:
-        methods = select_methods(args.methods)
+        methods = common.select_methods(args.methods, METHODS)
     except ValueError as err:
         print(f"hotstart: {err}")
         return 2

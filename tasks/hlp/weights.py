@@ -20,7 +20,9 @@ from collections.abc import Sequence
 import numpy as np
 
 DEFAULT_GAMMA = 200.0  # fixed-γ WLP: the accuracy benchmark's best single value
-DEFAULT_ADAPTIVE_GAMMA0 = 1.0  # adaptive WLP: starting γ (benchmark: fewest solves)
+DEFAULT_ADAPTIVE_GAMMA0 = (
+    10.0  # adaptive WLP: starting γ (accuracy benchmark: fewest solves, all exact)
+)
 
 
 def heuristic_weights(

@@ -130,11 +130,6 @@ class HighsLP:
         if basis.valid:
             self._h.setBasis(basis)
 
-    def basis_signature(self) -> bytes:
-        """Compact fingerprint of the current basis: equal bytes = equal active set."""
-        b = self._h.getBasis()
-        return bytes(int(s) for s in b.col_status) + b"|" + bytes(int(s) for s in b.row_status)
-
     def solve(self) -> BackendSolution:
         """Run the simplex from the current basis and return the solution.
 
