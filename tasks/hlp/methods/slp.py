@@ -20,6 +20,11 @@ from tasks.hlp.model import BackendStatus
 from tasks.tolerances import SLP_MAX_WIDEN
 
 
+# A level LP that is infeasible or ends in a HiGHS error with the earlier optima
+# kept exactly is retried with the keep widened (×10 each time).
+_RETRY = (BackendStatus.INFEASIBLE, BackendStatus.ERROR)
+
+
 class SequentialLP:
     """Persistent SLP: one kept HiGHS model, one saved basis per level."""
 
@@ -46,8 +51,8 @@ class SequentialLP:
                 lp.set_basis(saved)  # type: ignore[arg-type]
             sol = tally.add(lp.solve())
             widen = 0.1
-            while sol.status == BackendStatus.INFEASIBLE and pos > 0 and widen < SLP_MAX_WIDEN:
-                # Kept optima can be a hair too tight for the LP's own tolerances.
+            while sol.status in _RETRY and pos > 0 and widen < SLP_MAX_WIDEN:
+                # Exactly kept optima can be a hair too tight for the LP's own tolerances.
                 widen *= 10.0
                 done = active[:pos]
                 kept_ub[done] = [kept_bound(optima[j], widen) for j in done]
