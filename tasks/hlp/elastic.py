@@ -20,6 +20,7 @@ its basis between the solves of one call and across calls.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,7 +75,7 @@ class ElasticLP:
             (lv.name, lv.rows, lv.gamma) for lv in problem.levels
         ]
         if regularization == Regularization.L1:
-            levels.append((REGULARIZATION_LEVEL, Rows(np.eye(n), np.zeros(n), np.zeros(n)), None))
+            levels.append((REGULARIZATION_LEVEL, _l1_rows(n), None))
         self.Q = None
         if regularization == Regularization.L2:
             self.Q = np.eye(n) if l2_Q is None else np.asarray(l2_Q, dtype=float)
@@ -110,7 +111,7 @@ class ElasticLP:
         rlb[:nhard], rub[:nhard] = hard.lb / hnorm, hard.ub / hnorm
         rlb[nhard : nhard + nsoft], rub[nhard : nhard + nsoft] = lb, ub
         # Slack columns, consecutive and grouped by level: per row p (finite lb) then q.
-        first = n + np.concatenate([[0], np.cumsum(cnt)[:-1]]).astype(int)
+        first = n + np.cumsum(cnt) - cnt
         rows_idx = nhard + np.arange(nsoft)
         M[rows_idx[has_p], first[has_p]] = 1.0  # p lifts a·x up to lb
         M[rows_idx[has_q], (first + has_p)[has_q]] = -1.0  # q pulls a·x down to ub
@@ -207,6 +208,15 @@ class ElasticLP:
         return LinearModel(c, m.A, m.row_lb.copy(), m.row_ub.copy(), m.col_lb, m.col_ub, H)
 
 
+@functools.cache
+def _l1_rows(n: int) -> Rows:
+    """The ℓ1 regularisation rows ``x = 0`` (cached: read-only, built once per n)."""
+    rows = Rows(np.eye(n), np.zeros(n), np.zeros(n))
+    for a in rows:
+        a.setflags(write=False)
+    return rows
+
+
 def _fold_hard(
     problem: HierarchicalProblem, rate_bounds: RateBounds | None
 ) -> tuple[np.ndarray, np.ndarray, Rows, np.ndarray]:
@@ -232,10 +242,11 @@ def _fold_hard(
     if bad_zero.size:
         r = int(bad_zero[0])
         raise HardInfeasible([f"hard[{r}]"], f"hard row {r} is all zero and excludes 0")
-    nnz = np.count_nonzero(A, axis=1)
+    nonzero = A != 0.0
+    nnz = nonzero.sum(axis=1)
     single = np.flatnonzero(nnz == 1)
     if single.size:
-        idx = np.argmax(A[single] != 0.0, axis=1)
+        idx = np.argmax(nonzero[single], axis=1)
         a = A[single, idx]
         with np.errstate(invalid="ignore"):
             blo = np.where(a > 0, lb[single] / a, ub[single] / a)
