@@ -19,7 +19,6 @@ from tasks.hlp.methods.common import BasisBank, Outcome, Tally, failed, kept_bou
 from tasks.hlp.model import BackendStatus
 from tasks.tolerances import SLP_MAX_WIDEN
 
-
 # A level LP that is infeasible or ends in a HiGHS error with the earlier optima
 # kept exactly is retried with the keep widened (×10 each time).
 _RETRY = (BackendStatus.INFEASIBLE, BackendStatus.ERROR)
