@@ -6,7 +6,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test lint bench clean
+.PHONY: install run test lint bench reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -32,6 +32,10 @@ bench: install
 	$(VENV)/bin/taskstack bench accuracy
 	$(VENV)/bin/taskstack bench dt
 	$(VENV)/bin/taskstack bench hotstart
+
+# The letter's robot experiments (dual-arm, didactical): markdown report + plots.
+reproduce: install
+	$(PY) -m benchmarks.reproduce
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis benchmarks/out

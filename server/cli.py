@@ -11,22 +11,10 @@ import json
 import sys
 from collections.abc import Sequence
 
+from server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
 from tasks.hlp.document import DocumentError, parse_documents
 from tasks.hlp.settings import Method, Regularization
 from tasks.hlp.solver import Solver
-
-EXIT_OK = 0
-EXIT_USAGE = 2
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0.0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
-    return value
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -38,11 +26,14 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("solve", help="solve a problem document (or a JSON array of them)")
     p.add_argument("file", help="problem document JSON ('-' for stdin)")
     p.add_argument("--method", choices=[m.value for m in Method], default=Method.WLP.value)
-    p.add_argument("--gamma", type=_positive_float, default=None,
+    p.add_argument("--gamma", type=positive_float, default=None,
                    help="γ for levels without one (adaptive: the starting γ)")  # fmt: skip
     p.add_argument("--regularization", choices=[r.value for r in Regularization],
                    default=Regularization.NONE.value)  # fmt: skip
     p.add_argument("--indent", type=int, default=None, help="pretty-print the JSON output")
+    from server.sim.cli import add_run_parser
+
+    add_run_parser(sub)
     try:
         from benchmarks.cli import add_bench_parser
     except ImportError:  # benchmarks are not installed with a wheel build
@@ -86,6 +77,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)  # argparse exits with 2 on bad usage
     if args.command == "solve":
         return cmd_solve(args)
+    if args.command == "run":
+        from server.sim.cli import run_headless
+
+        return run_headless(args)
     if args.command == "bench":
         from benchmarks.cli import run_bench
 

@@ -21,20 +21,8 @@ import json
 import sys
 from pathlib import Path
 
+from server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
 from tasks.hlp.settings import Method, Regularization
-
-EXIT_OK = 0
-EXIT_USAGE = 2
-
-
-def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not value > 0.0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
-    return value
 
 
 def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -48,13 +36,13 @@ def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentP
     p.add_argument("target", metavar="PRESET_OR_FILE",
                    help="preset (dual_arm_assembly, didactical) or .yaml/.json file")  # fmt: skip
     p.add_argument("--headless", action="store_true", help="no server: run and report")
-    p.add_argument("--duration", type=_positive_float, default=None,
+    p.add_argument("--duration", type=positive_float, default=None,
                    help="simulated time [s] (default: the preset's, else 5)")  # fmt: skip
     p.add_argument("--method", choices=[m.value for m in Method], default=None,
                    help="override the stack's solver method")  # fmt: skip
     p.add_argument("--regularization", choices=[r.value for r in Regularization], default=None,
                    help="override the stack's regularisation")  # fmt: skip
-    p.add_argument("--gamma", type=_positive_float, default=None,
+    p.add_argument("--gamma", type=positive_float, default=None,
                    help="γ for levels without one (adaptive: the starting γ)")  # fmt: skip
     p.add_argument("--metrics", metavar="OUT.json", default=None,
                    help="write the metrics JSON here ('-' = stdout)")  # fmt: skip
@@ -73,7 +61,7 @@ def _summary(m: dict) -> str:
         f"{m['solve_time_us']['median']:.0f} µs; joints actuated "
         f"{m['joints_actuated_mean']:.2f}; failures {m['failures']}; "
         f"min distance {'-' if dist is None else f'{dist:.4f} m'}; progress "
-        + ", ".join(f"{k}={v:.3f}" for k, v in m["progress_final"].items())
+        + (", ".join(f"{k}={v:.3f}" for k, v in m["progress_final"].items()) or "-")
     )
 
 

@@ -95,6 +95,7 @@ def run_preset(
     gamma: float | None = None,
     on_step: Callable[[Session, int], None] | None = None,
     label: str | None = None,
+    max_wall_s: float | None = None,
 ) -> HeadlessRun:
     """Simulate ``preset`` for ``duration`` [s] back to back and compute its metrics.
 
@@ -104,6 +105,8 @@ def run_preset(
         method, regularization, gamma: solver overrides (None = the stack's settings).
         on_step: called as ``on_step(session, k)`` before step ``k`` (tests inject changes).
         label: the ``preset`` field of the metrics (default the preset's name).
+        max_wall_s: stop (between steps) once the run took this long [s]; the metrics then
+            say ``truncated`` and count the steps done. A single solve is not interrupted.
 
     Raises:
         SessionError: the scene cannot be simulated.
@@ -115,6 +118,8 @@ def run_preset(
     records: list[StepRecord] = []
     t0 = time.perf_counter()
     for k in range(steps):
+        if max_wall_s is not None and time.perf_counter() - t0 > max_wall_s:
+            break
         if on_step is not None:
             on_step(session, k)
         records.append(session.step())
@@ -127,6 +132,7 @@ def run_preset(
         regularization=reg_used,
         Ts=session.Ts,
         wall_time_s=wall,
+        steps_planned=steps,
     )
     return HeadlessRun(
         metrics,

@@ -46,6 +46,8 @@ class Metrics:
 
     preset: str
     steps: int
+    steps_planned: int  # steps asked for; more than ``steps`` when the run was cut short
+    truncated: bool  # stopped early (wall-time budget)
     Ts: float  # [s]
     duration_s: float  # simulated [s]
     wall_time_s: float  # whole run [s]
@@ -56,6 +58,7 @@ class Metrics:
     control_time_us: Percentiles
     solve_wall_time_us: Percentiles
     solve_time_us: Percentiles  # steps where the solver answered (failed solves included)
+    solves_mean: float  # LP/QP solves per step (adaptive test solves included)
     joints_actuated_mean: float  # arm joints with |q̇_cmd| ≥ JOINT_ACTUATED, mean over steps
     levels: tuple[LevelMetrics, ...]
     hard_violation_max: float  # hard rows at the applied command, solved steps (rad, rad/s, –)
@@ -102,6 +105,7 @@ def compute_metrics(
     regularization: str,
     Ts: float,
     wall_time_s: float,
+    steps_planned: int | None = None,
 ) -> Metrics:
     """Aggregate the records of one run.
 
@@ -111,6 +115,7 @@ def compute_metrics(
         method, regularization: the solver used.
         Ts: control period [s].
         wall_time_s: wall time of the whole run [s].
+        steps_planned: steps the run should have had (default: ``len(records)``).
     """
     n = len(records)
     ok = [r for r in records if r.ok]
@@ -148,6 +153,8 @@ def compute_metrics(
     return Metrics(
         preset=preset,
         steps=n,
+        steps_planned=n if steps_planned is None else steps_planned,
+        truncated=steps_planned is not None and n < steps_planned,
         Ts=Ts,
         duration_s=sim,
         wall_time_s=wall_time_s,
@@ -158,6 +165,7 @@ def compute_metrics(
         control_time_us=_pct([r.control_time_s for r in records]),
         solve_wall_time_us=_pct([r.solve_wall_time_s for r in timed]),
         solve_time_us=_pct([r.solver_time_s for r in timed]),
+        solves_mean=float(np.mean([r.solves for r in records])) if n else 0.0,
         joints_actuated_mean=float(np.mean([r.joints_actuated for r in records])) if n else 0.0,
         levels=levels,
         hard_violation_max=_max([r.hard_violation for r in ok]),

@@ -123,7 +123,8 @@ class Session:
         self._step_lock = threading.Lock()  # one step at a time
         self._pending: dict[str, Any] = {}
         self._config = solver or SolverConfig()
-        self._timeline = follow_timeline and bool(preset.timeline)
+        self._follow_timeline = follow_timeline and bool(preset.timeline)
+        self._timeline = self._follow_timeline
         self.reset()
 
     # ----------------------------------------------------------------- setup
@@ -197,8 +198,10 @@ class Session:
             self._solver_key = key
 
     def reset(self) -> None:
-        """Back to the preset's start state (MuJoCo data, q̇, progress, time, solver)."""
+        """Back to the preset's start: state (MuJoCo data, q̇, progress, time), the preset's
+        stack (and timeline), a fresh solver. Solver overrides and pending changes stay."""
         with self._step_lock:
+            self._timeline = self._follow_timeline
             mujoco.mj_resetData(self.mj_model, self.mj_data)
             state = self.preset.initial_state_for(self.robot)
             self.mj_data.qpos[self._qadr] = state.q[self._iq]
@@ -447,6 +450,7 @@ class Session:
             joint_limit_violation=parts["jl"],
             segment=self._segment,
             event=event if event else ("" if ok else message),
+            solves=res.solves if res is not None else 0,
         )
         self.telemetry.append(rec)
         return rec

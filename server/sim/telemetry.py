@@ -53,6 +53,7 @@ class StepRecord:
         joint_limit_violation: how far the measured ``q`` lies outside the joint ranges [rad].
         segment: timeline segment index (0 without a timeline).
         event: what else happened (stack/solver change, failure message), or ``""``.
+        solves: LP/QP solves of the step (adaptive WLP's test solves included).
     """
 
     step: int
@@ -79,6 +80,7 @@ class StepRecord:
     joint_limit_violation: float = 0.0
     segment: int = 0
     event: str = ""
+    solves: int = 0  # LP/QP solves of the step (adaptive test solves included)
 
     def __post_init__(self) -> None:
         for name in ("q", "qdot_meas", "qdot_cmd"):
@@ -120,6 +122,7 @@ class StepRecord:
             "joint_limit_violation": self.joint_limit_violation,
             "segment": self.segment,
             "event": self.event,
+            "solves": self.solves,
         }
 
 

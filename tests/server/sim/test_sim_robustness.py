@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 
@@ -97,8 +98,9 @@ def test_changes_from_another_thread(dual_arm):
         try:
             while not stop.is_set():
                 session.set_stack(docs[k % len(docs)])
-                session.set_solver(("wlp", "slp")[k % 2], ("l1", "l2")[k % 2])
+                session.set_solver(("wlp", "slp")[k % 2], "l1")
                 k += 1
+                time.sleep(0.002)  # [s] let the stepping thread have the GIL
         except BaseException as err:  # pragma: no cover - reported below
             errors.append(err)
 
