@@ -6,7 +6,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run test lint bench reproduce clean
+.PHONY: install run webui test lint bench reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,10 +16,12 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
-# The server arrives with the simulation/server issues; until then `run`
-# shows the CLI (solve, bench).
-run: install
-	$(VENV)/bin/taskstack --help
+# Serves the playground: REST API + web UI on :8000, the Viser 3D scene on :8080.
+run: install webui
+	$(VENV)/bin/taskstack serve
+
+webui:
+	@if [ -f webui/package.json ]; then cd webui && npm ci --no-audit --no-fund && npm run build; fi
 
 lint: install
 	$(PY) -m ruff check .

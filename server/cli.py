@@ -31,9 +31,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--regularization", choices=[r.value for r in Regularization],
                    default=Regularization.NONE.value)  # fmt: skip
     p.add_argument("--indent", type=int, default=None, help="pretty-print the JSON output")
+    from server.serve import add_serve_parser
     from server.sim.cli import add_run_parser
 
     add_run_parser(sub)
+    add_serve_parser(sub)
     try:
         from benchmarks.cli import add_bench_parser
     except ImportError:  # benchmarks are not installed with a wheel build
@@ -77,6 +79,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)  # argparse exits with 2 on bad usage
     if args.command == "solve":
         return cmd_solve(args)
+    if args.command == "serve":
+        from server.serve import run_serve
+
+        return run_serve(args)
     if args.command == "run":
         from server.sim.cli import run_headless
 

@@ -72,6 +72,7 @@ stack:
           limit: 2.6179938779914944  # [rad/s²] 150 °/s², all 15 joints
         - name: position_limits
           type: joint_position_limit  # robot's limits ±2.967/±2.094/±3.054 [rad]
+          brake_acceleration: 2.618  # [rad/s²] = 150°/s², the rate bound: stop before the limit
           joints: [left_joint1, left_joint2, left_joint3, left_joint4, left_joint5, left_joint6,
                    left_joint7, right_joint1, right_joint2, right_joint3, right_joint4,
                    right_joint5, right_joint6, right_joint7]

@@ -1,16 +1,27 @@
 """Joint position limits one step ahead: ``q_min ≤ q + q̇·Ts ≤ q_max``.
 
-Rows (one per joint, in [rad], exactly the letter's form)::
+Rows (one per joint, in [rad], the letter's form)::
 
     q_min − q  ≤  Ts · q̇  ≤  q_max − q
+
+With ``brake_acceleration`` ``a`` [rad/s²] the joint must also be able to stop before
+the limit: after this step it travels ``q̇·Ts`` and then ``q̇²/(2a)`` while braking, so
+
+    q̇ ≤ a·(√(Ts² + 2·d/a) − Ts),   d = q_max − q   (and the mirror image at q_min).
+
+Without it, acceleration (rate) bounds and the one-step rows contradict each other
+whenever a joint runs at speed toward its limit: the hard level turns infeasible a
+few steps before the limit (seen on the dual arm). Use ``a`` at most the joint's
+acceleration limit.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
@@ -31,14 +42,24 @@ class JointPositionLimitTask(JointTask):
         joints: Sequence[str],
         lower: np.ndarray,
         upper: np.ndarray,
+        brake_acceleration: np.ndarray | None = None,
     ) -> None:
         super().__init__(name, robot, layout, joints)
         self.lower = np.asarray(lower, dtype=float)  # [rad]
         self.upper = np.asarray(upper, dtype=float)  # [rad]
+        self.brake = None if brake_acceleration is None else np.asarray(brake_acceleration, float)
 
     def compute_rows(self, ctx: Context) -> Rows:
         q = ctx.q[self.iq]
-        return Rows(ctx.dt * self._S, self.lower - q, self.upper - q)
+        lo, hi = self.lower - q, self.upper - q  # [rad]
+        if self.brake is not None:
+            ts, a = ctx.dt, self.brake
+            hi = np.minimum(hi, ts * a * (np.sqrt(ts**2 + 2.0 * np.maximum(hi, 0.0) / a) - ts))
+            lo = np.maximum(lo, -ts * a * (np.sqrt(ts**2 + 2.0 * np.maximum(-lo, 0.0) / a) - ts))
+        return Rows(ctx.dt * self._S, lo, hi)
+
+
+_Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 
 
 class JointPositionLimitSpec(JointTaskSpec):
@@ -47,6 +68,7 @@ class JointPositionLimitSpec(JointTaskSpec):
     type: Literal["joint_position_limit"]
     lower: float | list[float] | None = None  # [rad]
     upper: float | list[float] | None = None  # [rad]
+    brake_acceleration: _Positive | list[_Positive] | None = None  # [rad/s²] None: letter's rows
 
     def make(self, robot: Robot, layout: VariableLayout) -> JointPositionLimitTask:
         joints = self.joint_list(robot)
@@ -58,4 +80,6 @@ class JointPositionLimitSpec(JointTaskSpec):
             joints,
             per_joint(self.lower, robot.q_min, iv),
             per_joint(self.upper, robot.q_max, iv),
-        )
+            None if self.brake_acceleration is None
+            else per_joint(self.brake_acceleration, robot.a_max, iv),
+        )  # fmt: skip

@@ -58,10 +58,17 @@ class LexLeastSquares:
                 np.concatenate([el.x_ub, np.full(m, np.inf)]), H,
             )  # fmt: skip
             sol = tally.add(self._qp(k).solve(model))
+            if sol.status == BackendStatus.INFEASIBLE and k > 0:
+                # Fixed residuals consistent only to ProxSuite's accuracy: open them to
+                # slabs of ±HQP_FIX_TOL and try once more.
+                nf = fixed[0].m
+                model.row_lb[nf : F.m] -= HQP_FIX_TOL
+                model.row_ub[nf : F.m] += HQP_FIX_TOL
+                sol = tally.add(self._qp(k).solve(model))
             if sol.status != BackendStatus.OPTIMAL:
                 return failed(sol, f"HQP level {lv.name!r}")
             x, v = sol.z[:n], sol.z[n:]  # type: ignore[index]
-            fixed.append(Rows(A, lb + v - HQP_FIX_TOL, ub + v + HQP_FIX_TOL))
+            fixed.append(_fix(A, lb, ub, v))
         if x is None:  # no relaxable level: the min-norm point of the hard level
             F = Rows.stack(fixed, n)
             model = LinearModel(np.zeros(n), F.A, F.lb, F.ub, el.x_lb, el.x_ub, Q)
@@ -70,6 +77,19 @@ class LexLeastSquares:
                 return failed(sol, "HQP regularisation")
             x = sol.z
         return Outcome(BackendStatus.OPTIMAL, np.asarray(x, dtype=float).copy())
+
+
+def _fix(A: np.ndarray, lb: np.ndarray, ub: np.ndarray, v: np.ndarray) -> Rows:
+    """Rows of a solved level with their least-squares residual ``v*`` kept.
+
+    A row that was met (``|v*|`` within ``HQP_FIX_TOL``) keeps its own bounds; a violated
+    row becomes the equality ``a·x = bound + v*`` on the side it violated (an equality
+    row: ``b + v*``). Equalities, not thin slabs ``[b + v* − tol, b + v* + tol]``:
+    ProxSuite's proximal iterations crawl on such slabs (MAX_ITER on the dual arm).
+    """
+    met = np.abs(v) <= HQP_FIX_TOL
+    target = np.where(v > 0, ub + v, lb + v)  # v > 0: above ub; v < 0: below lb
+    return Rows(A, np.where(met, lb, target), np.where(met, ub, target))
 
 
 def _hard_rows_folded(el: ElasticLP) -> Rows:

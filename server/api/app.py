@@ -1,0 +1,113 @@
+"""The FastAPI application of ``taskstack serve``: :func:`create_app`."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from fastapi import FastAPI
+from fastapi.openapi.utils import get_openapi
+from fastapi.responses import HTMLResponse
+from fastapi.staticfiles import StaticFiles
+
+from server.api import routes_session, routes_solve, routes_stack
+from server.api.errors import BodyGuard, install_error_handlers
+from server.live import LiveSession
+from tasks.hlp.document import ProblemDocument
+
+REPO_WEBUI_DIST = Path(__file__).resolve().parents[2] / "webui" / "dist"
+WEBUI_ENV = "TASKSTACK_WEBUI_DIST"
+
+_ROOT_PAGE = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>Taskstack</title></head>
+<body style="font-family: sans-serif; max-width: 40em; margin: 3em auto">
+<h1>Taskstack</h1>
+<p>The live session runs the preset <b>{preset}</b>.</p>
+<ul>
+<li><a href="/docs">REST API (OpenAPI, interactive)</a></li>
+<li>{viser}</li>
+<li>Telemetry stream: <code>ws://&lt;host&gt;/ws/telemetry</code></li>
+</ul>
+<p>The web UI is not built (no <code>webui/dist</code>).</p>
+</body></html>
+"""
+
+
+DESCRIPTION = """Live task-stack session: stack editing, solver settings, simulation control,
+telemetry, and a stateless hierarchical-LP solve (`POST /api/solve`, as `taskstack solve`).
+
+Every error is `{"message", "detail": [{"field", "msg", "loc", "type"}]}`; `field` names the
+offending field (`body.levels.1.gamma`, `path.name`, `stack.levels.0` for the resulting stack).
+
+**WebSocket `/ws/telemetry`**: one JSON text message per 1/30 s, the latest control step
+downsampled: `type` ("telemetry"), `preset`, `version` (stack; re-fetch `GET /api/stack` when it
+changes), `generation` (preset switches), `paused`, `step`, `t` [s], `steps_since_last`,
+`events` (since the previous message), `failures`, `realtime_factor`, `levels`, `violations`
+(per level, task units), `joints_actuated`, `status`, `ok`, `solver_time_s`, `solves`,
+`control_time_s`, `step_time_s`, `progress`, `progress_rate`, `distances` [m],
+`hard_violation`, `q` [rad], `qdot_cmd`, `qdot_meas` [rad/s] (robot joint order).
+Non-finite numbers are `null`.
+"""
+
+
+def webui_dist() -> Path | None:
+    """The built web UI: ``$TASKSTACK_WEBUI_DIST`` or ``webui/dist`` of the repository."""
+    env = os.environ.get(WEBUI_ENV)
+    path = Path(env) if env else REPO_WEBUI_DIST
+    return path if (path / "index.html").is_file() else None
+
+
+def create_app(
+    *, live: LiveSession, viser_url: str | None = None, static_dir: Path | None = None
+) -> FastAPI:
+    """The API around ``live`` (whose lifetime the caller owns).
+
+    Args:
+        live: the live session every endpoint acts on.
+        viser_url: URL of the Viser scene (shown by ``/`` and ``/api/health``).
+        static_dir: a built web UI to serve at ``/`` (default: :func:`webui_dist`).
+    """
+    app = FastAPI(
+        title="Taskstack",
+        version="0.1.0",
+        description=DESCRIPTION,
+    )
+    app.state.live = live
+    app.state.viser_url = viser_url
+    install_error_handlers(app)
+    app.add_middleware(BodyGuard)
+    for module in (routes_session, routes_stack, routes_solve):
+        app.include_router(module.router)
+    _install_openapi(app)
+    static = static_dir or webui_dist()
+    if static is not None:
+        app.mount("/", StaticFiles(directory=static, html=True), name="webui")
+    else:
+
+        @app.get("/", include_in_schema=False)
+        def root() -> HTMLResponse:
+            viser = f'<a href="{viser_url}">3D scene (Viser)</a>' if viser_url else "3D scene: off"
+            return HTMLResponse(_ROOT_PAGE.format(preset=live.preset.name, viser=viser))
+
+    return app
+
+
+def _install_openapi(app: FastAPI) -> None:
+    """Add :class:`ProblemDocument` (the raw body of ``/api/solve``) to the components."""
+
+    def custom_openapi() -> dict:
+        if app.openapi_schema is None:
+            schema = get_openapi(
+                title=app.title,
+                version=app.version,
+                description=app.description,
+                routes=app.routes,
+            )
+            doc = ProblemDocument.model_json_schema(ref_template="#/components/schemas/{model}")
+            comps = schema.setdefault("components", {}).setdefault("schemas", {})
+            comps.update(doc.pop("$defs", {}))
+            comps["ProblemDocument"] = doc
+            app.openapi_schema = schema
+        return app.openapi_schema
+
+    app.openapi = custom_openapi  # type: ignore[method-assign]

@@ -1,0 +1,158 @@
+"""``taskstack serve``: the live session, the REST/WebSocket API and the Viser scene in one process.
+
+::
+
+    taskstack serve [--preset dual_arm_assembly] [--host 127.0.0.1] [--port 8000]
+                    [--viser-port 8080] [--no-scene]
+
+The API port is bound here, before uvicorn starts, so a busy port is an error (exit 1) and
+``--port 0`` picks a free one; Viser silently moves to the next free port, so its real port is
+read back. Both URLs are printed once the API answers (the line ``ready`` follows them).
+SIGINT/SIGTERM stop uvicorn, then the scene, Viser and the simulation loop; the ports are free
+when the process exits.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import signal
+import socket
+import sys
+import threading
+import time
+from typing import Any
+
+from tasks.presets import list_presets
+
+EXIT_OK = 0
+EXIT_ERROR = 1
+
+
+def add_serve_parser(subparsers: Any) -> argparse.ArgumentParser:
+    """Add the ``serve`` sub-command to ``taskstack``'s sub-parsers."""
+    p = subparsers.add_parser("serve", help="run the live session: REST API + 3D scene")
+    p.add_argument("--preset", default="dual_arm_assembly", choices=list_presets())
+    p.add_argument("--host", default="127.0.0.1", help="interface of both servers")
+    p.add_argument("--port", type=int, default=8000, help="REST API port (0 = any free)")
+    p.add_argument("--viser-port", type=int, default=8080, help="Viser port (0 = any free)")
+    p.add_argument("--no-scene", action="store_true", help="no Viser server")
+    p.add_argument("--paused", action="store_true", help="start with the simulation paused")
+    return p
+
+
+def _bind(host: str, port: int) -> socket.socket:
+    family = socket.AF_INET6 if ":" in host else socket.AF_INET
+    sock = socket.socket(family, socket.SOCK_STREAM)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.bind((host, port))
+    sock.listen(128)
+    sock.set_inheritable(True)
+    return sock
+
+
+class _StopSignal:
+    """SIGINT/SIGTERM handler in force outside uvicorn's own (before it starts, and the one
+    uvicorn re-raises to after its graceful shutdown): note the request and stop uvicorn."""
+
+    def __init__(self) -> None:
+        self.requested = threading.Event()
+        self.server: Any = None
+
+    def __call__(self, signum: int, _frame: Any) -> None:
+        self.requested.set()
+        if self.server is not None:
+            self.server.should_exit = True
+
+    def install(self) -> None:
+        self._previous = {sig: signal.signal(sig, self) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+    def restore(self) -> None:
+        for sig, handler in getattr(self, "_previous", {}).items():
+            signal.signal(sig, handler)
+
+
+def _url(host: str, port: int) -> str:
+    shown = "127.0.0.1" if host in ("0.0.0.0", "") else host
+    shown = f"[{shown}]" if ":" in shown else shown
+    return f"http://{shown}:{port}"
+
+
+def run_serve(args: argparse.Namespace) -> int:
+    """Run until SIGINT/SIGTERM; returns the exit code (1: the API port cannot be bound)."""
+    t0 = time.perf_counter()
+    stop = _StopSignal()
+    if threading.current_thread() is threading.main_thread():
+        stop.install()  # a signal during start-up stops cleanly too
+    try:
+        return _serve(args, stop, t0)
+    finally:
+        stop.restore()
+
+
+def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
+    import uvicorn
+    import viser
+
+    from server.api import create_app
+    from server.live import LiveSession
+    from server.scene import LiveScene
+
+    try:
+        sock = _bind(args.host, args.port)
+    except OSError as err:
+        print(f"taskstack serve: cannot bind {args.host}:{args.port}: {err}", file=sys.stderr)
+        return EXIT_ERROR
+    api_port = sock.getsockname()[1]
+    live = viser_server = scene = None
+    viser_url = None
+    try:
+        live = LiveSession(args.preset, paused=args.paused)
+        if not args.no_scene:
+            viser_server = viser.ViserServer(host=args.host, port=args.viser_port, verbose=False)
+            viser_port = viser_server.get_port()
+            viser_url = _url(args.host, viser_port)
+            if args.viser_port and viser_port != args.viser_port:
+                print(f"note: Viser port {args.viser_port} was busy, using {viser_port}")
+            scene = LiveScene(viser_server, live)
+        app = create_app(live=live, viser_url=viser_url)
+        config = uvicorn.Config(app, log_level="warning", lifespan="off")
+        server = uvicorn.Server(config)
+        stop.server = server
+        api_url = _url(args.host, api_port)
+
+        def announce() -> None:
+            while not server.started and not server.should_exit:
+                time.sleep(0.01)
+            if server.started:
+                print(f"Taskstack API: {api_url}  (docs: {api_url}/docs)")
+                print(f"Viser scene:   {viser_url or 'off'}")
+                print(f"ready in {time.perf_counter() - t0:.2f} s  (Ctrl-C stops)", flush=True)
+
+        threading.Thread(target=announce, daemon=True).start()
+        # uvicorn catches SIGINT/SIGTERM, shuts down, then re-raises the signal to the handler
+        # installed before it (``stop``): the cleanup below then runs.
+        if not stop.requested.is_set():
+            server.run(sockets=[sock])
+    finally:
+        if scene is not None:
+            scene.stop()
+        if viser_server is not None:
+            viser_server.stop()
+        if live is not None:
+            live.stop()
+        with contextlib.suppress(OSError):
+            sock.close()
+    print("stopped", flush=True)
+    return EXIT_OK
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m server.serve`` (the same options as ``taskstack serve``)."""
+    parser = argparse.ArgumentParser(prog="taskstack")
+    add_serve_parser(parser.add_subparsers(dest="command", required=True))
+    return run_serve(parser.parse_args(["serve", *(argv if argv is not None else sys.argv[1:])]))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
