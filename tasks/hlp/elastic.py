@@ -181,6 +181,15 @@ class ElasticLP:
         v = nrm * (np.maximum(0.0, lb - ax) + np.maximum(0.0, ax - ub))
         return np.bincount(lid, weights=v, minlength=self.p)
 
+    def hard_violation_at(self, x: np.ndarray) -> float:
+        """Largest violation of the hard level at ``x``: folded box (bounds, singleton rows,
+        rate bounds; in units of x) and the other hard rows (unit-normalised)."""
+        h = self.n_hard_rows
+        m = self.model
+        ax = m.A[:h, : self.n] @ x
+        worst = np.concatenate([self.x_lb - x, x - self.x_ub, m.row_lb[:h] - ax, ax - m.row_ub[:h]])
+        return float(max(worst.max(initial=0.0), 0.0))
+
     def active_set(self, z: np.ndarray) -> bytes:
         """Fingerprint of the active set at ``z``: violated slacks and x at a bound."""
         tol = 1e-9

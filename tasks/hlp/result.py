@@ -43,7 +43,7 @@ class SolveResult:
     x: np.ndarray | None
     level_names: tuple[str, ...]
     violations: tuple[float, ...]
-    hard_violation: float  # max violation of hard rows/bounds at x (≈ solver tolerance)
+    hard_violation: float  # max violation of the hard level at x (box in x units, rows unit-normed)
     solves: int  # LP/QP solves, verification solves included
     iterations: int  # simplex / QP iterations, all solves
     solver_time_s: float  # [s] inside the solver's run calls

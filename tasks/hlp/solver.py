@@ -138,9 +138,7 @@ class Solver:
                 Q = el.Q if el is not None and el.Q is not None else np.eye(problem.n)
                 v.append(float(0.5 * x @ Q @ x))
             viol = tuple(float(a) for a in v)
-            hard = problem.hard_violation(x)
-            if el is not None:  # rate bounds are hard too
-                hard = max(hard, float(np.max(np.maximum(el.x_lb - x, x - el.x_ub), initial=0.0)))
+            hard = el.hard_violation_at(x) if el is not None else problem.hard_violation(x)
         return SolveResult(
             status=_STATUS[out.status],
             method=self.method.value,
