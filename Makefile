@@ -6,7 +6,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run webui test lint bench reproduce clean
+.PHONY: install run webui chromium test lint bench reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -20,15 +20,28 @@ install: $(STAMP)
 run: install webui
 	$(VENV)/bin/taskstack serve
 
-webui:
-	@if [ -f webui/package.json ]; then cd webui && npm ci --no-audit --no-fund && npm run build; fi
+# The web UI: npm packages from the registry (package-lock.json), built into webui/dist.
+webui: webui/node_modules/.installed
+	cd webui && npm run build
+
+webui/node_modules/.installed: webui/package.json webui/package-lock.json
+	cd webui && npm ci --no-audit --no-fund
+	touch $@
+
+# Browser tests drive Debian's Chromium (no browser download); installed here when missing.
+chromium:
+	@command -v chromium >/dev/null || { [ "$$(id -u)" = 0 ] && apt-get update -q && \
+	  DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; } || \
+	  { echo "install Debian's chromium (apt-get install chromium) for the browser tests" >&2; exit 1; }
 
 lint: install
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check tasks server benchmarks tests
 
-test: lint
+test: lint webui chromium
 	$(PY) -m pytest -q
+	cd webui && npm test
+	cd webui && node --test --test-reporter=spec e2e/
 
 bench: install
 	$(VENV)/bin/taskstack bench accuracy
@@ -40,4 +53,4 @@ reproduce: install
 	$(PY) -m benchmarks.reproduce
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis benchmarks/out
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis benchmarks/out webui/node_modules webui/dist
