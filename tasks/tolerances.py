@@ -8,6 +8,8 @@ LP_PRIMAL_FEASIBILITY = 1e-9  # HiGHS primal_feasibility_tolerance
 LP_DUAL_FEASIBILITY = 1e-9  # HiGHS dual_feasibility_tolerance
 QP_EPS_ABS = 1e-9  # ProxSuite eps_abs (1e-6 drifts to wrong priorities, see toolnotes)
 QP_EPS_REL = 0.0  # ProxSuite eps_rel
+QP_MAX_ITER = 1000  # ProxSuite outer iterations; with the inner cap, a bound on one solve
+QP_MAX_ITER_IN = 100  # ProxSuite inner iterations per outer one (its default 1500)
 QP_EPS_PRIMAL_INF = 1e-12  # ProxSuite's default 1e-4 declared optimum sets of one point infeasible
 ZERO_ROW_NORM = 1e-12  # a row with a smaller norm is all-zero: constant violation
 

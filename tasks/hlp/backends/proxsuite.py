@@ -15,7 +15,13 @@ import numpy as np
 import proxsuite
 
 from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
-from tasks.tolerances import QP_EPS_ABS, QP_EPS_PRIMAL_INF, QP_EPS_REL
+from tasks.tolerances import (
+    QP_EPS_ABS,
+    QP_EPS_PRIMAL_INF,
+    QP_EPS_REL,
+    QP_MAX_ITER,
+    QP_MAX_ITER_IN,
+)
 
 _QPOut = proxsuite.proxqp.QPSolverOutput
 _GUESS = proxsuite.proxqp.InitialGuess
@@ -34,10 +40,11 @@ PROXSUITE_DEFAULT_PRIMAL_INF = 1e-4  # ProxSuite's own default
 class ProxQP:
     """A kept ProxSuite dense QP."""
 
-    def __init__(self, *, max_iter: int = 5_000) -> None:
+    def __init__(self, *, max_iter: int = QP_MAX_ITER, max_iter_in: int = QP_MAX_ITER_IN) -> None:
         self._qp: proxsuite.proxqp.dense.QP | None = None
         self._dims: tuple[int, int, int] | None = None
         self._max_iter = max_iter
+        self._max_iter_in = max_iter_in
 
     def solve(self, model: LinearModel) -> BackendSolution:
         """Solve ``model`` (which must carry ``H``), warm-started when possible.
@@ -68,7 +75,9 @@ class ProxQP:
             qp = proxsuite.proxqp.dense.QP(*dims, True)
             s = qp.settings
             s.eps_abs, s.eps_rel = QP_EPS_ABS, QP_EPS_REL
-            s.max_iter, s.verbose = self._max_iter, False
+            # Both caps: ProxSuite's iterations are outer × inner (defaults would allow
+            # 7.5 million: a 90 s solve was seen on the dual arm).
+            s.max_iter, s.max_iter_in, s.verbose = self._max_iter, self._max_iter_in, False
             s.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS  # nothing to warm from
             qp.init(*args)
             self._qp, self._dims = qp, dims

@@ -16,8 +16,10 @@ from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.proxsuite import ProxQP
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import BasisBank, Outcome, Tally, failed, kept_bound
+from tasks.hlp.methods.wlp import default_gammas, level_weights, weighted_qp
 from tasks.hlp.model import BackendStatus
-from tasks.tolerances import SLP_MAX_WIDEN
+from tasks.hlp.weights import DEFAULT_GAMMA
+from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL, SLP_MAX_WIDEN, WLP_MAX_WEIGHT
 
 # A level LP that is infeasible or ends in a HiGHS error with the earlier optima
 # kept exactly is retried with the keep widened (×10 each time).
@@ -72,10 +74,24 @@ class SequentialLP:
 def l2_step(el: ElasticLP, optima: np.ndarray, qp: ProxQP, tally: Tally) -> Outcome:
     """``min ½ xᵀQx`` over the lexicographic optimum set (each level kept at its optimum).
 
-    ProxSuite's residual tolerance is close to the keep tolerance, so the keep is
-    widened ×10 first, and ×10 again (up to ``SLP_MAX_WIDEN``) while ProxSuite
-    still finds the set infeasible.
+    First the weighted QP ``Σ ε_k v_k + ½ xᵀQx`` (well conditioned, fast): if its
+    answer attains every level's optimum it *is* the minimiser over the optimum set
+    (a better point there would also have a lower weighted objective). Otherwise the
+    exact QP with the sum rows bounded: ProxSuite's residual tolerance is close to
+    the keep tolerance, so the keep is widened ×10 first, and ×10 again (up to
+    ``SLP_MAX_WIDEN``) while ProxSuite finds the set infeasible.
     """
+    eps = level_weights(el, default_gammas(el, DEFAULT_GAMMA))
+    if eps.max(initial=1.0) <= WLP_MAX_WEIGHT:
+        sol = tally.add(qp.solve(weighted_qp(el, eps)))
+        if sol.status == BackendStatus.OPTIMAL:
+            x = sol.z[: el.n]  # type: ignore[index]
+            done = np.isfinite(optima)
+            v = el.level_values_at(x)
+            if np.all(
+                v[done] <= optima[done] + LEVEL_MATCH_ABS + LEVEL_MATCH_REL * np.abs(optima[done])
+            ):
+                return Outcome(BackendStatus.OPTIMAL, x.copy())
     model = el.qp_model(np.zeros(el.model.shape[1]), 1.0)
     widen = 10.0
     while True:

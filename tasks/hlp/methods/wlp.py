@@ -16,7 +16,7 @@ from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.proxsuite import ProxQP
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import Outcome, Tally, failed
-from tasks.hlp.model import BackendStatus
+from tasks.hlp.model import BackendStatus, LinearModel
 from tasks.hlp.weights import DEFAULT_GAMMA, heuristic_weights
 from tasks.tolerances import WLP_MAX_WEIGHT
 
@@ -32,6 +32,12 @@ def level_weights(el: ElasticLP, gammas: np.ndarray) -> np.ndarray:
         [b.norm_min for b in el.blocks],
         below_last=below,
     )
+
+
+def weighted_qp(el: ElasticLP, eps: np.ndarray) -> LinearModel:
+    """The weighted QP ``Σ ε_k v_k + ½ xᵀQx``, scaled by ``1/max ε`` for ProxSuite."""
+    scale = 1.0 / max(float(eps.max(initial=1.0)), 1.0)
+    return el.qp_model(el.weighted_costs(eps) * scale, scale)
 
 
 def default_gammas(el: ElasticLP, gamma: float) -> np.ndarray:
@@ -60,8 +66,7 @@ class WeightedLP:
             self._lp.load(dataclasses.replace(el.model, c=c))
             sol = tally.add(self._lp.solve())
         else:
-            scale = 1.0 / max(float(eps.max(initial=1.0)), 1.0)
-            sol = tally.add(self._qp.solve(el.qp_model(c * scale, scale)))
+            sol = tally.add(self._qp.solve(weighted_qp(el, eps)))
         if sol.status != BackendStatus.OPTIMAL:
             return failed(sol, "WLP")
         return Outcome(BackendStatus.OPTIMAL, sol.z[: el.n].copy(), weights=eps, gammas=gammas)  # type: ignore[index]
