@@ -451,6 +451,9 @@ class Session:
             segment=self._segment,
             event=event if event else ("" if ok else message),
             solves=res.solves if res is not None else 0,
+            verification=None
+            if res is None or res.verification is None
+            else res.verification.value,
         )
         self.telemetry.append(rec)
         return rec

@@ -54,6 +54,8 @@ class StepRecord:
         segment: timeline segment index (0 without a timeline).
         event: what else happened (stack/solver change, failure message), or ``""``.
         solves: LP/QP solves of the step (adaptive WLP's test solves included).
+        verification: how adaptive WLP knows the step is lexicographically optimal
+            (``verified``, ``cached``, ``corrected``, ``slp_fallback``); None for other methods.
     """
 
     step: int
@@ -81,6 +83,7 @@ class StepRecord:
     segment: int = 0
     event: str = ""
     solves: int = 0  # LP/QP solves of the step (adaptive test solves included)
+    verification: str | None = None  # adaptive WLP: verified / cached / corrected / slp_fallback
 
     def __post_init__(self) -> None:
         for name in ("q", "qdot_meas", "qdot_cmd"):
@@ -123,6 +126,7 @@ class StepRecord:
             "segment": self.segment,
             "event": self.event,
             "solves": self.solves,
+            "verification": self.verification,
         }
 
 

@@ -58,6 +58,8 @@ class Preset(BaseModel):
     description: str = ""
     model: str  # a scene of tasks.robot.models ("dual_iiwa", "iiwa") or an example robot
     duration: Annotated[float, Field(gt=0.0)] | None = None  # [s]
+    # The sparsest "joints actuated" the tasks allow (the DOF they pin), for plots/reports.
+    joints_actuated_optimum: Annotated[int, Field(ge=0)] | None = None
     initial_state: InitialState = Field(default_factory=InitialState)
     stack: StackDocument
     task_sets: dict[str, Any] | None = None  # YAML anchors only; not used after loading

@@ -30,6 +30,7 @@
 # tips at the path start points A with the tool z axis pointing straight down (residual
 # < 1e-12 m; asserted by tests/presets/test_presets_dual_arm.py).
 name: dual_arm_assembly
+joints_actuated_optimum: 10  # per arm 3 translations + 2 rotations pinned (letter §V-D)
 description: >-
   Two iiwa14 on a turntable pick up two parts close to each other (letter §V-D, Table II).
   The right arm, whose progress has lower priority, backs off to let the left arm pass.

@@ -57,7 +57,7 @@ export interface TelemetryMessage {
   levels?: string[];
   violations?: (number | null)[];
   joints_actuated?: number;
-  /** not sent by the server today: the sparsest joint count, drawn as a line when present */
+  /** the preset's sparsest joint count (the DOF its tasks pin), drawn as a line when known */
   joints_actuated_optimum?: number | null;
   status?: string;
   ok?: boolean;

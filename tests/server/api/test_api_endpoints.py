@@ -181,7 +181,16 @@ def test_websocket_stream_rate_and_content(client):
         rate = 25 / (time.perf_counter() - t0)
     print(f"\nWS {rate:.1f} msg/s")  # measured, not asserted: wall clock depends on the machine
     assert TELEMETRY_RATE >= 20
-    for key in ("violations", "joints_actuated", "status", "progress", "distances", "qdot_cmd"):
+    for key in (
+        "violations",
+        "joints_actuated",
+        "status",
+        "progress",
+        "distances",
+        "qdot_cmd",
+        "verification",
+        "joints_actuated_optimum",
+    ):
         assert key in msgs[-1]
     assert first["type"] == "telemetry" and msgs[-1]["step"] > first["step"]
 
