@@ -18,45 +18,23 @@ from typing import Literal
 import numpy as np
 from pydantic import field_validator
 
-from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
+from tasks.stack.frame_velocity import FrameVelocityTask, Reference
 from tasks.stack.task import (
     Axes,
     FrameName,
-    Task,
     TaskSpec,
-    axis_indices,
     check_axes_length,
-    equality_rows,
 )
 
-Reference = Literal["world", "local"]
 
-
-class FrameLinearVelocityTask(Task):
+class FrameLinearVelocityTask(FrameVelocityTask):
     """``S·v_frame = v_target`` for the axes ``axes`` of ``reference``."""
 
     row_units = "m/s"
-
-    def __init__(
-        self,
-        name: str,
-        robot: Robot,
-        layout: VariableLayout,
-        frame: str,
-        axes: tuple[str, ...],
-        target: np.ndarray,
-        reference: Reference = "world",
-    ) -> None:
-        super().__init__(name, len(axes))
-        self.frame = frame
-        self.fid = robot.frame_id(frame)
-        self.axes = tuple(axes)
-        self.rows_sel = axis_indices(self.axes)
-        self.target = np.asarray(target, dtype=float)  # [m/s]
-        self.reference = reference
-        self.layout = layout
+    block = slice(0, 3)
+    label = "v"
 
     def compute_error(self, ctx: Context) -> np.ndarray:
         p0, R0 = ctx.anchor(self.frame)
@@ -64,20 +42,6 @@ class FrameLinearVelocityTask(Task):
         if self.reference == "local":
             d = R0.T @ d
         return d[self.rows_sel]
-
-    def compute_jacobian(self, ctx: Context) -> np.ndarray:
-        J = ctx.robot.frame_jacobian(self.fid)[:3]
-        if self.reference == "local":
-            J = ctx.robot.frame_rotation(self.fid).T @ J
-        out = np.zeros((self.m, self.layout.n))
-        out[:, : self.layout.nv] = J[self.rows_sel]
-        return out
-
-    def compute_rows(self, ctx: Context) -> Rows:
-        return equality_rows(self.compute_jacobian(ctx), self.target)
-
-    def row_labels(self) -> list[str]:
-        return [f"{self.name}[v{a}]" for a in self.axes]
 
 
 class FrameLinearVelocitySpec(TaskSpec):
