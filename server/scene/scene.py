@@ -28,6 +28,10 @@ SCENE_RATE = 40.0  # [Hz] target; ≥ 30 Hz measured on a loaded 2-core machine
 STATUS_PERIOD = 0.25  # [s] the GUI status line
 
 
+CAMERA_POSITION = (1.9, -1.3, 1.3)  # [m] world
+CAMERA_LOOK_AT = (0.35, 0.15, 0.45)  # [m] between the two arms, at working height
+
+
 class LiveScene:
     """Draws ``live`` in ``server`` until :meth:`stop`.
 
@@ -61,6 +65,9 @@ class LiveScene:
         self._status = None
         self._play = None
         self._status_t = 0.0
+        # Frame the robots (≈ 1 m workspace): viser's default camera shows them tiny.
+        server.initial_camera.position = CAMERA_POSITION
+        server.initial_camera.look_at = CAMERA_LOOK_AT
         if gui:
             self._build_gui()
         self._thread = threading.Thread(target=self._run, name="taskstack-scene", daemon=True)
