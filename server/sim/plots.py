@@ -10,6 +10,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -17,6 +18,18 @@ from matplotlib.figure import Figure
 from server.sim.telemetry import StepRecord
 
 DPI = 110
+
+
+def _finish(
+    fig: Figure, ax: Any, path: Path, *, xlabel: str, ylabel: str, title: str, **legend: Any
+) -> Path:
+    """Labels, legend (``legend`` options), grid, then write the PNG."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(fontsize=6, **legend)
+    ax.grid(alpha=0.3)
+    return _save(fig, path)
 
 
 def _save(fig: Figure, path: Path) -> Path:
@@ -48,12 +61,16 @@ def plot_joint_velocities(
     for j, name in enumerate(joint_names):
         ax.plot(t, qd[:, j], lw=1.0, label=name)
     _switches(ax, records)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("q̇ command [rad/s]")
-    ax.set_title(title or "joint velocities")
-    ax.legend(fontsize=6, ncol=4 if len(joint_names) > 8 else 2, loc="best")
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(
+        fig,
+        ax,
+        path,
+        xlabel="t [s]",
+        ylabel="q̇ command [rad/s]",
+        title=title or "joint velocities",
+        ncol=4 if len(joint_names) > 8 else 2,
+        loc="best",
+    )
 
 
 def plot_frame_velocities(records: Sequence[StepRecord], path: Path, title: str = "") -> Path:
@@ -95,12 +112,15 @@ def plot_violations(records: Sequence[StepRecord], path: Path, title: str = "") 
         ax.plot(t, v, lw=1.0, label=name)
     _switches(ax, records)
     ax.set_yscale("symlog", linthresh=1e-6)
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("ℓ1 violation [task units]")
-    ax.set_title(title or "violation per level")
-    ax.legend(fontsize=6, loc="best")
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(
+        fig,
+        ax,
+        path,
+        xlabel="t [s]",
+        ylabel="ℓ1 violation [task units]",
+        title=title or "violation per level",
+        loc="best",
+    )
 
 
 def plot_step_times(runs: Mapping[str, Sequence[StepRecord]], path: Path, title: str = "") -> Path:
@@ -115,12 +135,9 @@ def plot_step_times(runs: Mapping[str, Sequence[StepRecord]], path: Path, title:
                 label=f"{label} control step")  # fmt: skip
         ax.hist([r.solver_time_s * 1e6 for r in recs], bins=bins, alpha=0.5,
                 histtype="step", lw=1.2, label=f"{label} solver only")  # fmt: skip
-    ax.set_xlabel("time per step [µs]")
-    ax.set_ylabel("steps")
-    ax.set_title(title or "step times")
-    ax.legend(fontsize=6)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(
+        fig, ax, path, xlabel="time per step [µs]", ylabel="steps", title=title or "step times"
+    )
 
 
 def plot_progress(runs: Mapping[str, Sequence[StepRecord]], path: Path, title: str = "") -> Path:
@@ -132,12 +149,9 @@ def plot_progress(runs: Mapping[str, Sequence[StepRecord]], path: Path, title: s
         for name in recs[0].progress if recs else ():
             ax.plot(t, [r.progress.get(name, np.nan) for r in recs], lw=1.0,
                     label=f"{label} {name}")  # fmt: skip
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("progress s [–]")
-    ax.set_title(title or "progress")
-    ax.legend(fontsize=6, ncol=2)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(
+        fig, ax, path, xlabel="t [s]", ylabel="progress s [–]", title=title or "progress", ncol=2
+    )
 
 
 def plot_distance(
@@ -153,12 +167,14 @@ def plot_distance(
         ax.plot(_t(recs), [r.min_distance for r in recs], lw=1.0, label=label)
     if clearance is not None:
         ax.axhline(clearance, color="k", ls="--", lw=0.8, label=f"clearance {clearance} m")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("distance [m]")
-    ax.set_title(title or "collision-pair distance")
-    ax.legend(fontsize=6)
-    ax.grid(alpha=0.3)
-    return _save(fig, path)
+    return _finish(
+        fig,
+        ax,
+        path,
+        xlabel="t [s]",
+        ylabel="distance [m]",
+        title=title or "collision-pair distance",
+    )
 
 
 def plot_side_by_side(

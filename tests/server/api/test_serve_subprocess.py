@@ -25,7 +25,6 @@ STARTUP_TIMEOUT = 60.0  # [s] generous: a loaded CI machine
 
 def read_until_ready(proc: subprocess.Popen, timeout: float) -> list[str]:
     """Lines of ``proc``'s stdout up to ``ready…`` (a reader thread: no partial buffering)."""
-    lines: list[str] = []
     queue: Queue[str | None] = Queue()
 
     def pump() -> None:
@@ -34,18 +33,10 @@ def read_until_ready(proc: subprocess.Popen, timeout: float) -> list[str]:
         queue.put(None)
 
     threading.Thread(target=pump, daemon=True).start()
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        try:
-            line = queue.get(timeout=0.2)
-        except Empty:
-            continue
-        if line is None:
-            break
-        lines.append(line.rstrip())
-        if line.startswith("ready"):
-            proc.lines = queue  # type: ignore[attr-defined]  # the rest, for communicate()
-            return lines
+    proc.lines = queue  # type: ignore[attr-defined]  # the rest, for drain()
+    lines = _take(queue, timeout, until="ready")
+    if lines and lines[-1].startswith("ready"):
+        return lines
     raise AssertionError("serve did not get ready:\n" + "\n".join(lines))
 
 
@@ -67,8 +58,14 @@ def port_is_free(port: int) -> bool:
 
 def drain(proc: subprocess.Popen) -> str:
     """What ``proc`` printed after ``ready`` (it has exited)."""
-    out, queue = [], proc.lines  # type: ignore[attr-defined]
-    end = time.monotonic() + 5
+    return "\n".join(_take(proc.lines, 5.0))  # type: ignore[attr-defined]
+
+
+def _take(queue: Queue[str | None], timeout: float, until: str | None = None) -> list[str]:
+    """Lines from the reader thread's queue until EOF, a line starting with ``until``, or
+    ``timeout`` [s]."""
+    out: list[str] = []
+    end = time.monotonic() + timeout
     while time.monotonic() < end:
         try:
             line = queue.get(timeout=0.2)
@@ -76,8 +73,10 @@ def drain(proc: subprocess.Popen) -> str:
             continue
         if line is None:
             break
-        out.append(line)
-    return "".join(out)
+        out.append(line.rstrip())
+        if until is not None and line.startswith(until):
+            break
+    return out
 
 
 @pytest.fixture
