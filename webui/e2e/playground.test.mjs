@@ -32,6 +32,14 @@ async function waitFor(what, fn, timeout = 8000) {
   }
 }
 
+/** After a reset or preset switch (t starts again at 0): the page has followed it. Measuring
+ * "moving on" from a last time sampled before the restart would wait for the new run to
+ * overtake the old one. */
+async function plotsRestarted(p = page) {
+  await waitFor("the plots restarted", async () =>
+    Number(await p.locator(tid("plot-violations")).getAttribute("data-last-t")) < 1.0, 10000);
+}
+
 /** The plots' last drawn sample time goes on increasing. */
 async function plotsMoving(p = page) {
   const lastT = () => p.locator(tid("plot-violations")).getAttribute("data-last-t").then(Number);
@@ -212,6 +220,7 @@ describe("the playground against a real taskstack serve", { timeout: 85000 }, ()
     await waitFor("running", async () => !(await getJSON(`${server.url}/api/health`)).paused);
     await page.locator(tid("sim-reset")).click();
     await waitFor("t back near 0", async () => (await getJSON(`${server.url}/api/health`)).t < 1.0);
+    await plotsRestarted();
     await plotsMoving();
     const shot = await open({ scene: true });
     try {
@@ -232,6 +241,7 @@ describe("the playground against a real taskstack serve", { timeout: 85000 }, ()
     const s = await stack();
     await waitFor("the page shows its stack", async () =>
       (await page.locator(tid("level-1")).getAttribute("data-name")) === s.document.levels[1].name, 10000);
+    await plotsRestarted();
     await plotsMoving();
   });
 

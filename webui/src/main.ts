@@ -379,13 +379,15 @@ function fmt(v: number): string {
 }
 
 // ------------------------------------------------------------------ solver panel
-/** `force`: also overwrite the field that has the focus (after the server answered it). */
-function renderSolver(force = false): void {
+/** `answered`: the field whose edit the server just answered; it is overwritten even with the
+ * focus. Any other focused field keeps what the user is typing (an earlier edit's answer
+ * must not wipe it). */
+function renderSolver(answered: string | null = null): void {
   const s = state.solver;
   if (!s) return;
   const set = (id: string, v: string) => {
     const el = $<HTMLInputElement | HTMLSelectElement>(id);
-    if (force || document.activeElement !== el) el.value = v;
+    if (id === answered || document.activeElement !== el) el.value = v;
   };
   set("method", s.method);
   set("regularization", s.regularization);
@@ -394,30 +396,30 @@ function renderSolver(force = false): void {
   $("solver-active").textContent = `${s.active_method} / ${s.active_regularization}`;
 }
 
-function solverEdit(fields: Parameters<typeof api.putSolver>[0]): void {
+function solverEdit(field: string, fields: Parameters<typeof api.putSolver>[0]): void {
   edit(async () => {
     state.solver = await api.putSolver(fields);
     const v = await api.stack();
     takeStack(v);
-  }).then(() => renderSolver(true)); // accepted or not: show what is in force
+  }).then(() => renderSolver(field)); // accepted or not: show what is in force
 }
 
 $<HTMLSelectElement>("method").addEventListener("change", (e) =>
-  solverEdit({ method: (e.target as HTMLSelectElement).value }),
+  solverEdit("method", { method: (e.target as HTMLSelectElement).value }),
 );
 $<HTMLSelectElement>("regularization").addEventListener("change", (e) =>
-  solverEdit({ regularization: (e.target as HTMLSelectElement).value }),
+  solverEdit("regularization", { regularization: (e.target as HTMLSelectElement).value }),
 );
 $<HTMLInputElement>("rate-bound").addEventListener("change", (e) => {
   const text = (e.target as HTMLInputElement).value.trim();
   const v = text === "" ? null : Number(text);
   if (v !== null && !Number.isFinite(v)) return showError(new Error(`rate bound: not a number: '${text}'`));
-  solverEdit({ rate_bounds: v });
+  solverEdit("rate-bound", { rate_bounds: v });
 });
 $<HTMLInputElement>("ts").addEventListener("change", (e) => {
   const v = Number((e.target as HTMLInputElement).value);
   if (!Number.isFinite(v)) return showError(new Error("Ts: not a number"));
-  solverEdit({ Ts: v });
+  solverEdit("ts", { Ts: v });
 });
 
 // ------------------------------------------------------------------ simulation controls
