@@ -36,9 +36,10 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from server.sim.session import Session, SessionError
+from server.sim.session import SOLVE_BUDGET, Session, SessionError
 from server.sim.telemetry import StepRecord
 from tasks.hlp.problem import HierarchicalProblem
+from tasks.hlp.rows import Block
 from tasks.hlp.solver import Solver
 from tasks.presets import Preset, list_presets, load_preset
 from tasks.robot import models
@@ -217,7 +218,7 @@ class LiveSession:
             raise not_found("body.name", f"unknown preset {name!r}; presets: {list_presets()}")
         preset = load_preset(name)
         try:
-            session = Session(preset)
+            session = Session(preset, measure_every_step=False, solve_budget=SOLVE_BUDGET)
         except SessionError as err:
             raise invalid("body.name", str(err)) from None
         return preset, session, preset.make_robot()
@@ -298,6 +299,8 @@ class LiveSession:
         """The downsampled telemetry message (latest step + events since the last message)."""
         with self._lock:
             rec = self._session.telemetry.latest()
+            if rec is not None:
+                rec = self._session.measured(rec)
             events, self._events = list(self._events), deque(maxlen=64)
             steps, self._steps_since_pub = self._steps_since_pub, 0
             status = self.status()
@@ -343,8 +346,13 @@ class LiveSession:
         self.hub.publish(json.dumps(self.message(), allow_nan=False))
 
     def telemetry(self, last: int) -> list[dict[str, Any]]:
-        """The last ``last`` step records (oldest first) as JSON dicts."""
-        return [finite_json(r.to_json()) for r in self._session.telemetry.snapshot(last)]
+        """The last ``last`` step records (oldest first) as JSON dicts; the derived figures
+        (``measured``) are computed for the latest one."""
+        with self._lock:
+            recs = self._session.telemetry.snapshot(last)
+            if recs:
+                recs[-1] = self._session.measured(recs[-1])
+        return [finite_json(r.to_json()) for r in recs]
 
     @property
     def telemetry_capacity(self) -> int:
@@ -671,13 +679,10 @@ class LiveSession:
         if res.status.value != "infeasible_hard":
             return []
         labels = compiled.row_labels()[0]
-        out = []
-        for row in res.infeasible_rows:
-            if row.startswith("hard[") and row.endswith("]"):
-                k = int(row[5:-1])
-                out.append(labels[k] if k < len(labels) else row)
-            else:
-                out.append(row)
+        out = [
+            labels[row.index] if row.block == Block.HARD else str(row)
+            for row in res.infeasible_rows
+        ]
         return out or ["(unknown rows)"]
 
 

@@ -25,6 +25,7 @@ progress is frozen, the event is recorded and counted, and the next step tries a
 
 from __future__ import annotations
 
+import dataclasses
 import threading
 import time
 from collections import deque
@@ -47,6 +48,8 @@ from tasks.tolerances import JOINT_ACTUATED
 
 EXCEPTION_STATUS = "exception"  # a solve (or row build) raised
 DEFAULT_EXCLUDED_JOINTS = ("turntable",)  # not "arm joints" for the joints-actuated count
+SOLVE_BUDGET = 0.4  # real time: the whole solve of a step may take this fraction of Ts
+PRIME_BUDGET = 1.0  # real time: a new stack/solver is first solved cold within this × Ts
 
 
 class SessionError(ValueError):
@@ -78,9 +81,9 @@ class _Compiled:
 
     stack: CompiledStack
     rate_limit: np.ndarray  # [rad/s²] per velocity coordinate, for the safe stop
-    hard_slices: tuple[tuple[str, slice], ...]  # rows of each hard task in problem.hard
     pairs: tuple[tuple[str, int, int], ...]  # collision pairs: (label, frame a, frame b)
     frames: tuple[tuple[str, int], ...]  # task frames for velocity telemetry
+    substeps: int  # MuJoCo steps per control step
 
 
 class Session:
@@ -92,6 +95,14 @@ class Session:
         capacity: telemetry ring size [steps].
         excluded_joints: joints not counted as "arm joints" when counting joints actuated.
         follow_timeline: follow the preset's priority timeline (until :meth:`set_stack`).
+        measure_every_step: compute the derived figures (distances, frame velocities, hard
+            violation per task, joint-limit excess) of every step, as headless metrics need;
+            otherwise only when asked for (:meth:`measured`), as a live loop publishing at
+            30 Hz does.
+        solve_budget: wall-time budget of each step's solve as a fraction of Ts (a real-time
+            loop: ``SOLVE_BUDGET``); an overrun is the status ``time_limit`` and the safe stop
+            acts. None: no wall-time limit, so a run's answers do not depend on machine load
+            (every solve is still bounded by its solver's iteration limits).
     """
 
     def __init__(
@@ -102,6 +113,8 @@ class Session:
         capacity: int = 10_000,
         excluded_joints: tuple[str, ...] = DEFAULT_EXCLUDED_JOINTS,
         follow_timeline: bool = True,
+        measure_every_step: bool = True,
+        solve_budget: float | None = None,
     ) -> None:
         if preset.model not in models.MODEL_NAMES:
             raise SessionError(
@@ -123,6 +136,10 @@ class Session:
         self._step_lock = threading.Lock()  # one step at a time
         self._pending: dict[str, Any] = {}
         self._config = solver or SolverConfig()
+        self.measure_every_step = measure_every_step
+        self.solve_budget = solve_budget
+        self._primed: tuple[Any, Any] | None = None
+        self._last: tuple[StepRecord, np.ndarray, np.ndarray] | None = None
         self._follow_timeline = follow_timeline and bool(preset.timeline)
         self._timeline = self._follow_timeline
         self.reset()
@@ -162,10 +179,7 @@ class Session:
                 f"{self.mj_model.opt.timestep} s"
             )
         rate = np.full(self.robot.nv, np.inf)
-        slices, start = [], 0
         for task in stack.hard.tasks:
-            slices.append((task.name, slice(start, start + task.m)))
-            start += task.m
             if isinstance(task, JointAccelerationLimitTask):
                 rate[task.iv] = np.minimum(rate[task.iv], task.limit)
         rate = np.where(np.isfinite(rate), rate, self.robot.a_max)
@@ -183,7 +197,7 @@ class Session:
                     f = getattr(spec, attr, None)
                     if isinstance(f, str) and f not in frames:
                         frames[f] = self.robot.frame_id(f)
-        return _Compiled(stack, rate, tuple(slices), pairs, tuple(frames.items()))
+        return _Compiled(stack, rate, pairs, tuple(frames.items()), n_sub)
 
     def _effective(self, doc: StackDocument, cfg: SolverConfig) -> tuple[str, str, float | None]:
         method = Method(cfg.method or doc.solver.method).value
@@ -196,6 +210,22 @@ class Session:
             method, reg, gamma = key
             self.solver = Solver(method, regularization=reg, gamma=gamma)
             self._solver_key = key
+        budget = self.solve_budget
+        self.solver.time_limit_s = None if budget is None else budget * self._compiled.stack.dt
+        if self._primed != (self._compiled, self.solver):
+            self._prime()
+
+    def _prime(self) -> None:
+        """Solve once at the current state, unapplied: the compiled LP and the solver's hot
+        start exist before the first step that counts (a cold solve takes ~1 ms)."""
+        self._primed = (self._compiled, self.solver)
+        q, _ = self.read_state()
+        try:
+            problem = self._compiled.stack.fill(StackState(q, self._qdot_prev, self._s, self._t))
+            limit = None if self.solve_budget is None else PRIME_BUDGET * self._compiled.stack.dt
+            self.solver.solve(problem, time_limit_s=limit)
+        except Exception:
+            pass
 
     def reset(self) -> None:
         """Back to the preset's start: state (MuJoCo data, q̇, progress, time), the preset's
@@ -339,102 +369,109 @@ class Session:
             c = self._compiled
             layout, Ts = c.stack.layout, c.stack.dt
             q, v = self.read_state()
-            state = StackState(q, self._qdot_prev, dict(self._s), self._t)
+            state = StackState(q, self._qdot_prev, self._s, self._t)
             problem, res, message = None, None, ""
             try:
-                problem = c.stack.problem(state, normalize=False)
+                problem = c.stack.fill(state)
                 res = self.solver.solve(problem)
             except Exception as err:  # never let the loop die
                 message = f"{type(err).__name__}: {err}"
             ok = res is not None and res.x is not None
             if ok:
-                qdot, sdot = layout.split(res.x)
+                x = res.x
             else:
-                qdot = self.safe_command(self._qdot_prev)
-                sdot = dict.fromkeys(layout.extra, 0.0)
+                x = np.zeros(layout.n)
+                x[: layout.nv] = self.safe_command(self._qdot_prev)
                 message = message or (res.message if res is not None else "")
                 self.failures += 1
                 status = res.status.value if res is not None else EXCEPTION_STATUS
                 events.append(self._event("solve_failed", f"{status}: {message}"))
+            qdot = x[: layout.nv]
             self.mj_data.ctrl[self._act] = qdot[self._iv]
             t_control = time.perf_counter() - t0
-
-            record_parts = self._measure(problem, q, v, qdot, sdot, c)
-            for _ in range(round(Ts / self.mj_model.opt.timestep)):
+            hard = self._hard_violation(problem, x)
+            for _ in range(c.substeps):
                 mujoco.mj_step(self.mj_model, self.mj_data)
-            rec = self._record(res, q, v, qdot, sdot, t_control, t0, events, record_parts, message)
-            for k, rate in sdot.items():
-                self._s[k] = self._s.get(k, 0.0) + Ts * rate
+            rec = self._record(res, q, v, x, t_control, t0, events, hard, message)
+            if problem is not None:
+                self._last = (rec, q, x)
+            if self.measure_every_step:
+                rec = self.measured(rec)
+            self.telemetry.append(rec)
+            s = self._s
+            for i, k in enumerate(layout.extra):
+                s[k] = s.get(k, 0.0) + Ts * float(x[layout.nv + i])
             self._qdot_prev = qdot
             self._t = round(self._t + Ts, 12)  # [s] no drift: 200 steps of 0.005 = 1.0
             self._step_index += 1
             return rec
 
-    def _measure(
-        self,
-        problem: Any,
-        q: np.ndarray,
-        v: np.ndarray,
-        qdot: np.ndarray,
-        sdot: dict[str, float],
-        c: _Compiled,
-    ) -> dict[str, Any]:
+    def _hard_violation(self, problem: Any, x: np.ndarray) -> float:
+        """Largest hard-row violation of the applied command (0 when the rows failed)."""
+        if problem is None:
+            return 0.0
+        return self._compiled.stack.hard_violation(x)
+
+    def measured(self, rec: StepRecord) -> StepRecord:
+        """``rec`` with its derived figures (distances, frame velocities, hard violation per
+        task, joint-limit excess), if ``rec`` is the latest step; otherwise ``rec`` as it is.
+
+        Called between two steps (the loop's thread, or with the step lock held).
+        """
+        if rec.measured or self._last is None or self._last[0] is not rec:
+            return rec
+        _, q, x = self._last
+        c = self._compiled
         robot = self.robot
-        if problem is None:  # rows failed: kinematics may be stale
-            robot.update(q)
-        by_task: dict[str, float] = {}
-        hard = 0.0
-        if problem is not None:
-            x = np.concatenate([qdot, [sdot.get(k, 0.0) for k in c.stack.layout.extra]])
-            A, lb, ub = problem.hard
-            ax = A @ x
-            with np.errstate(invalid="ignore"):
-                viol = np.maximum(0.0, np.maximum(lb - ax, ax - ub))
-            for name, sl in c.hard_slices:
-                by_task[name] = float(viol[sl].max(initial=0.0))
-            hard = float(viol.max(initial=0.0))
+        robot.update(q)
         dist = {
             label: float(np.linalg.norm(robot.frame_position(a) - robot.frame_position(b)))
             for label, a, b in c.pairs
         }
         v_cmd, v_meas = {}, {}
+        qdot, v = rec.qdot_cmd, rec.qdot_meas
         for name, fid in c.frames:
             J = robot.frame_jacobian(fid)[:3]
-            v_cmd[name] = tuple(float(a) for a in J @ qdot)
-            v_meas[name] = tuple(float(a) for a in J @ v)
+            v_cmd[name] = tuple((J @ qdot).tolist())
+            v_meas[name] = tuple((J @ v).tolist())
         lo = np.where(self._finite_lo, robot.q_min - q, 0.0)
         hi = np.where(self._finite_hi, q - robot.q_max, 0.0)
         jl = float(max(0.0, lo.max(initial=0.0), hi.max(initial=0.0)))
-        return {"hard": hard, "by_task": by_task, "dist": dist, "v_cmd": v_cmd,
-                "v_meas": v_meas, "jl": jl}  # fmt: skip
+        return dataclasses.replace(
+            rec, distances=dist, frame_velocity_cmd=v_cmd, frame_velocity_meas=v_meas,
+            hard_violation_by_task=c.stack.hard_violation_by_task(x), joint_limit_violation=jl,
+            measured=True,
+        )  # fmt: skip
 
     def _record(
         self,
         res: SolveResult | None,
         q: np.ndarray,
         v: np.ndarray,
-        qdot: np.ndarray,
-        sdot: dict[str, float],
+        x: np.ndarray,
         t_control: float,
         t0: float,
         events: list[SessionEvent],
-        parts: dict[str, Any],
+        hard: float,
         message: str,
     ) -> StepRecord:
         ok = res is not None and res.x is not None
+        layout = self._compiled.stack.layout
+        nv = layout.nv
+        qdot = x[:nv]
         names = res.level_names if res is not None else tuple(self.compiled.level_names)
         viol = res.violations if res is not None else tuple(float("nan") for _ in names)
         event = "; ".join(f"{e.kind}: {e.message}" for e in events)
-        rec = StepRecord(
+        return StepRecord(
             step=self._step_index,
             t=self._t,
             q=q,
             qdot_meas=v,
             qdot_cmd=qdot,
             progress=dict(self._s),
-            progress_rate=dict(sdot),
-            level_names=tuple(names),
-            violations=tuple(viol),
+            progress_rate=dict(zip(layout.extra, x[nv:].tolist(), strict=True)),
+            level_names=names,
+            violations=viol,
             joints_actuated=int(np.count_nonzero(np.abs(qdot[self._arm_v]) >= JOINT_ACTUATED)),
             status=res.status.value if res is not None else EXCEPTION_STATUS,
             ok=ok,
@@ -442,12 +479,7 @@ class Session:
             solve_wall_time_s=res.wall_time_s if res is not None else 0.0,
             control_time_s=t_control,
             step_time_s=time.perf_counter() - t0,
-            distances=parts["dist"],
-            frame_velocity_cmd=parts["v_cmd"],
-            frame_velocity_meas=parts["v_meas"],
-            hard_violation=parts["hard"],
-            hard_violation_by_task=parts["by_task"],
-            joint_limit_violation=parts["jl"],
+            hard_violation=hard,
             segment=self._segment,
             event=event if event else ("" if ok else message),
             solves=res.solves if res is not None else 0,
@@ -455,8 +487,6 @@ class Session:
             if res is None or res.verification is None
             else res.verification.value,
         )
-        self.telemetry.append(rec)
-        return rec
 
     def run(self, steps: int) -> list[StepRecord]:
         """``steps`` control steps back to back (as fast as possible)."""

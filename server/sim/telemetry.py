@@ -47,15 +47,18 @@ class StepRecord:
         frame_velocity_cmd: linear velocity of each task frame implied by ``q̇_cmd``, world
             axes [m/s].
         frame_velocity_meas: the same from the measured ``q̇`` [m/s].
-        hard_violation: max violation of the hard rows at the applied command, each in its
-            row's units (rad, rad/s or –).
-        hard_violation_by_task: the same per hard task.
+        hard_violation: max violation of the hard level at the applied command: joint and
+            progress limits as bounds on x (rad/s, 1/s), other hard rows in their units.
+        hard_violation_by_task: the same per hard task (a derived figure).
         joint_limit_violation: how far the measured ``q`` lies outside the joint ranges [rad].
         segment: timeline segment index (0 without a timeline).
         event: what else happened (stack/solver change, failure message), or ``""``.
         solves: LP/QP solves of the step (adaptive WLP's test solves included).
         verification: how adaptive WLP knows the step is lexicographically optimal
             (``verified``, ``cached``, ``corrected``, ``slp_fallback``); None for other methods.
+        measured: the derived figures (``distances``, ``frame_velocity_*``,
+            ``hard_violation_by_task``, ``joint_limit_violation``) are filled in; a live loop
+            computes them only for the records it publishes (``Session.measured``).
     """
 
     step: int
@@ -84,10 +87,13 @@ class StepRecord:
     event: str = ""
     solves: int = 0  # LP/QP solves of the step (adaptive test solves included)
     verification: str | None = None  # adaptive WLP: verified / cached / corrected / slp_fallback
+    measured: bool = False
 
     def __post_init__(self) -> None:
         for name in ("q", "qdot_meas", "qdot_cmd"):
-            object.__setattr__(self, name, _frozen(getattr(self, name)))
+            a = getattr(self, name)
+            if a.flags.writeable:
+                object.__setattr__(self, name, _frozen(a))
 
     @property
     def min_distance(self) -> float | None:
@@ -127,6 +133,7 @@ class StepRecord:
             "event": self.event,
             "solves": self.solves,
             "verification": self.verification,
+            "measured": self.measured,
         }
 
 

@@ -1,51 +1,111 @@
-"""Which hard rows make level 0 infeasible.
+"""Which hard constraints contradict each other: an irreducible infeasible subset (IIS).
 
-Solved only after a method reported infeasibility: the hard rows and the folded
-box are relaxed by ℓ1 slacks; the rows (and bounds) still violated at the
-least-violation point are the ones reported. A zero minimum means the hard level
-is feasible and the method failed numerically.
+Solved only after a method reported infeasibility. The hard level's constraints — every hard
+row, each variable's box, each variable's rate box — are the candidates. Two stages:
+
+1. *Elastic filter*: the phase-1 LP ``min Σ (p + q)`` over ``lb ≤ a·x + p − q ≤ ub`` of every
+   candidate. A positive minimum proves infeasibility, and the rows with a non-zero dual carry
+   that proof (a Farkas certificate): they alone are infeasible. A zero minimum means the hard
+   level is feasible and the method failed numerically.
+2. *Deletion filter* over that subset: drop one constraint at a time (its bounds opened in a
+   kept HiGHS model) and keep it dropped if the rest stays infeasible. What remains is
+   irreducible — every constraint in it is needed for the contradiction — not merely the rows
+   one least-violation point happens to break. The filter is bounded (``IIS_MAX_SOLVES``);
+   past it the (still infeasible, maybe not minimal) subset is returned and says so.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-from tasks.hlp.backends.highs import solve_lp
-from tasks.hlp.elastic import ElasticLP
+from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.model import BackendStatus, LinearModel
-from tasks.tolerances import LP_PRIMAL_FEASIBILITY
+from tasks.hlp.problem import HierarchicalProblem, row_norms
+from tasks.hlp.rows import Block, RowRef
+from tasks.hlp.settings import RateBounds
+from tasks.tolerances import IIS_DUAL_TOL, IIS_MAX_SOLVES, LP_PRIMAL_FEASIBILITY
 
 
-def infeasible_hard_rows(el: ElasticLP) -> list[str] | None:
-    """Names of the conflicting hard rows/bounds, [] if feasible, None if undecided."""
-    n, h = el.n, el.n_hard_rows
-    A = el.model.A[:h, :n]
-    lb, ub = el.model.row_lb[:h], el.model.row_ub[:h]
-    box_lo = np.isfinite(el.x_lb)
-    box_hi = np.isfinite(el.x_ub)
-    # Rows: hard rows, then x_i ≥ lb_i, then x_i ≤ ub_i, each with its own slack pair.
+class Conflict(NamedTuple):
+    """An infeasible subset of the hard level; ``irreducible`` when the filter completed."""
+
+    rows: tuple[RowRef, ...]
+    irreducible: bool
+
+
+def _candidates(
+    problem: HierarchicalProblem, rate_bounds: RateBounds | None
+) -> tuple[list[RowRef], np.ndarray, np.ndarray, np.ndarray]:
+    """Every hard constraint as a unit-norm row ``lb ≤ a·x ≤ ub``, with its reference."""
+    n = problem.n
+    A, lb, ub = problem.hard
+    norms = row_norms(A)
+    keep = np.flatnonzero(norms > 0.0)  # all-zero rows are decided before any LP
+    refs = [RowRef(Block.HARD, int(r)) for r in keep]
+    rows = [A[keep] / norms[keep, None]]
+    lbs, ubs = [lb[keep] / norms[keep]], [ub[keep] / norms[keep]]
     eye = np.eye(n)
-    R = np.vstack([A, eye[box_lo], eye[box_hi]])
-    rlb = np.concatenate([lb, el.x_lb[box_lo], np.full(box_hi.sum(), -np.inf)])
-    rub = np.concatenate([ub, np.full(box_lo.sum(), np.inf), el.x_ub[box_hi]])
-    m = R.shape[0]
-    M = np.hstack([R, np.eye(m), -np.eye(m)])
+    boxes = [(Block.BOUNDS, problem.x_lb, problem.x_ub)]
+    if rate_bounds is not None:
+        boxes.append((Block.RATE_BOUNDS, *rate_bounds.box()))
+    for block, lo, hi in boxes:
+        has = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
+        refs += [RowRef(block, int(i)) for i in has]
+        rows.append(eye[has])
+        lbs.append(np.asarray(lo, float)[has])
+        ubs.append(np.asarray(hi, float)[has])
+    return refs, np.vstack(rows).reshape(-1, n), np.concatenate(lbs), np.concatenate(ubs)
+
+
+def conflicting_set(
+    problem: HierarchicalProblem,
+    rate_bounds: RateBounds | None = None,
+    *,
+    max_solves: int = IIS_MAX_SOLVES,
+) -> Conflict | None:
+    """An irreducible infeasible subset of the hard level (see the module docstring).
+
+    Returns:
+        The conflict; ``Conflict((), True)`` when the hard level is feasible; None when the
+        LPs could not decide.
+    """
+    refs, A, lb, ub = _candidates(problem, rate_bounds)
+    m, n = A.shape
+    if m == 0:
+        return Conflict((), True)
+    # Stage 1: elastic filter. Columns [x | p | q].
+    M = np.hstack([A, np.eye(m), -np.eye(m)])
     c = np.concatenate([np.zeros(n), np.ones(2 * m)])
-    model = LinearModel(
-        c, M, rlb, rub,
-        np.concatenate([np.full(n, -np.inf), np.zeros(2 * m)]), np.full(n + 2 * m, np.inf),
-    )  # fmt: skip
-    sol = solve_lp(model)
-    if sol.status != BackendStatus.OPTIMAL or sol.z is None:
+    col_lb = np.concatenate([np.full(n, -np.inf), np.zeros(2 * m)])
+    elastic = HighsLP()
+    elastic.load(LinearModel(c, M, lb, ub, col_lb, np.full(n + 2 * m, np.inf)))
+    sol = elastic.solve()
+    if sol.status != BackendStatus.OPTIMAL:
         return None
-    slack = sol.z[n : n + m] + sol.z[n + m :]
-    names = (
-        [_hard_name(el, r) for r in range(h)]
-        + [f"x_lb[{i}]" for i in np.flatnonzero(box_lo)]
-        + [f"x_ub[{i}]" for i in np.flatnonzero(box_hi)]
-    )
-    return [names[j] for j in np.flatnonzero(slack > 10 * LP_PRIMAL_FEASIBILITY)]
-
-
-def _hard_name(el: ElasticLP, r: int) -> str:
-    return f"hard[{el.hard_row_index[r]}]"
+    if sol.objective <= 10 * LP_PRIMAL_FEASIBILITY:
+        return Conflict((), True)
+    support = list(np.flatnonzero(np.abs(elastic.row_duals()) > IIS_DUAL_TOL))
+    # Stage 2: deletion filter on the support, one kept model with rows opened/closed.
+    lp = HighsLP()
+    opened_lb, opened_ub = np.full(m, -np.inf), np.full(m, np.inf)
+    cur_lb, cur_ub = opened_lb.copy(), opened_ub.copy()
+    cur_lb[support], cur_ub[support] = lb[support], ub[support]
+    lp.load(LinearModel(np.zeros(n), A, cur_lb, cur_ub, np.full(n, -np.inf), np.full(n, np.inf)))
+    if lp.solve().status != BackendStatus.INFEASIBLE:  # the support alone must be infeasible
+        support = list(range(m))
+        lp.set_row_bounds(np.arange(m), lb, ub)
+    kept: list[int] = []
+    solves = 0
+    for pos, j in enumerate(support):
+        if solves >= max_solves:
+            kept += support[pos:]
+            return Conflict(tuple(refs[i] for i in sorted(kept)), False)
+        lp.set_row_bounds([j], [-np.inf], [np.inf])
+        solves += 1
+        if lp.solve().status == BackendStatus.INFEASIBLE:
+            continue  # not needed: leave it open
+        lp.set_row_bounds([j], [lb[j]], [ub[j]])
+        kept.append(j)
+    return Conflict(tuple(refs[i] for i in sorted(kept)), True)

@@ -1,149 +1,360 @@
-"""The elastic LP shared by SLP, WLP and adaptive WLP.
+"""The elastic LP shared by SLP, WLP, adaptive WLP and DT: compiled once, refreshed per call.
 
-For a hierarchy with hard rows, box bounds and relaxable levels ``k = 1..p``
-(ℓ1 regularisation appended as a last level ``x = 0``), one LP carries all of it:
+For a hierarchy with hard rows, box bounds and relaxable levels ``k = 1..p`` (ℓ1
+regularisation appended as a last level ``x = 0``), one LP carries all of it:
 
 * columns ``z = [x | slacks of level 1 | … | slacks of level p]``;
-* every soft row ``lb ≤ a·x ≤ ub`` is scaled to unit norm (``â = a/‖a‖``) and
-  relaxed by ``p, q ≥ 0``:  ``lb/‖a‖ ≤ â·x + p − q ≤ ub/‖a‖``; ``p`` exists only
-  when ``lb`` is finite, ``q`` only when ``ub`` is. At the optimum the row's
-  violation in the problem's own units is ``‖a‖·(p + q)``, so a slack's cost in
-  level ``k`` is ``‖a‖``: the level objective is exactly the document's ℓ1 violation;
-* hard rows with one non-zero (joint limits, rate bounds) are folded into the
-  column bounds of ``x``; the others stay rows;
-* one *sum row* per level, ``Σ_j ‖a_j‖ (p_j + q_j) ≤ u_k`` with ``u_k = +∞`` until
-  a method bounds it (SLP keeps earlier optima this way; adaptive WLP verifies).
+* every soft row ``lb ≤ a·x ≤ ub`` is scaled to unit norm (``â = a/‖a‖``) and relaxed by
+  ``p, q ≥ 0``:  ``lb/‖a‖ ≤ â·x + p − q ≤ ub/‖a‖``; ``p`` exists only when ``lb`` is finite,
+  ``q`` only when ``ub`` is. At the optimum the row's violation in the problem's own units is
+  ``‖a‖·(p + q)``, so a slack's cost in level ``k`` is ``‖a‖``: the level objective is exactly
+  the document's ℓ1 violation;
+* hard rows with one non-zero (joint limits, rate bounds) are folded into the column bounds
+  of ``x``; the others stay rows;
+* one *sum row* per level, ``Σ_j ‖a_j‖ (p_j + q_j) ≤ u_k`` with ``u_k = +∞`` until a method
+  bounds it (SLP keeps earlier optima this way; adaptive WLP verifies).
 
-All methods only change costs and sum-row bounds of this model, so HiGHS keeps
-its basis between the solves of one call and across calls.
+**Compiled once, refreshed in place.** The *structure* — which hard rows fold into bounds,
+each row's non-zero pattern, which sides are finite, the slack columns, the row-wise CSR
+pattern HiGHS takes, the sum rows — is fixed when an ``ElasticLP`` is built. Each control step
+:meth:`ElasticLP.refresh` writes the step's numbers into the preallocated arrays (row norms,
+normalised coefficients, bounds, slack costs) and returns ``False`` when the step does not fit
+the structure (a coefficient outside the pattern, a bound switching between finite and
+infinite, other sizes); the caller then compiles a new one (:class:`tasks.hlp.solver.Solver`
+counts these events). A zero entry inside the pattern is an explicit zero, which HiGHS
+accepts; a row whose norm falls under ``ZERO_ROW_NORM`` stays in the structure as a free row
+without slack cost (its violation is a constant). So a refreshed LP is always the LP of the
+step, never an approximation of it.
+
+All methods only change costs and sum-row bounds of this model, so HiGHS keeps its basis
+between the solves of one call and across calls.
 """
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
 
-from tasks.hlp.model import LinearModel
-from tasks.hlp.problem import HierarchicalProblem, Rows, row_norms
+from tasks.hlp.hard import HardInfeasible, crossing, zero_row_conflict
+from tasks.hlp.model import LinearModel, RowwiseLP
+from tasks.hlp.problem import HierarchicalProblem, Rows
 from tasks.hlp.settings import RateBounds, Regularization
+from tasks.tolerances import ACTIVE_SET_TOL, ZERO_ROW_NORM
 
 REGULARIZATION_LEVEL = "regularization"
 
-
-class HardInfeasible(Exception):
-    """The hard level is contradictory before any LP is solved."""
-
-    def __init__(self, rows: list[str], message: str) -> None:
-        super().__init__(message)
-        self.rows = rows
+__all__ = ["REGULARIZATION_LEVEL", "ElasticLP", "HardInfeasible", "LevelBlock"]
 
 
 @dataclass
 class LevelBlock:
-    """Where one relaxable level sits in the elastic LP."""
+    """Where one relaxable level sits in the elastic LP.
+
+    The structural fields are fixed when the LP is compiled; ``m``, ``norm_sum``,
+    ``norm_min``, ``name`` and ``gamma`` are those of the step the LP was last refreshed for.
+    """
 
     name: str
     slack_cols: np.ndarray  # column indices of its slacks
-    slack_cost: np.ndarray  # ‖a‖ of the row each slack belongs to
-    norm_sum: float  # Σ_j ‖a_j‖ over its non-zero rows (letter eq. 8)
-    norm_min: float  # min_j ‖a_j‖ over its non-zero rows
-    m: int  # number of non-zero rows
+    slack_cost: np.ndarray  # ‖a‖ of the row each slack belongs to (a view, refreshed in place)
+    rows: slice  # its rows among the LP's rows
     sum_row: int  # index of its sum row
     gamma: float | None  # γ from the document, if any
+    m: int = 0  # number of non-zero rows (this step)
+    norm_sum: float = 0.0  # Σ_j ‖a_j‖ over its non-zero rows (letter eq. 8)
+    norm_min: float = 1.0  # min_j ‖a_j‖ over its non-zero rows
 
 
 class ElasticLP:
-    """Build the elastic LP of a hierarchical problem (see module docstring)."""
+    """The compiled elastic LP of a hierarchical problem (see the module docstring).
+
+    Args:
+        problem: the step to compile the structure from (and to refresh for).
+        regularization: ``l1`` appends the rows ``x = 0`` as a last level; ``l2`` keeps ``Q``.
+        rate_bounds: rate box on x for this step (a bound, not structure).
+        l2_Q: ``Q`` of the ℓ2 term (identity when None).
+        grow_from: a previous compilation whose non-zero patterns to include, so that a
+            pattern that grew once is not rebuilt again on the next step.
+
+    Raises:
+        HardInfeasible: the hard level is contradictory from its bounds alone.
+    """
 
     def __init__(
         self,
         problem: HierarchicalProblem,
         *,
-        regularization: Regularization = Regularization.NONE,
+        regularization: Regularization | str = Regularization.NONE,
         rate_bounds: RateBounds | None = None,
         l2_Q: np.ndarray | None = None,
+        grow_from: ElasticLP | None = None,
     ) -> None:
-        n = problem.n
-        self.problem = problem
-        self.n = n
-        self.regularization = regularization
-        self.x_lb, self.x_ub, hard, self.hard_row_index = _fold_hard(problem, rate_bounds)
+        self.n = problem.n
+        self.regularization = Regularization(regularization)
+        self.Q: np.ndarray | None = None
+        if self.regularization == Regularization.L2:
+            self.Q = np.eye(self.n) if l2_Q is None else np.asarray(l2_Q, dtype=float)
+        self._compile(problem, grow_from)
+        if not self.refresh(problem, rate_bounds):  # pragma: no cover - compiled from it
+            raise AssertionError("a problem does not fit the structure compiled from it")
 
-        levels: list[tuple[str, Rows, float | None]] = [
-            (lv.name, lv.rows, lv.gamma) for lv in problem.levels
-        ]
-        if regularization == Regularization.L1:
-            levels.append((REGULARIZATION_LEVEL, _l1_rows(n), None))
-        self.Q = None
-        if regularization == Regularization.L2:
-            self.Q = np.eye(n) if l2_Q is None else np.asarray(l2_Q, dtype=float)
-
-        # One vectorised pass over all soft rows (this runs every control step).
-        p = len(levels)
-        m_all = np.array([rows.m for _, rows, _ in levels], dtype=int)
-        soft = Rows.stack([rows for _, rows, _ in levels], n)
-        norms = row_norms(soft.A)
-        keep = norms > 0.0  # all-zero rows: constant violation, no slack
-        zl = ~keep
-        self.zero_row_violation = np.bincount(
-            np.repeat(np.arange(p), m_all)[zl],
-            weights=np.maximum(0.0, soft.lb[zl]) + np.maximum(0.0, -soft.ub[zl]),
-            minlength=p,
-        )  # constant part of each level's violation, from its all-zero rows
-        lid = np.repeat(np.arange(p), m_all)[keep]
-        nrm = norms[keep]
-        A = soft.A[keep] / nrm[:, None]
-        lb, ub = soft.lb[keep] / nrm, soft.ub[keep] / nrm
-        has_p, has_q = np.isfinite(lb), np.isfinite(ub)
+    # ----------------------------------------------------------------- structure
+    def _compile(self, problem: HierarchicalProblem, prev: ElasticLP | None) -> None:
+        n = self.n
+        A_h = problem.hard.A
+        soft = problem.stacked or Rows.stack([lv.rows for lv in problem.levels], n)
+        mp = soft.m  # the problem's soft rows; the ℓ1 rows (constant) follow them
+        m_levels = [lv.rows.m for lv in problem.levels]
+        reg_l1 = self.regularization == Regularization.L1
+        mask_s = soft.A != 0.0
+        has_p, has_q = np.isfinite(soft.lb), np.isfinite(soft.ub)
+        if reg_l1:
+            m_levels.append(n)
+            mask_s = np.vstack([mask_s, np.eye(n, dtype=bool)])
+            has_p = np.append(has_p, np.ones(n, bool))
+            has_q = np.append(has_q, np.ones(n, bool))
+        mask_h = A_h != 0.0
+        if prev is not None and prev._mask_h.shape == mask_h.shape:
+            mask_h |= prev._mask_h
+        if prev is not None and prev._mask_s.shape == mask_s.shape:
+            mask_s |= prev._mask_s
+        nnz_h = mask_h.sum(axis=1)
+        self._mask_h, self._mask_s = mask_h, mask_s
+        # Pattern checks of refresh: entries that must stay zero, finite sides.
+        self._off_h = np.flatnonzero(~mask_h.ravel())
+        self._off_s = np.flatnonzero(~mask_s[:mp].ravel())
+        self._h_single = np.flatnonzero(nnz_h == 1)
+        self._h_single_col = np.argmax(mask_h[self._h_single], axis=1)
+        self._h_zero = np.flatnonzero(nnz_h == 0)
+        multi = np.flatnonzero(nnz_h > 1)
+        self.hard_row_index = multi  # problem.hard rows that stay rows, in LP row order
+        nh, ns, p = multi.size, mask_s.shape[0], len(m_levels)
+        self._m_hard_total = A_h.shape[0]
+        self._m_levels = list(m_levels[: len(problem.levels)])
+        self._mp = mp
+        lid = np.repeat(np.arange(p), m_levels)
+        self._lid = lid[:mp]
+        self._has_p, self._has_q = has_p[:mp].tobytes(), has_q[:mp].tobytes()
         cnt = has_p.astype(int) + has_q
         nslack = int(cnt.sum())
-        nhard, nsoft = hard.m, A.shape[0]
+        self._nslack_p = int(cnt[:mp].sum())  # slacks of the problem's rows (first)
         ncol = n + nslack
-        nrow = nhard + nsoft + p
-        M = np.zeros((nrow, ncol))
-        hnorm = row_norms(hard.A)  # > 0: zero rows were removed by _fold_hard
-        M[:nhard, :n] = hard.A / hnorm[:, None]
-        M[nhard : nhard + nsoft, :n] = A
-        rlb = np.full(nrow, -np.inf)
-        rub = np.full(nrow, np.inf)
-        rlb[:nhard], rub[:nhard] = hard.lb / hnorm, hard.ub / hnorm
-        rlb[nhard : nhard + nsoft], rub[nhard : nhard + nsoft] = lb, ub
-        # Slack columns, consecutive and grouped by level: per row p (finite lb) then q.
+        nrow = nh + ns + p
         first = n + np.cumsum(cnt) - cnt
-        rows_idx = nhard + np.arange(nsoft)
-        M[rows_idx[has_p], first[has_p]] = 1.0  # p lifts a·x up to lb
-        M[rows_idx[has_q], (first + has_p)[has_q]] = -1.0  # q pulls a·x down to ub
-        self.slack_level = np.repeat(lid, cnt)
-        self.slack_cost = np.repeat(nrm, cnt)  # [document units per normalised unit]
-        M[nhard + nsoft + self.slack_level, np.arange(n, ncol)] = self.slack_cost
-
-        m_kept = np.bincount(lid, minlength=p)
-        norm_sum = np.bincount(lid, weights=nrm, minlength=p)
-        norm_min = np.full(p, np.inf)
-        np.minimum.at(norm_min, lid, nrm)
+        slack_row = np.repeat(np.arange(ns), cnt)  # the soft row of each slack
+        self._slack_row = slack_row[: self._nslack_p]
+        self.slack_level = lid[slack_row]
+        self.slack_cost = np.ones(nslack)  # refreshed in place (the ℓ1 rows' stay 1)
+        # Row-wise CSR: hard rows | soft rows (x entries, then p (+1), q (−1)) | sum rows.
+        hr, hc = np.nonzero(mask_h[multi])
+        sr, sc = np.nonzero(mask_s)
+        p_rows, q_rows = np.flatnonzero(has_p), np.flatnonzero(has_q)
+        rows = np.concatenate([hr, nh + sr, nh + p_rows, nh + q_rows, nh + ns + self.slack_level])
+        cols = np.concatenate([hc, sc, first[has_p], (first + has_p)[has_q],
+                               n + np.arange(nslack)])  # fmt: skip
+        order = np.lexsort((cols, rows))
+        pos = np.empty(order.size, dtype=np.int64)
+        pos[order] = np.arange(order.size)
+        e = np.cumsum([0, hr.size, sr.size, p_rows.size, q_rows.size, nslack])
+        self._values = np.ones(order.size)  # the ℓ1 rows' entries and sums are constant 1
+        self._values[pos[e[3] : e[4]]] = -1.0  # q pulls a·x down to ub (p lifts it: +1)
+        prob = sr < mp
+        self._pos_h = pos[e[0] : e[1]]
+        self._pos_s = pos[e[1] : e[2]][prob]
+        self._pos_sum = pos[e[4] :][: self._nslack_p]
+        self._h_entry = (multi[hr], hc, hr)  # problem row, column, LP row of each hard entry
+        self._s_row = sr[prob]  # soft row of each entry, and its place in the raveled rows
+        self._s_flat = sr[prob] * n + sc[prob]
+        self._index = cols[order].astype(np.int32)
+        self._entry_row = rows[order]
+        self._starts = np.searchsorted(self._entry_row, np.arange(nrow)).astype(np.int32)
+        self._row_lb = np.full(nrow, -np.inf)
+        self._row_ub = np.full(nrow, np.inf)
+        self._row_lb[nh + mp : nh + ns] = 0.0  # ℓ1 rows x = 0
+        self._row_ub[nh + mp : nh + ns] = 0.0
+        self._col_lb = np.zeros(ncol)
+        self._col_ub = np.full(ncol, np.inf)
+        self.x_lb, self.x_ub = self._col_lb[:n], self._col_ub[:n]  # views, folded per step
+        self._no_zero_rows = np.zeros(p)
+        self._keep: np.ndarray | None = None  # None: every soft row has a direction
+        self.zero_row_violation = self._no_zero_rows
+        self.problem: HierarchicalProblem | None = None
+        # Buffer for problems that do not bring their rows stacked.
+        self._buf = Rows(np.zeros((mp, n)), np.zeros(mp), np.zeros(mp))
+        self._any_zero_row = False
+        self.n_hard_rows = nh
+        self.sum_rows = np.arange(nh + ns, nrow, dtype=np.int32)
         bounds = n + np.searchsorted(self.slack_level, np.arange(p + 1))
+        row_start = nh + np.cumsum([0, *m_levels])
         self.blocks: list[LevelBlock] = [
             LevelBlock(
-                name=name,
+                name=REGULARIZATION_LEVEL,
                 slack_cols=np.arange(bounds[k], bounds[k + 1]),
                 slack_cost=self.slack_cost[bounds[k] - n : bounds[k + 1] - n],
-                norm_sum=float(norm_sum[k]),
-                norm_min=float(norm_min[k]) if m_kept[k] else 1.0,
-                m=int(m_kept[k]),
-                sum_row=nhard + nsoft + k,
-                gamma=gamma,
+                rows=slice(int(row_start[k]), int(row_start[k + 1])),
+                sum_row=nh + ns + k,
+                gamma=None,
+                m=n,
+                norm_sum=float(n),
             )
-            for k, (name, _, gamma) in enumerate(levels)
+            for k in range(p)
         ]
-        col_lb = np.concatenate([self.x_lb, np.zeros(nslack)])
-        col_ub = np.concatenate([self.x_ub, np.full(nslack, np.inf)])
-        self.model = LinearModel(np.zeros(ncol), M, rlb, rub, col_lb, col_ub)
-        self._soft = (A, lb, ub, nrm, lid)
-        self.n_hard_rows = nhard
-        self.sum_rows = np.arange(nhard + nsoft, nrow, dtype=np.int32)
+        for b in self.blocks[: len(problem.levels)]:
+            b.m, b.norm_sum = 0, 0.0  # refreshed for the levels with rows
+        m_prob = np.asarray(m_levels[: len(problem.levels)], dtype=int)
+        self._seg = np.flatnonzero(m_prob > 0)  # the problem's levels with rows
+        self._seg_start = (row_start[:-1] - nh)[self._seg]
 
+    # ----------------------------------------------------------------- per step
+    def refresh(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None = None) -> bool:
+        """Write ``problem``'s numbers into the compiled LP.
+
+        Returns:
+            False when ``problem`` does not fit the compiled structure; the LP must then not
+            be used (compile a new one, e.g. with ``grow_from=self``).
+
+        Raises:
+            HardInfeasible: the hard level is contradictory from its bounds alone.
+        """
+        A_h, lb_h, ub_h = problem.hard
+        levels = problem.levels
+        # A problem object is frozen: its sizes were checked when it was first seen.
+        if problem is not self.problem and (
+            problem.n != self.n or A_h.shape[0] != self._m_hard_total
+            or [lv.rows.A.shape[0] for lv in levels] != self._m_levels
+        ):  # fmt: skip
+            return False
+        if self._off_h.size and np.count_nonzero(A_h.reshape(-1).take(self._off_h)):
+            return False
+        mp = self._mp
+        soft = problem.stacked
+        if soft is None or soft.m != mp:
+            soft = self._buf
+            if mp:
+                np.concatenate([lv.rows.A for lv in levels], axis=0, out=soft.A)
+                np.concatenate([lv.rows.lb for lv in levels], out=soft.lb)
+                np.concatenate([lv.rows.ub for lv in levels], out=soft.ub)
+        if mp and (
+            (self._off_s.size and np.count_nonzero(soft.A.reshape(-1).take(self._off_s)))
+            or np.isfinite(soft.lb).tobytes() != self._has_p
+            or np.isfinite(soft.ub).tobytes() != self._has_q
+        ):
+            return False
+        self._soft = soft
+        self._fold(problem, rate_bounds)
+        self._refresh_hard(A_h, lb_h, ub_h)
+        if mp:
+            self._refresh_soft(soft)
+        if problem is not self.problem:
+            for b, lv in zip(self.blocks, levels, strict=False):
+                b.name, b.gamma = lv.name, lv.gamma
+            self.problem = problem
+        self._dense: LinearModel | None = None
+        self._hard_dense: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        return True
+
+    def _fold(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None) -> None:
+        """Box ∩ rate box ∩ singleton hard rows: the column bounds of x."""
+        A_h, lb_h, ub_h = problem.hard
+        lo, hi = self.x_lb, self.x_ub
+        np.copyto(lo, problem.x_lb)
+        np.copyto(hi, problem.x_ub)
+        if rate_bounds is not None:
+            rlo, rhi = rate_bounds.box()
+            np.maximum(lo, rlo, out=lo)
+            np.minimum(hi, rhi, out=hi)
+        zero = self._h_zero
+        if zero.size and ((lb_h[zero] > 0.0) | (ub_h[zero] < 0.0)).any():
+            raise zero_row_conflict(int(zero[(lb_h[zero] > 0.0) | (ub_h[zero] < 0.0)][0]))
+        single, col = self._h_single, self._h_single_col
+        if single.size:
+            a = A_h[single, col]
+            lbs, ubs = lb_h[single], ub_h[single]
+            gone = a == 0.0  # the row vanished at this step: a zero row
+            if gone.any():
+                bad = gone & ((lbs > 0.0) | (ubs < 0.0))
+                if bad.any():
+                    raise zero_row_conflict(int(single[bad][0]))
+                a, lbs, ubs = np.where(gone, 1.0, a), np.where(gone, -np.inf, lbs), \
+                    np.where(gone, np.inf, ubs)  # fmt: skip
+            pos = a > 0
+            np.maximum.at(lo, col, np.where(pos, lbs, ubs) / a)
+            np.minimum.at(hi, col, np.where(pos, ubs, lbs) / a)
+        if np.count_nonzero(lo > hi):
+            raise crossing(problem, rate_bounds, lo.copy(), hi.copy())
+
+    def _refresh_hard(self, A_h: np.ndarray, lb_h: np.ndarray, ub_h: np.ndarray) -> None:
+        nh = self.n_hard_rows
+        if not nh:
+            return
+        multi = self.hard_row_index
+        Am = A_h[multi]
+        nrm = np.sqrt(np.einsum("ij,ij->i", Am, Am))
+        lb, ub = lb_h[multi], ub_h[multi]
+        zero = nrm < ZERO_ROW_NORM
+        if zero.any():
+            bad = zero & ((lb > 0.0) | (ub < 0.0))
+            if bad.any():
+                raise zero_row_conflict(int(multi[bad][0]))
+        inv = np.where(zero, 0.0, 1.0 / np.where(zero, 1.0, nrm))
+        r, c, lp_row = self._h_entry
+        self._values[self._pos_h] = A_h[r, c] * inv[lp_row]
+        with np.errstate(invalid="ignore"):
+            self._row_lb[:nh] = np.where(zero, -np.inf, lb * inv)
+            self._row_ub[:nh] = np.where(zero, np.inf, ub * inv)
+
+    def _refresh_soft(self, soft: Rows) -> None:
+        """The problem's soft rows (the ℓ1 rows, constant, were written when compiled)."""
+        nh, n, mp = self.n_hard_rows, self.n, self._mp
+        As, lbs, ubs = soft
+        nrm = np.sqrt(np.einsum("ij,ij->i", As, As))
+        seg, start = self._seg, self._seg_start
+        mins = np.minimum.reduceat(nrm, start).tolist()
+        keep_all = min(mins) >= ZERO_ROW_NORM
+        sl = slice(nh, nh + mp)
+        nsp = self._nslack_p
+        if keep_all:
+            inv = 1.0 / nrm
+            eff = nrm
+            np.multiply(lbs, inv, out=self._row_lb[sl])
+            np.multiply(ubs, inv, out=self._row_ub[sl])
+            self.zero_row_violation = self._no_zero_rows
+            if self._any_zero_row:
+                self._col_ub[n : n + nsp] = np.inf
+                self._any_zero_row = False
+            self._keep = None
+        else:  # rows without a direction this step: free rows, constant violation
+            keep = nrm >= ZERO_ROW_NORM
+            inv = np.where(keep, 1.0 / np.where(keep, nrm, 1.0), 0.0)
+            eff = np.where(keep, nrm, 0.0)
+            with np.errstate(invalid="ignore"):
+                self._row_lb[sl] = np.where(keep, lbs * inv, -np.inf)
+                self._row_ub[sl] = np.where(keep, ubs * inv, np.inf)
+            self._col_ub[n : n + nsp] = np.where(keep[self._slack_row], np.inf, 0.0)
+            self._any_zero_row = True
+            zl = ~keep
+            self.zero_row_violation = np.bincount(
+                self._lid[zl], weights=np.maximum(0.0, lbs[zl]) + np.maximum(0.0, -ubs[zl]),
+                minlength=self.p,
+            )  # fmt: skip
+            self._keep = keep
+            mins_k = np.minimum.reduceat(np.where(keep, nrm, np.inf), start)
+            mins = np.where(np.isfinite(mins_k), mins_k, 1.0).tolist()
+        values = self._values
+        values[self._pos_s] = As.reshape(-1).take(self._s_flat) * inv.take(self._s_row)
+        cost = eff.take(self._slack_row)
+        self.slack_cost[:nsp] = cost
+        values[self._pos_sum] = cost
+        norm_sum = np.add.reduceat(eff, start).tolist()
+        m_kept = self._m_levels if keep_all else np.add.reduceat(keep.astype(int), start)
+        blocks = self.blocks
+        for j, k in enumerate(seg.tolist()):
+            b = blocks[k]
+            b.m = int(m_kept[k] if keep_all else m_kept[j])
+            b.norm_sum, b.norm_min = norm_sum[j], mins[j]
+
+    # ----------------------------------------------------------------- views
     @property
     def p(self) -> int:
         """Number of LP levels (relaxable levels, plus ℓ1 regularisation)."""
@@ -153,15 +364,53 @@ class ElasticLP:
     def level_names(self) -> list[str]:
         return [b.name for b in self.blocks]
 
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(rows, columns)`` of the LP."""
+        return int(self._row_lb.size), int(self._col_lb.size)
+
+    @property
+    def nnz(self) -> int:
+        """Entries of the CSR pattern (explicit zeros included)."""
+        return int(self._values.size)
+
+    def rowwise(self, c: np.ndarray) -> RowwiseLP:
+        """The LP with cost ``c`` in HiGHS's row-wise form (arrays shared: pass them at once)."""
+        return RowwiseLP(c, self._col_lb, self._col_ub, self._row_lb, self._row_ub,
+                         self._starts, self._index, self._values)  # fmt: skip
+
+    @property
+    def model(self) -> LinearModel:
+        """The LP as a dense :class:`LinearModel` (zero costs; built on demand, a copy)."""
+        if self._dense is None:
+            M = np.zeros(self.shape)
+            M[self._entry_row, self._index] = self._values
+            self._dense = LinearModel(np.zeros(self.shape[1]), M, self._row_lb.copy(),
+                                      self._row_ub.copy(), self._col_lb.copy(),
+                                      self._col_ub.copy())  # fmt: skip
+        m = self._dense
+        return LinearModel(m.c.copy(), m.A.copy(), m.row_lb.copy(), m.row_ub.copy(),
+                           m.col_lb.copy(), m.col_ub.copy())  # fmt: skip
+
+    def hard_rows(self) -> Rows:
+        """The hard rows that stay rows, unit-normalised (x columns only)."""
+        if self._hard_dense is None:
+            nh = self.n_hard_rows
+            A = np.zeros((nh, self.n))
+            _, c, lp_row = self._h_entry
+            A[lp_row, c] = self._values[self._pos_h]
+            self._hard_dense = (A, self._row_lb[:nh].copy(), self._row_ub[:nh].copy())
+        return Rows(*self._hard_dense)
+
     def level_costs(self, k: int) -> np.ndarray:
         """Cost vector whose objective is level ``k``'s ℓ1 violation."""
-        c = np.zeros(self.model.A.shape[1])
+        c = np.zeros(self.shape[1])
         c[self.n :] = np.where(self.slack_level == k, self.slack_cost, 0.0)
         return c
 
     def weighted_costs(self, weights: np.ndarray) -> np.ndarray:
         """Cost vector ``Σ_k ε_k · level_costs(k)``."""
-        c = np.zeros(self.model.A.shape[1])
+        c = np.zeros(self.shape[1])
         c[self.n :] = np.asarray(weights)[self.slack_level] * self.slack_cost
         return c
 
@@ -172,36 +421,46 @@ class ElasticLP:
 
     def violations_at(self, x: np.ndarray) -> np.ndarray:
         """Each LP level's ℓ1 violation at ``x`` in the problem's units (all-zero rows included)."""
-        return self.level_values_at(x) + self.zero_row_violation
+        v = self.level_values_at(x)
+        return v + self.zero_row_violation if self._any_zero_row else v
 
     def level_values_at(self, x: np.ndarray) -> np.ndarray:
         """Each level's slack objective at the best slacks for ``x`` (all-zero rows excluded)."""
-        A, lb, ub, nrm, lid = self._soft
-        ax = A @ x
-        v = nrm * (np.maximum(0.0, lb - ax) + np.maximum(0.0, ax - ub))
-        return np.bincount(lid, weights=v, minlength=self.p)
+        if self._mp:
+            A, lb, ub = self._soft
+            ax = A @ x
+            v = np.maximum(lb - ax, 0.0)
+            v += np.maximum(ax - ub, 0.0)
+            if self._keep is not None:
+                v[~self._keep] = 0.0
+            out = np.bincount(self._lid, weights=v, minlength=self.p)
+        else:
+            out = np.zeros(self.p)
+        if self.regularization == Regularization.L1:
+            out[-1] = np.abs(x).sum()
+        return out
 
     def hard_violation_at(self, x: np.ndarray) -> float:
         """Largest violation of the hard level at ``x``: folded box (bounds, singleton rows,
         rate bounds; in units of x) and the other hard rows (unit-normalised)."""
-        h = self.n_hard_rows
-        m = self.model
-        ax = m.A[:h, : self.n] @ x
-        worst = np.concatenate([self.x_lb - x, x - self.x_ub, m.row_lb[:h] - ax, ax - m.row_ub[:h]])
-        return float(max(worst.max(initial=0.0), 0.0))
+        worst = float(np.maximum(self.x_lb - x, x - self.x_ub).max(initial=0.0))
+        if self.n_hard_rows:
+            A, lb, ub = self.hard_rows()
+            ax = A @ x
+            worst = max(worst, float((lb - ax).max()), float((ax - ub).max()))
+        return max(worst, 0.0)
 
     def active_set(self, z: np.ndarray) -> bytes:
         """Fingerprint of the active set at ``z``: violated slacks and x at a bound."""
-        tol = 1e-9
+        tol = ACTIVE_SET_TOL
         x = z[: self.n]
-        at_lo = x <= self.x_lb + tol
-        at_hi = x >= self.x_ub - tol
-        h = self.n_hard_rows
-        ax = self.model.A[:h, : self.n] @ x
-        rows_lo = ax <= self.model.row_lb[:h] + tol
-        rows_hi = ax >= self.model.row_ub[:h] - tol
-        slack = z[self.n :] > tol
-        return np.packbits(np.concatenate([at_lo, at_hi, rows_lo, rows_hi, slack])).tobytes()
+        parts = [x <= self.x_lb + tol, x >= self.x_ub - tol]
+        if self.n_hard_rows:
+            A, lb, ub = self.hard_rows()
+            ax = A @ x
+            parts += [ax <= lb + tol, ax >= ub - tol]
+        parts.append(z[self.n :] > tol)
+        return np.packbits(np.concatenate(parts)).tobytes()
 
     def x_box_radius(self) -> float:
         """‖x‖₂ bound implied by finite column bounds (1 where unbounded)."""
@@ -210,108 +469,9 @@ class ElasticLP:
 
     def qp_model(self, c: np.ndarray, l2_scale: float) -> LinearModel:
         """The model with cost ``c`` and ``½·l2_scale·xᵀQx`` on the x block."""
-        ncol = self.model.A.shape[1]
+        assert self.Q is not None
+        ncol = self.shape[1]
         H = np.zeros((ncol, ncol))
         H[: self.n, : self.n] = l2_scale * self.Q
         m = self.model
-        return LinearModel(c, m.A, m.row_lb.copy(), m.row_ub.copy(), m.col_lb, m.col_ub, H)
-
-
-@functools.cache
-def _l1_rows(n: int) -> Rows:
-    """The ℓ1 regularisation rows ``x = 0`` (cached: read-only, built once per n)."""
-    rows = Rows(np.eye(n), np.zeros(n), np.zeros(n))
-    for a in rows:
-        a.setflags(write=False)
-    return rows
-
-
-def _fold_hard(
-    problem: HierarchicalProblem, rate_bounds: RateBounds | None
-) -> tuple[np.ndarray, np.ndarray, Rows, np.ndarray]:
-    """Intersect box, singleton hard rows and rate bounds; keep the other hard rows.
-
-    Returns:
-        Column bounds of x, the hard rows that stay rows, and their indices.
-
-    Raises:
-        HardInfeasible: an all-zero hard row excludes 0, or a variable's folded
-            bounds cross (the message names the rows and bounds involved).
-    """
-    n = problem.n
-    A, lb, ub = problem.hard
-    lo, hi = problem.x_lb.astype(float).copy(), problem.x_ub.astype(float).copy()
-    if rate_bounds is not None:
-        rlo, rhi = rate_bounds.box()
-        np.maximum(lo, rlo, out=lo)
-        np.minimum(hi, rhi, out=hi)
-    norms = row_norms(A)
-    zero = norms == 0.0
-    bad_zero = np.flatnonzero(zero & ((lb > 0.0) | (ub < 0.0)))
-    if bad_zero.size:
-        r = int(bad_zero[0])
-        raise HardInfeasible([f"hard[{r}]"], f"hard row {r} is all zero and excludes 0")
-    nonzero = A != 0.0
-    nnz = nonzero.sum(axis=1)
-    single = np.flatnonzero(nnz == 1)
-    if single.size:
-        idx = np.argmax(nonzero[single], axis=1)
-        a = A[single, idx]
-        with np.errstate(invalid="ignore"):
-            blo = np.where(a > 0, lb[single] / a, ub[single] / a)
-            bhi = np.where(a > 0, ub[single] / a, lb[single] / a)
-        # Several rows may bound one variable: scatter into (rows × n), reduce.
-        L = np.full((single.size, n), -np.inf)
-        U = np.full((single.size, n), np.inf)
-        L[np.arange(single.size), idx] = blo
-        U[np.arange(single.size), idx] = bhi
-        np.maximum(lo, L.max(axis=0), out=lo)
-        np.minimum(hi, U.min(axis=0), out=hi)
-    if np.any(lo > hi):
-        _raise_crossing(problem, rate_bounds, lo, hi)
-    keep = np.flatnonzero((nnz > 1) & ~zero)
-    return lo, hi, Rows(A[keep].reshape(-1, n), lb[keep], ub[keep]), keep
-
-
-def _raise_crossing(
-    problem: HierarchicalProblem, rate_bounds: RateBounds | None, lo: np.ndarray, hi: np.ndarray
-) -> None:
-    """Name the bounds and singleton rows that cross for the first such variable."""
-    i = int(np.flatnonzero(lo > hi)[0])
-    names: list[str] = []
-    if np.isfinite(problem.x_lb[i]) or np.isfinite(problem.x_ub[i]):
-        names.append(f"bounds[{i}]")
-    if rate_bounds is not None:
-        names.append(f"rate_bounds[{i}]")
-    A = problem.hard.A
-    for r in np.flatnonzero((np.count_nonzero(A, axis=1) == 1) & (A[:, i] != 0.0)):
-        names.append(f"hard[{int(r)}]")
-    # Keep only the sources whose own bound takes part in the crossing.
-    tight = [s for s in names if _bound_of(problem, rate_bounds, s, i, lo[i], hi[i])]
-    rows = tight or names
-    raise HardInfeasible(
-        rows, f"x[{i}] must lie in [{lo[i]:.6g}, {hi[i]:.6g}]: {' and '.join(rows)} conflict"
-    )
-
-
-def _bound_of(
-    problem: HierarchicalProblem,
-    rate_bounds: RateBounds | None,
-    name: str,
-    i: int,
-    lo: float,
-    hi: float,
-) -> bool:
-    """Does source ``name`` supply the (crossed) lower or upper bound of x[i]?"""
-    if name.startswith("bounds"):
-        cands = (problem.x_lb[i], problem.x_ub[i])
-    elif name.startswith("rate_bounds"):
-        assert rate_bounds is not None
-        rlo, rhi = rate_bounds.box()
-        cands = (rlo[i], rhi[i])
-    else:
-        r = int(name[5:-1])
-        a = problem.hard.A[r, i]
-        b = (problem.hard.lb[r] / a, problem.hard.ub[r] / a)
-        cands = (min(b), max(b))
-    return bool(np.isclose(cands[0], lo) or np.isclose(cands[1], hi))
+        return LinearModel(c, m.A, m.row_lb, m.row_ub, m.col_lb, m.col_ub, H)

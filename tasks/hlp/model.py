@@ -37,6 +37,48 @@ class LinearModel:
         return int(self.A.nnz) if hasattr(self.A, "nnz") else int(np.count_nonzero(self.A))
 
 
+class RowwiseLP(NamedTuple):
+    """An LP in HiGHS's row-wise sparse form (what ``passModel`` takes), arrays ready to pass.
+
+    Row ``r`` holds the entries ``values[starts[r]:starts[r + 1]]`` in columns
+    ``index[starts[r]:starts[r + 1]]`` (``starts`` has ``nrow`` entries).
+    """
+
+    c: np.ndarray  # (ncol,)
+    col_lb: np.ndarray  # (ncol,)
+    col_ub: np.ndarray  # (ncol,)
+    row_lb: np.ndarray  # (nrow,)
+    row_ub: np.ndarray  # (nrow,)
+    starts: np.ndarray  # (nrow,) int32
+    index: np.ndarray  # (nnz,) int32
+    values: np.ndarray  # (nnz,)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return int(self.row_lb.size), int(self.c.size)
+
+
+def to_rowwise(model: LinearModel) -> RowwiseLP:
+    """The row-wise form of a dense or scipy-sparse :class:`LinearModel` (its ``H`` is dropped)."""
+    A = model.A
+    nrow = A.shape[0]
+    if hasattr(A, "tocsr"):
+        csr = A.tocsr()
+        starts = csr.indptr[:-1].astype(np.int32)
+        index = csr.indices.astype(np.int32)
+        values = csr.data.astype(float)
+    else:
+        mask = A != 0.0
+        starts = np.zeros(nrow, dtype=np.int32)
+        if nrow > 1:
+            np.cumsum(mask.sum(axis=1)[:-1], out=starts[1:])
+        index = np.nonzero(mask)[1].astype(np.int32)
+        values = A[mask]
+    return RowwiseLP(
+        model.c, model.col_lb, model.col_ub, model.row_lb, model.row_ub, starts, index, values
+    )
+
+
 class BackendStatus(StrEnum):
     """Outcome of one LP/QP solve, backend-neutral."""
 
@@ -44,6 +86,7 @@ class BackendStatus(StrEnum):
     INFEASIBLE = "infeasible"
     UNBOUNDED = "unbounded"
     ITERATION_LIMIT = "iteration_limit"
+    TIME_LIMIT = "time_limit"
     ERROR = "error"
 
 

@@ -58,13 +58,19 @@ class Level:
 
 @dataclass(frozen=True)
 class HierarchicalProblem:
-    """A strict hierarchy: hard rows and bounds, then relaxable levels (highest first)."""
+    """A strict hierarchy: hard rows and bounds, then relaxable levels (highest first).
+
+    ``stacked`` is for builders that keep every relaxable row in one buffer (a control loop
+    filling preallocated arrays): the rows of all levels, level after level, of which the
+    levels' ``rows`` are views. Solvers then read the buffer instead of concatenating.
+    """
 
     n: int
     levels: tuple[Level, ...]
     hard: Rows
     x_lb: np.ndarray = field(default_factory=lambda: np.zeros(0))
     x_ub: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    stacked: Rows | None = None
 
     def __post_init__(self) -> None:
         if self.x_lb.size == 0:

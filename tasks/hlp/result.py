@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from tasks.hlp.rows import RowRef
+
 
 class Status(StrEnum):
     """Outcome of one hierarchical solve. Only ``OPTIMAL`` carries an ``x``."""
@@ -15,6 +17,7 @@ class Status(StrEnum):
     OPTIMAL = "optimal"
     INFEASIBLE_HARD = "infeasible_hard"  # level 0 (hard rows, bounds, rate bounds) contradictory
     ITERATION_LIMIT = "iteration_limit"
+    TIME_LIMIT = "time_limit"  # the call's time budget ran out (no x)
     UNBOUNDED = "unbounded"
     SOLVER_ERROR = "solver_error"
 
@@ -51,7 +54,7 @@ class SolveResult:
     weights: tuple[float, ...] | None = None
     gammas: tuple[float, ...] | None = None
     verification: Verification | None = None
-    infeasible_rows: tuple[str, ...] = ()
+    infeasible_rows: tuple[RowRef, ...] = ()
     lp_size: tuple[int, int, int] | None = None  # (rows, cols, nonzeros) of the largest LP
     message: str = ""
     extra: dict[str, Any] = field(default_factory=dict)
@@ -77,7 +80,7 @@ class SolveResult:
             "weights": None if self.weights is None else [float(w) for w in self.weights],
             "gammas": None if self.gammas is None else [float(g) for g in self.gammas],
             "verification": None if self.verification is None else self.verification.value,
-            "infeasible_rows": list(self.infeasible_rows),
+            "infeasible_rows": [str(r) for r in self.infeasible_rows],
             "lp_size": None if self.lp_size is None else list(self.lp_size),
             "message": self.message,
         }

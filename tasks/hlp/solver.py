@@ -2,13 +2,18 @@
 
 What persists in a ``Solver`` between calls (the hot start of a control loop):
 
-* ``wlp``, ``wlp-adaptive``: one HiGHS model, reloaded each call with the
-  previous optimal basis (same LP shape) — usually 0–5 simplex iterations;
-  adaptive WLP also keeps γ per level name and its verified-active-set cache.
-* ``slp``: one HiGHS model; each level starts from its own basis of the last call.
-* ``dt``: one HiGHS model, basis kept when the folded LP keeps its shape.
-* ``hqp`` and every ℓ2 step: ProxSuite QPs warm-started from their last result.
+* the compiled elastic LP (:class:`tasks.hlp.elastic.ElasticLP`): built on the first call and
+  refreshed in place on every later call whose problem has the same structure; a call that
+  does not fit is compiled anew (``plan_builds`` counts them) — never answered approximately;
+* ``wlp``, ``wlp-adaptive``: one HiGHS model, reloaded each call with the previous optimal
+  basis (same LP shape) — usually 0–5 simplex iterations; adaptive WLP also keeps γ per level
+  name and its verified-active-set cache;
+* ``slp``: one HiGHS model; each level starts from its own basis of the last call;
+* ``dt``: one HiGHS model, basis kept when the folded LP keeps its shape;
+* ``hqp`` and every ℓ2 step: QPs warm-started from their last result.
 
+Every call is bounded: ``time_limit_s`` (per call, or the Solver's default) is shared by all
+the solves of the call; an overrun ends the call with ``Status.TIME_LIMIT`` and no ``x``.
 Changing the method or regularisation of a ``Solver`` discards that state.
 """
 
@@ -18,8 +23,9 @@ import time
 
 import numpy as np
 
-from tasks.hlp.diagnose import infeasible_hard_rows
-from tasks.hlp.elastic import REGULARIZATION_LEVEL, ElasticLP, HardInfeasible
+from tasks.hlp.diagnose import conflicting_set
+from tasks.hlp.elastic import REGULARIZATION_LEVEL, ElasticLP
+from tasks.hlp.hard import HardInfeasible
 from tasks.hlp.methods.adaptive import AdaptiveWLP
 from tasks.hlp.methods.common import Outcome, Tally
 from tasks.hlp.methods.dt import DualityTrickLP
@@ -29,6 +35,7 @@ from tasks.hlp.methods.wlp import WeightedLP
 from tasks.hlp.model import BackendStatus
 from tasks.hlp.problem import HierarchicalProblem
 from tasks.hlp.result import SolveResult, Status
+from tasks.hlp.rows import RowRef
 from tasks.hlp.settings import Method, RateBounds, Regularization
 from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
 
@@ -37,6 +44,7 @@ _STATUS = {
     BackendStatus.INFEASIBLE: Status.INFEASIBLE_HARD,
     BackendStatus.UNBOUNDED: Status.UNBOUNDED,
     BackendStatus.ITERATION_LIMIT: Status.ITERATION_LIMIT,
+    BackendStatus.TIME_LIMIT: Status.TIME_LIMIT,
     BackendStatus.ERROR: Status.SOLVER_ERROR,
 }
 
@@ -47,11 +55,13 @@ class Solver:
     Args:
         method: ``slp``, ``wlp``, ``wlp-adaptive``, ``dt`` or ``hqp``.
         regularization: ``none``, ``l1`` (rows ``x = 0`` last) or ``l2`` (``½ xᵀQx``).
-        gamma: γ for levels whose document gives none (fixed WLP: the γ; adaptive:
-            the starting γ). Defaults: ``DEFAULT_GAMMA``, ``DEFAULT_ADAPTIVE_GAMMA0``.
+        gamma: γ for levels whose document gives none (fixed WLP: the γ; adaptive: the
+            starting γ). Defaults: ``DEFAULT_GAMMA``, ``DEFAULT_ADAPTIVE_GAMMA0``.
         l2_Q: ``Q`` of the ℓ2 term (identity when None).
+        time_limit_s: default budget of one call [s] (None: each solve's own limit).
         adaptive_pin: adaptive WLP pins verified levels after a failure (exact);
             False is the letter's plain γ-raising loop.
+        adaptive_cache: adaptive WLP skips its checks while the active set is unchanged.
     """
 
     def __init__(
@@ -61,12 +71,16 @@ class Solver:
         regularization: Regularization | str = Regularization.NONE,
         gamma: float | None = None,
         l2_Q: np.ndarray | None = None,
+        time_limit_s: float | None = None,
         adaptive_pin: bool = True,
         adaptive_cache: bool = True,
     ) -> None:
         self.method = Method(method)
         self.regularization = Regularization(regularization)
         self.l2_Q = l2_Q
+        self.time_limit_s = time_limit_s
+        self.plan_builds = 0  # compilations of the elastic LP (1 when the structure holds)
+        self._plan: ElasticLP | None = None
         if self.method == Method.WLP:
             self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma)
         elif self.method == Method.WLP_ADAPTIVE:
@@ -80,37 +94,55 @@ class Solver:
             self._impl = LexLeastSquares()
 
     def solve(
-        self, problem: HierarchicalProblem, *, rate_bounds: RateBounds | None = None
+        self,
+        problem: HierarchicalProblem,
+        *,
+        rate_bounds: RateBounds | None = None,
+        time_limit_s: float | None = None,
     ) -> SolveResult:
-        """Solve ``problem``; see ``SolveResult`` for what comes back."""
+        """Solve ``problem``; see ``SolveResult`` for what comes back.
+
+        Args:
+            problem: the hierarchy of this call.
+            rate_bounds: a rate box on x for this call.
+            time_limit_s: budget of this call [s] (default: the Solver's).
+        """
         t0 = time.perf_counter()
-        tally = Tally()
+        budget = self.time_limit_s if time_limit_s is None else time_limit_s
+        tally = Tally(deadline=None if budget is None else t0 + budget)
         names = [lv.name for lv in problem.levels]
         if self.regularization != Regularization.NONE:
             names.append(REGULARIZATION_LEVEL)
         try:
-            el = ElasticLP(
-                problem,
-                regularization=self.regularization,
-                rate_bounds=rate_bounds,
-                l2_Q=self.l2_Q,
-            )
+            el = self._refresh(problem, rate_bounds)
         except HardInfeasible as err:
-            return self._report(problem, names, Outcome(BackendStatus.INFEASIBLE, None, str(err)),
-                                tally, t0, rows=err.rows)  # fmt: skip
+            out = Outcome(BackendStatus.INFEASIBLE, None, str(err))
+            return self._report(problem, names, out, tally, t0, rows=err.rows)
         out = self._impl.solve(el, tally)
-        rows: list[str] = []
+        rows: list[RowRef] = []
         if out.status in (BackendStatus.INFEASIBLE, BackendStatus.ITERATION_LIMIT):
             # QP solvers may only run out of iterations on an infeasible hard level.
-            found = infeasible_hard_rows(el)
-            if found:
-                rows = found
-                msg = f"hard level infeasible; conflicting: {', '.join(found)}"
+            found = conflicting_set(problem, rate_bounds)
+            if found is not None and found.rows:
+                rows = list(found.rows)
+                msg = f"hard level infeasible; conflicting: {', '.join(map(str, rows))}"
                 out = out._replace(status=BackendStatus.INFEASIBLE, message=msg)
-            elif out.status == BackendStatus.INFEASIBLE:
+            elif found is not None and out.status == BackendStatus.INFEASIBLE:
                 note = "the hard level is feasible: numerical failure"
                 out = out._replace(status=BackendStatus.ERROR, message=f"{out.message} ({note})")
         return self._report(problem, names, out, tally, t0, rows=rows, el=el)
+
+    def _refresh(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None) -> ElasticLP:
+        """The compiled LP refreshed for ``problem`` (compiled anew when it does not fit)."""
+        plan = self._plan
+        if plan is not None and plan.refresh(problem, rate_bounds):
+            return plan
+        self._plan = None  # a failed refresh leaves it half-written
+        plan = ElasticLP(problem, regularization=self.regularization, rate_bounds=rate_bounds,
+                         l2_Q=self.l2_Q, grow_from=plan)  # fmt: skip
+        self._plan = plan
+        self.plan_builds += 1
+        return plan
 
     def _report(
         self,
@@ -120,25 +152,23 @@ class Solver:
         tally: Tally,
         t0: float,
         *,
-        rows: list[str],
+        rows: list[RowRef],
         el: ElasticLP | None = None,
     ) -> SolveResult:
         x = out.x if out.status == BackendStatus.OPTIMAL else None
         if x is not None and not np.all(np.isfinite(x)):
             x, out = None, out._replace(status=BackendStatus.ERROR, message="non-finite x")
-        if x is None:
+        if x is None or el is None:
             viol = tuple(float("nan") for _ in names)
             hard = float("nan")
         else:
-            # The elastic LP holds every level's normalised rows already: one pass.
-            v = list(el.violations_at(x)) if el is not None else list(problem.violations(x))
-            if self.regularization == Regularization.L1 and el is None:
-                v.append(float(np.abs(x).sum()))
-            elif self.regularization == Regularization.L2:
-                Q = el.Q if el is not None and el.Q is not None else np.eye(problem.n)
+            # The elastic LP holds every level's rows already: one pass.
+            v = el.violations_at(x).tolist()
+            if self.regularization == Regularization.L2:
+                Q = el.Q if el.Q is not None else np.eye(problem.n)
                 v.append(float(0.5 * x @ Q @ x))
-            viol = tuple(float(a) for a in v)
-            hard = el.hard_violation_at(x) if el is not None else problem.hard_violation(x)
+            viol = tuple(v)
+            hard = el.hard_violation_at(x)
         return SolveResult(
             status=_STATUS[out.status],
             method=self.method.value,
@@ -151,8 +181,8 @@ class Solver:
             iterations=tally.iterations,
             solver_time_s=tally.solver_time_s,
             wall_time_s=time.perf_counter() - t0,
-            weights=None if out.weights is None else tuple(float(w) for w in out.weights),
-            gammas=None if out.gammas is None else tuple(float(g) for g in out.gammas),
+            weights=None if out.weights is None else tuple(out.weights.tolist()),
+            gammas=None if out.gammas is None else tuple(out.gammas.tolist()),
             verification=out.verification,
             infeasible_rows=tuple(rows),
             lp_size=tally.lp_size,
@@ -168,8 +198,9 @@ def solve(
     gamma: float | None = None,
     rate_bounds: RateBounds | None = None,
     l2_Q: np.ndarray | None = None,
+    time_limit_s: float | None = None,
 ) -> SolveResult:
     """Solve once with a fresh (cold) solver. Use ``Solver`` in a loop."""
     return Solver(method, regularization=regularization, gamma=gamma, l2_Q=l2_Q).solve(
-        problem, rate_bounds=rate_bounds
+        problem, rate_bounds=rate_bounds, time_limit_s=time_limit_s
     )

@@ -1,23 +1,34 @@
 """From (stack document, robot, state) to the core's :class:`HierarchicalProblem`.
 
-Per control step the simulation loop calls :meth:`CompiledStack.problem` (or the one-shot
-:func:`build_problem`)::
+Per control step the simulation loop calls :meth:`CompiledStack.fill`::
 
     compiled = compile_stack(doc, robot)          # once per stack (validates names, makes tasks)
-    problem = compiled.problem(StackState(q, qdot_prev, s))   # every step
-    x = solve(problem, ...)                       # the core
+    problem = compiled.fill(StackState(q, qdot_prev, s))      # every step: buffers refreshed
+    x = solver.solve(problem).x                   # the core (a kept Solver)
     qdot, sdot = compiled.layout.split(x)
 
-Layout: ``x = [q̇ (robot.nv) | ṡ (doc.progress_variables())]``. Level 0 of the document becomes
-``problem.hard`` (plus ``|q̇ − q̇_prev| ≤ rate_bound·Ts`` rows if the solver settings set
-``rate_bound``); levels 1… become ``problem.levels`` in order, with their names and γ. Rows are in
-physical units; pass ``normalize=True`` for the letter's unit-norm rows
+Layout: ``x = [q̇ (robot.nv) | ṡ (doc.progress_variables())]``. Level 0 of the document is the
+hard level (plus ``|q̇ − q̇_prev| ≤ rate_bound·Ts`` if the solver settings set ``rate_bound``);
+levels 1… become ``problem.levels`` in order, with their names and γ. Rows are in physical
+units; pass ``normalize=True`` to :meth:`CompiledStack.problem` for the letter's unit-norm rows
 (:mod:`tasks.stack.normalize`).
+
+Two forms of the same problem:
+
+* :meth:`CompiledStack.fill` — for the loop. The hard tasks whose rows each bound one variable
+  (joint and progress limits: ``Task.bound_columns``) write *bounds* on x, the others write
+  rows; every task writes into buffers allocated once per stack, and the returned problem (the
+  same object every step, ``stacked`` set) is valid until the next ``fill``.
+* :meth:`CompiledStack.problem` — fresh arrays, every hard task as rows (the letter's counts,
+  e.g. 46 hard rows for the dual arm). Its hard rows are what :meth:`hard_row_owner` names,
+  which is what a conflict report needs.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,6 +43,16 @@ from tasks.stack.task import Task
 RATE_BOUND_TASK = "rate_bound"
 
 
+class TaskRow(NamedTuple):
+    """Row ``row`` (0-based) of task ``task``: what a problem row stands for."""
+
+    task: str
+    row: int
+
+    def __str__(self) -> str:
+        return f"{self.task}[{self.row}]"
+
+
 @dataclass(frozen=True)
 class CompiledLevel:
     name: str
@@ -43,6 +64,32 @@ class CompiledLevel:
         return sum(t.m for t in self.tasks)
 
 
+def _slices(tasks: list[Task]) -> list[slice]:
+    """Consecutive row slices, one per task."""
+    starts = np.cumsum([0] + [t.m for t in tasks]).tolist()
+    return [slice(a, b) for a, b in itertools.pairwise(starts)]
+
+
+class _Buffer:
+    """Rows of a list of tasks, one slice per task, allocated once."""
+
+    def __init__(self, tasks: list[Task], n: int) -> None:
+        m = sum(t.m for t in tasks)
+        self.rows = Rows(np.zeros((m, n)), np.zeros(m), np.zeros(m))
+        self.slices = _slices(tasks)
+        self.tasks = tasks
+
+    def fill(self, ctx: Context) -> None:
+        A, lb, ub = self.rows
+        for task, sl in zip(self.tasks, self.slices, strict=True):
+            r = task.compute_rows(ctx)
+            A[sl], lb[sl], ub[sl] = r.A, r.lb, r.ub
+
+    def view(self, sl: slice) -> Rows:
+        A, lb, ub = self.rows
+        return Rows(A[sl], lb[sl], ub[sl])
+
+
 @dataclass
 class CompiledStack:
     """A stack document bound to a robot: runtime tasks and the variable layout."""
@@ -52,6 +99,30 @@ class CompiledStack:
     layout: VariableLayout
     hard: CompiledLevel
     levels: tuple[CompiledLevel, ...]
+
+    def __post_init__(self) -> None:
+        n = self.layout.n
+        self._bound_tasks = [t for t in self.hard.tasks if t.bound_columns is not None]
+        self._hard_rows = _Buffer([t for t in self.hard.tasks if t.bound_columns is None], n)
+        soft_tasks = [t for lvl in self.levels for t in lvl.tasks]
+        self._soft = _Buffer(soft_tasks, n)
+        self._lo, self._hi = np.full(n, -np.inf), np.full(n, np.inf)
+        # Every bound task's (lo, hi) in one buffer: two scatter-reductions per step.
+        self._bound_slices = _slices(self._bound_tasks)
+        self._bound_cols = np.concatenate(
+            [t.bound_columns for t in self._bound_tasks] or [np.zeros(0, dtype=int)]
+        ).astype(int)
+        self._bound_lo = np.zeros(self._bound_cols.size)
+        self._bound_hi = np.zeros(self._bound_cols.size)
+        levels, start = [], 0
+        for lvl in self.levels:
+            sl = slice(start, start + lvl.m)
+            levels.append(Level(lvl.name, self._soft.view(sl), lvl.gamma))
+            start += lvl.m
+        self._filled = HierarchicalProblem(
+            n=n, levels=tuple(levels), hard=self._hard_rows.rows, x_lb=self._lo, x_ub=self._hi,
+            stacked=self._soft.rows,
+        )  # fmt: skip
 
     @property
     def n(self) -> int:
@@ -66,25 +137,34 @@ class CompiledStack:
         return [lvl.name for lvl in self.levels]
 
     def row_labels(self) -> tuple[list[str], list[list[str]]]:
-        """``(hard labels, [labels of each relaxable level])``, one label per row."""
+        """``(hard labels, [labels of each relaxable level])``, one label per row of
+        :meth:`problem` (every hard task as rows)."""
 
         def labels(lvl: CompiledLevel) -> list[str]:
             return [lab for t in lvl.tasks for lab in t.row_labels()]
 
         return labels(self.hard), [labels(lvl) for lvl in self.levels]
 
+    def hard_row_owner(self, r: int) -> TaskRow:
+        """The task row behind row ``r`` of :meth:`problem`'s hard level."""
+        for task in self.hard.tasks:
+            if r < task.m:
+                return TaskRow(task.name, r)
+            r -= task.m
+        raise IndexError(f"the hard level has {self.hard.m} rows")
+
     def context(self, state: StackState, anchors: dict[str, Pose] | None = None) -> Context:
         """Update the robot at ``state.q`` (once) and return the step's context."""
         return Context.create(self.robot, self.layout, state, self.dt, anchors)
 
     def rows_at(self, ctx: Context) -> tuple[Rows, list[Rows]]:
-        """Hard rows and the rows of every relaxable level at ``ctx``."""
+        """Hard rows (every hard task as rows) and the rows of every relaxable level at ``ctx``."""
         n = self.layout.n
         hard = _stack([t.compute_rows(ctx) for t in self.hard.tasks], n)
         return hard, [_stack([t.compute_rows(ctx) for t in lvl.tasks], n) for lvl in self.levels]
 
     def problem(self, state: StackState, *, normalize: bool = False) -> HierarchicalProblem:
-        """The hierarchical problem of one control step (rows in physical units by default)."""
+        """The hierarchical problem of one step, fresh arrays, every hard task as rows."""
         ctx = self.context(state)
         hard, levels = self.rows_at(ctx)
         problem = HierarchicalProblem(
@@ -96,6 +176,51 @@ class CompiledStack:
             hard=hard,
         )
         return normalize_problem(problem).problem if normalize else problem
+
+    def fill(self, state: StackState) -> HierarchicalProblem:
+        """The problem of one step in the kept buffers (bounds for the bound tasks).
+
+        The same object every call, valid until the next call: hand it to a kept ``Solver``.
+        """
+        ctx = self.context(state)
+        lo, hi, b_lo, b_hi = self._lo, self._hi, self._bound_lo, self._bound_hi
+        for task, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
+            b_lo[sl], b_hi[sl] = task.compute_bounds(ctx)
+        lo.fill(-np.inf)
+        hi.fill(np.inf)
+        np.maximum.at(lo, self._bound_cols, b_lo)
+        np.minimum.at(hi, self._bound_cols, b_hi)
+        self._hard_rows.fill(ctx)
+        self._soft.fill(ctx)
+        return self._filled
+
+    def hard_violation(self, x: np.ndarray) -> float:
+        """Largest violation of the hard level at ``x`` (as :meth:`hard_violation_by_task`)."""
+        xc = x[self._bound_cols]
+        worst = float(np.maximum(self._bound_lo - xc, xc - self._bound_hi).max(initial=0.0))
+        if self._hard_rows.tasks:
+            A, lb, ub = self._hard_rows.rows
+            ax = A @ x
+            with np.errstate(invalid="ignore"):
+                worst = max(worst, float(np.maximum(lb - ax, ax - ub).max()))
+        return max(worst, 0.0)
+
+    def hard_violation_by_task(self, x: np.ndarray) -> dict[str, float]:
+        """Largest violation of each hard task at ``x``, for the step of the last :meth:`fill`:
+        bound tasks in units of x (rad/s, 1/s), row tasks in their row units."""
+        out: dict[str, float] = {}
+        xc = x[self._bound_cols]
+        worst = np.maximum(self._bound_lo - xc, xc - self._bound_hi)
+        for task, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
+            out[task.name] = max(float(worst[sl].max(initial=0.0)), 0.0)
+        buf = self._hard_rows
+        for task, sl in zip(buf.tasks, buf.slices, strict=True):
+            A, lb, ub = buf.view(sl)
+            ax = A @ x
+            with np.errstate(invalid="ignore"):
+                v = np.maximum(0.0, np.maximum(lb - ax, ax - ub))
+            out[task.name] = float(v.max(initial=0.0))
+        return out
 
 
 def _stack(blocks: list[Rows], n: int) -> Rows:

@@ -17,6 +17,7 @@ frames apart along that direction.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Literal
 
 import numpy as np
@@ -36,7 +37,7 @@ def distance_normal(
 ) -> tuple[float, np.ndarray]:
     """``(‖p_a − p_b‖, n)``, ``n`` the unit vector from b to a (``fallback`` at zero distance)."""
     diff = p_a - p_b
-    dist = float(np.linalg.norm(diff))
+    dist = math.sqrt(float(diff @ diff))
     if dist < ZERO_DISTANCE:
         return dist, fallback
     return dist, diff / dist
@@ -69,6 +70,7 @@ class CollisionAvoidanceTask(Task):
         )
         self.zero_distance_normal = n / np.linalg.norm(n)
         self.layout = layout
+        self._lb = np.array([-np.inf])
 
     def _dist(self, ctx: Context) -> tuple[float, np.ndarray]:
         return distance_normal(
@@ -81,21 +83,20 @@ class CollisionAvoidanceTask(Task):
         dist, _ = self._dist(ctx)
         return np.array([self.d_min - dist])
 
-    def compute_jacobian(self, ctx: Context) -> np.ndarray:
-        _, n = self._dist(ctx)
-        Ja = ctx.robot.frame_jacobian(self.fa)[:3]
-        Jb = ctx.robot.frame_jacobian(self.fb)[:3]
+    def _row(self, ctx: Context, n: np.ndarray) -> np.ndarray:
+        """``−nᵀ(J_a − J_b)`` over the whole decision vector (1, n)."""
+        robot = ctx.robot
         out = np.zeros((1, self.layout.n))
-        out[0, : self.layout.nv] = -(n @ (Ja - Jb))
+        np.subtract(n @ robot.frame_jacobian(self.fb)[:3], n @ robot.frame_jacobian(self.fa)[:3],
+                    out=out[0, : self.layout.nv])  # fmt: skip
         return out
+
+    def compute_jacobian(self, ctx: Context) -> np.ndarray:
+        return self._row(ctx, self._dist(ctx)[1])
 
     def compute_rows(self, ctx: Context) -> Rows:
         dist, n = self._dist(ctx)
-        Ja = ctx.robot.frame_jacobian(self.fa)[:3]
-        Jb = ctx.robot.frame_jacobian(self.fb)[:3]
-        A = np.zeros((1, self.layout.n))
-        A[0, : self.layout.nv] = -(n @ (Ja - Jb))
-        return Rows(A, np.array([-np.inf]), np.array([-self.gain * (self.d_min - dist)]))
+        return Rows(self._row(ctx, n), self._lb, np.array([-self.gain * (self.d_min - dist)]))
 
 
 def _nonzero(v: Vec3) -> Vec3:

@@ -38,9 +38,12 @@ class JointAccelerationLimitTask(JointTask):
         self.limit = np.asarray(limit, dtype=float)  # [rad/s²]
 
     def compute_rows(self, ctx: Context) -> Rows:
+        return Rows(self._S, *self.compute_bounds(ctx))
+
+    def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         prev = ctx.qdot_prev[self.iv]
         step = self.limit * ctx.dt  # [rad/s]
-        return Rows(self._S, prev - step, prev + step)
+        return prev - step, prev + step
 
 
 class JointAccelerationLimitSpec(JointTaskSpec):

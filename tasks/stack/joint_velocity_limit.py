@@ -34,9 +34,13 @@ class JointVelocityLimitTask(JointTask):
     ) -> None:
         super().__init__(name, robot, layout, joints)
         self.limit = np.asarray(limit, dtype=float)  # [rad/s]
+        self._bounds = (-self.limit, self.limit.copy())
 
     def compute_rows(self, ctx: Context) -> Rows:
         return Rows(self._S, -self.limit, self.limit.copy())
+
+    def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        return self._bounds
 
 
 class JointVelocityLimitSpec(JointTaskSpec):

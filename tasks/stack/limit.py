@@ -29,6 +29,7 @@ class JointTask(Task):
         S[np.arange(self.m), self.iv] = 1.0
         S.setflags(write=False)
         self._S = S
+        self.bound_columns = self.iv
 
     def compute_error(self, ctx: Context) -> np.ndarray:
         """Selected joint positions ``S q`` [rad]."""

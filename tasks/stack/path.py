@@ -18,7 +18,7 @@ import numpy as np
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import FrameName, Gain, Task, TaskSpec, Vec3, equality_rows
+from tasks.stack.task import FrameName, Gain, Task, TaskSpec, Vec3
 
 
 class PathFollowingTask(Task):
@@ -45,22 +45,26 @@ class PathFollowingTask(Task):
         self.col = layout.index(progress)
         self.gain = float(gain)  # [1/s]
         self.layout = layout
+        self._direction = self.end - self.start  # [m] B − A
 
     def point(self, s: float) -> np.ndarray:
         """``p*(s)`` [m]."""
         return self.start + s * (self.end - self.start)
 
     def compute_error(self, ctx: Context) -> np.ndarray:
-        return ctx.robot.frame_position(self.fid) - self.point(ctx.progress(self.progress))
+        s = float(ctx.s[self.col - self.layout.nv])
+        return ctx.robot.frame_position(self.fid) - self.start - s * self._direction
 
     def compute_jacobian(self, ctx: Context) -> np.ndarray:
         out = np.zeros((3, self.layout.n))
         out[:, : self.layout.nv] = ctx.robot.frame_jacobian(self.fid)[:3]
-        out[:, self.col] = -(self.end - self.start)
+        out[:, self.col] = -self._direction
         return out
 
     def compute_rows(self, ctx: Context) -> Rows:
-        return equality_rows(self.compute_jacobian(ctx), -self.gain * self.compute_error(ctx))
+        b = self.compute_error(ctx)
+        b *= -self.gain
+        return Rows(self.compute_jacobian(ctx), b, b)
 
     def row_labels(self) -> list[str]:
         return [f"{self.name}[{a}]" for a in "xyz"]

@@ -32,6 +32,7 @@ class ProgressLimitTask(Task):
         J[0, layout.index(progress)] = 1.0
         J.setflags(write=False)
         self._J = J
+        self.bound_columns = np.array([layout.index(progress)])
 
     def compute_error(self, ctx: Context) -> np.ndarray:
         return np.array([ctx.progress(self.progress)])
@@ -42,6 +43,10 @@ class ProgressLimitTask(Task):
     def compute_rows(self, ctx: Context) -> Rows:
         s = ctx.progress(self.progress)
         return Rows(ctx.dt * self._J, np.array([self.lower - s]), np.array([self.upper - s]))
+
+    def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        s = ctx.progress(self.progress)
+        return np.array([(self.lower - s) / ctx.dt]), np.array([(self.upper - s) / ctx.dt])
 
 
 class ProgressLimitSpec(TaskSpec):

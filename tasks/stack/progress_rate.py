@@ -29,6 +29,9 @@ class ProgressRateTask(Task):
         J[0, layout.index(progress)] = 1.0
         J.setflags(write=False)
         self._J = J
+        self._rows = equality_rows(J, np.array([self.rate]))  # constant: shared, read-only
+        for a in self._rows:
+            a.setflags(write=False)
 
     def compute_error(self, ctx: Context) -> np.ndarray:
         return np.array([ctx.progress(self.progress)])
@@ -37,7 +40,7 @@ class ProgressRateTask(Task):
         return self._J.copy()
 
     def compute_rows(self, ctx: Context) -> Rows:
-        return equality_rows(self._J.copy(), np.array([self.rate]))
+        return self._rows
 
 
 class ProgressRateSpec(TaskSpec):

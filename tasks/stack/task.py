@@ -40,6 +40,10 @@ class Task(abc.ABC):
     """
 
     row_units: ClassVar[str] = ""
+    #: Columns of ``x`` bounded by the task when every row it has is ``a·x_j`` with ``a > 0``
+    #: (joint and progress limits); ``None`` for tasks with general rows. Such a task in the
+    #: hard level becomes column bounds instead of rows (:meth:`compute_bounds`).
+    bound_columns: np.ndarray | None = None
 
     def __init__(self, name: str, m: int) -> None:
         self.name = name
@@ -56,6 +60,18 @@ class Task(abc.ABC):
     @abc.abstractmethod
     def compute_rows(self, ctx: Context) -> Rows:
         """Rows ``lb ≤ A x ≤ ub`` (m of them) in physical units."""
+
+    def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        """The rows as bounds ``lo ≤ x[bound_columns] ≤ hi`` [units of x].
+
+        The same constraint as :meth:`compute_rows` (each row divided by its coefficient);
+        task types override it with a direct formula for speed.
+        """
+        if self.bound_columns is None:
+            raise TypeError(f"task {self.name!r} has general rows, not bounds")
+        rows = self.compute_rows(ctx)
+        a = rows.A[np.arange(self.m), self.bound_columns]
+        return rows.lb / a, rows.ub / a
 
     def row_labels(self) -> list[str]:
         """One label per row, ``"<task>[i]"``."""

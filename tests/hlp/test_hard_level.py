@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from tasks.hlp.problem import HierarchicalProblem, Level, Rows
+from tasks.hlp.rows import Block, RowRef
 from tasks.hlp.settings import RateBounds
 from tasks.hlp.solver import solve
 
@@ -20,8 +21,7 @@ def test_contradictory_hard_rows_are_named(method: str) -> None:
     r = solve(HierarchicalProblem(2, SOFT, hard), method=method)
     assert r.status.value == "infeasible_hard"
     assert r.x is None
-    assert {"hard[0]", "hard[1]"} & set(r.infeasible_rows)
-    assert "hard[2]" not in r.infeasible_rows
+    assert {str(row) for row in r.infeasible_rows} == {"hard[0]", "hard[1]"}  # irreducible
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -30,13 +30,13 @@ def test_crossing_bounds_are_named(method: str) -> None:
     p = HierarchicalProblem(2, SOFT, hard, x_lb=np.array([-1.0, -1]), x_ub=np.array([1.0, 1]))
     r = solve(p, method=method)
     assert r.status.value == "infeasible_hard" and r.x is None
-    assert set(r.infeasible_rows) == {"hard[0]", "bounds[0]"}
+    assert {str(row) for row in r.infeasible_rows} == {"hard[0]", "bounds[0]"}
 
 
 def test_zero_hard_row_that_excludes_zero() -> None:
     hard = Rows(np.zeros((1, 2)), np.array([1.0]), np.array([2.0]))
     r = solve(HierarchicalProblem(2, SOFT, hard))
-    assert r.status.value == "infeasible_hard" and r.infeasible_rows == ("hard[0]",)
+    assert r.status.value == "infeasible_hard" and r.infeasible_rows == (RowRef(Block.HARD, 0),)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -53,7 +53,7 @@ def test_rate_bounds_against_hard_rows_are_named() -> None:
     rb = RateBounds(np.zeros(2), -np.ones(2), np.ones(2), 0.1)  # |x| ≤ 0.1
     r = solve(HierarchicalProblem(2, SOFT, hard), rate_bounds=rb)
     assert r.status.value == "infeasible_hard"
-    assert set(r.infeasible_rows) == {"hard[0]", "rate_bounds[0]"}
+    assert {str(row) for row in r.infeasible_rows} == {"hard[0]", "rate_bounds[0]"}
 
 
 def test_zero_soft_row_has_a_constant_violation() -> None:
@@ -70,3 +70,33 @@ def test_problem_without_levels(method: str) -> None:
     r = solve(HierarchicalProblem(2, (), hard), method=method, regularization="l2")
     assert r.ok, r.message
     np.testing.assert_allclose(r.x, [0.5, 0.5], atol=1e-6)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_the_conflict_is_irreducible_among_consistent_rows(seed: int) -> None:
+    """Two contradictory rows (a·x ≤ 0, a·x ≥ 1) among eight consistent ones: both named.
+
+    The eight rows hold on each side of the contradiction (at ``x0 ∓ a/‖a‖²``), so the only
+    irreducible conflict is the pair. A least-violation point breaks only one of the two.
+    """
+    rng = np.random.default_rng(seed)
+    n = 5
+    a = rng.standard_normal(n)
+    x0 = rng.uniform(-0.5, 0.5, n)
+    x0 += (0.5 - a @ x0) * a / (a @ a)  # a·x0 = 0.5
+    good = rng.standard_normal((8, n))
+    A = np.vstack([good, a, a])
+    reach = np.abs(good @ a) / (a @ a)  # how far each good row moves between the two sides
+    lb = np.concatenate([good @ x0 - reach - 0.1, [-np.inf, 1.0]])
+    ub = np.concatenate([good @ x0 + reach + 0.1, [0.0, np.inf]])
+    order = rng.permutation(10)
+    p = HierarchicalProblem(n, SOFT_N(n), Rows(A[order], lb[order], ub[order]))
+    r = solve(p, method="wlp")
+    bad = {int(np.flatnonzero(order == 8)[0]), int(np.flatnonzero(order == 9)[0])}
+    assert r.status.value == "infeasible_hard"
+    assert {row.index for row in r.infeasible_rows} == bad
+    assert all(row.block == Block.HARD for row in r.infeasible_rows)
+
+
+def SOFT_N(n: int) -> tuple[Level, ...]:
+    return (Level("soft", Rows(np.ones((1, n)), np.array([3.0]), np.array([3.0]))),)

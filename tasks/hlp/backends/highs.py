@@ -1,15 +1,21 @@
 """HiGHS backend: a persistent LP with hot starts.
 
-One ``HighsLP`` keeps one ``highspy.Highs`` object alive. Hot-start rules
-(measured in ../shared/reference/toolnotes.md):
+One ``HighsLP`` keeps one ``highspy.Highs`` object alive. Hot-start rules (measured, see
+docs/ARCHITECTURE.md "The compiled LP"):
 
-* ``load`` passes a whole new model (dense row-wise arrays, the fastest build).
-  ``passModel`` discards the basis, so when the dimensions are unchanged the
-  previous basis (or one the caller saved) is restored with ``setBasis``.
-* ``set_costs`` and ``set_row_bounds`` change the loaded model in place; HiGHS
-  keeps its basis, so the next ``run`` starts from the last optimum.
-* Presolve is off: it invalidates the basis, and it has declared feasible
-  rank-deficient steps infeasible.
+* ``load`` passes a whole new model in row-wise form (``passModel`` of arrays: the fastest
+  build, ~20 µs for the dual-arm LP; ``changeCoeff`` costs ~0.8 µs per entry).
+  ``passModel`` discards the basis, so when the dimensions are unchanged the previous basis
+  (or one the caller saved) is restored with ``setBasis``.
+* ``set_costs`` and ``set_row_bounds`` change the loaded model in place; HiGHS keeps its
+  basis, so the next ``run`` starts from the last optimum.
+* Presolve is off: it invalidates the basis, and it has declared feasible rank-deficient steps
+  infeasible. ``threads = 1``: otherwise every ``run`` re-reads the CPU topology (~20 µs).
+  Simplex scaling is off (``HIGHS_SCALE_STRATEGY``): the benchmark ``taskstack bench highs``
+  shows it faster on the control-loop LPs and it removes the one hot-start failure ("Not Set")
+  of the dual-arm sequence; the rows are unit-normalised already.
+* Every ``solve`` is bounded: a time limit (the caller's budget, else ``LP_TIME_LIMIT``) and
+  an iteration limit (``LP_ITERATION_LIMIT``). An overrun is a status, not a hang.
 """
 
 from __future__ import annotations
@@ -20,21 +26,38 @@ import time
 
 import highspy
 import numpy as np
-import scipy.sparse as sp
 
-from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
-from tasks.tolerances import LP_DUAL_FEASIBILITY, LP_PRIMAL_FEASIBILITY
+from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel, RowwiseLP, to_rowwise
+from tasks.tolerances import (
+    LP_DUAL_FEASIBILITY,
+    LP_ITERATION_LIMIT,
+    LP_PRIMAL_FEASIBILITY,
+    LP_TIME_LIMIT,
+)
 
+_MS = highspy.HighsModelStatus
 _STATUS = {
-    highspy.HighsModelStatus.kOptimal: BackendStatus.OPTIMAL,
-    highspy.HighsModelStatus.kInfeasible: BackendStatus.INFEASIBLE,
-    highspy.HighsModelStatus.kUnboundedOrInfeasible: BackendStatus.INFEASIBLE,
-    highspy.HighsModelStatus.kUnbounded: BackendStatus.UNBOUNDED,
-    highspy.HighsModelStatus.kIterationLimit: BackendStatus.ITERATION_LIMIT,
-    highspy.HighsModelStatus.kTimeLimit: BackendStatus.ITERATION_LIMIT,
+    _MS.kOptimal: BackendStatus.OPTIMAL,
+    _MS.kInfeasible: BackendStatus.INFEASIBLE,
+    _MS.kUnboundedOrInfeasible: BackendStatus.INFEASIBLE,
+    _MS.kUnbounded: BackendStatus.UNBOUNDED,
+    _MS.kIterationLimit: BackendStatus.ITERATION_LIMIT,
+    _MS.kTimeLimit: BackendStatus.TIME_LIMIT,
 }
+_RETRYABLE = (BackendStatus.ERROR,)
 
 Basis = highspy.HighsBasis
+
+#: Options every kept LP gets (name → value); see the module docstring for why.
+HIGHS_OPTIONS: dict[str, object] = {
+    "output_flag": False,
+    "presolve": "off",
+    "threads": 1,
+    "simplex_scale_strategy": 0,
+    "primal_feasibility_tolerance": LP_PRIMAL_FEASIBILITY,
+    "dual_feasibility_tolerance": LP_DUAL_FEASIBILITY,
+    "simplex_iteration_limit": LP_ITERATION_LIMIT,
+}
 
 
 def _silence_banner() -> None:
@@ -58,69 +81,70 @@ _silence_banner()
 
 
 class HighsLP:
-    """A kept HiGHS LP: load a model, change costs/bounds, solve hot-started."""
+    """A kept HiGHS LP: load a model, change costs/bounds, solve hot-started.
 
-    def __init__(self, *, time_limit_s: float = 10.0) -> None:
+    Args:
+        options: HiGHS options over :data:`HIGHS_OPTIONS` (benchmarks compare settings).
+    """
+
+    def __init__(self, *, options: dict[str, object] | None = None) -> None:
         self._h = highspy.Highs()
-        self._h.setOptionValue("output_flag", False)
-        self._h.setOptionValue("presolve", "off")
-        self._h.setOptionValue("primal_feasibility_tolerance", LP_PRIMAL_FEASIBILITY)
-        self._h.setOptionValue("dual_feasibility_tolerance", LP_DUAL_FEASIBILITY)
-        self._time_limit_s = time_limit_s
+        for name, value in {**HIGHS_OPTIONS, **(options or {})}.items():
+            self._h.setOptionValue(name, value)
         self._shape: tuple[int, int] | None = None
         self._ncol = 0
+        self._cols = np.zeros(0, dtype=np.int32)
         self._integrality = np.zeros(0, dtype=np.int32)
 
     @property
     def shape(self) -> tuple[int, int] | None:
         return self._shape
 
-    def load(self, model: LinearModel, *, basis: Basis | None = None) -> None:
+    def load(self, model: RowwiseLP | LinearModel, *, basis: Basis | None = None) -> None:
         """Pass ``model``; keep a hot start if the dimensions did not change.
 
         Args:
-            model: the LP (``model.H`` must be None).
+            model: the LP in row-wise form (or a dense/sparse ``LinearModel``, ``H`` unused).
             basis: basis to start from; defaults to the current one when the new
                 model has the same shape as the loaded one.
+
+        Raises:
+            ValueError: HiGHS rejected the model (e.g. a coefficient ≥ 1e20).
         """
-        nrow, ncol = model.shape
-        if basis is None and self._shape == (nrow, ncol):
+        lp = model if isinstance(model, RowwiseLP) else to_rowwise(model)
+        nrow, ncol = lp.shape
+        same = self._shape == (nrow, ncol)
+        if basis is None and same:
             basis = self._h.getBasis()
-        if sp.issparse(model.A):
-            csr = sp.csr_matrix(model.A)
-            starts = csr.indptr[:-1].astype(np.int32)
-            index = csr.indices.astype(np.int32)
-            values = csr.data.astype(float)
-        else:
-            mask = model.A != 0.0
-            starts = np.zeros(nrow, dtype=np.int32)
-            if nrow > 1:
-                np.cumsum(mask.sum(axis=1)[:-1], out=starts[1:])
-            index = np.nonzero(mask)[1].astype(np.int32)
-            values = model.A[mask]
         if self._integrality.size != ncol:
             self._integrality = np.zeros(ncol, dtype=np.int32)  # mandatory, all continuous
+            self._cols = np.arange(ncol, dtype=np.int32)
         status = self._h.passModel(
-            ncol, nrow, int(values.size), 2, 1, 0.0,
-            model.c, model.col_lb, model.col_ub, model.row_lb, model.row_ub,
-            starts, index, values, self._integrality,
+            ncol, nrow, int(lp.values.size), 2, 1, 0.0,
+            lp.c, lp.col_lb, lp.col_ub, lp.row_lb, lp.row_ub,
+            lp.starts, lp.index, lp.values, self._integrality,
         )  # fmt: skip
         if status == highspy.HighsStatus.kError:
+            self._shape = None
             raise ValueError("HiGHS rejected the model (passModel returned kError)")
         self._shape = (nrow, ncol)
         self._ncol = ncol
-        if basis is not None and basis.valid and self._shape == (nrow, ncol):
+        if basis is not None and basis.valid and same:
             self._h.setBasis(basis)
 
     def set_costs(self, c: np.ndarray) -> None:
         """Replace the whole cost vector (basis kept)."""
-        self._h.changeColsCost(self._ncol, np.arange(self._ncol, dtype=np.int32), c)
+        self._h.changeColsCost(self._ncol, self._cols, c)
 
     def set_row_bounds(self, rows: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
         """Change the bounds of ``rows`` (basis kept)."""
         rows = np.asarray(rows, dtype=np.int32)
         if rows.size:
             self._h.changeRowsBounds(rows.size, rows, np.asarray(lb, float), np.asarray(ub, float))
+
+    def row_duals(self) -> np.ndarray:
+        """Row duals of the last optimal solve (HiGHS's sign convention: ∂objective/∂bound)."""
+        return np.array(self._h.getSolution().row_dual)
 
     def basis(self) -> Basis:
         """A copy of the current basis (to restore later with ``set_basis``)."""
@@ -130,18 +154,26 @@ class HighsLP:
         if basis.valid:
             self._h.setBasis(basis)
 
-    def solve(self) -> BackendSolution:
+    def solve(self, *, time_limit_s: float | None = None) -> BackendSolution:
         """Run the simplex from the current basis and return the solution.
 
-        A run that ends in an error status (HiGHS "Not Set", "Unknown", "Solve
-        error": seen after hot starts from a stale basis and on badly scaled
-        LPs) is retried once from scratch with the primal simplex.
+        Args:
+            time_limit_s: budget of this solve (retry included) [s]; ``LP_TIME_LIMIT`` if None.
+
+        A run that ends in an error status (HiGHS "Not Set", "Unknown", "Solve error": seen
+        after hot starts from a stale basis and on badly scaled LPs) is retried once from
+        scratch with the primal simplex, within what is left of the budget.
         """
-        sol = self._run()
-        if sol.status == BackendStatus.ERROR:
+        budget = LP_TIME_LIMIT if time_limit_s is None else time_limit_s
+        t0 = time.perf_counter()
+        sol = self._run(budget)
+        if sol.status in _RETRYABLE:
+            left = budget - (time.perf_counter() - t0)
+            if left <= 0.0:
+                return sol._replace(status=BackendStatus.TIME_LIMIT, message="time limit")
             self._h.clearSolver()
             self._h.setOptionValue("simplex_strategy", 4)  # primal
-            retry = self._run()
+            retry = self._run(left)
             self._h.setOptionValue("simplex_strategy", 1)  # back to dual (HiGHS's choice)
             sol = retry._replace(
                 iterations=sol.iterations + retry.iterations,
@@ -149,26 +181,29 @@ class HighsLP:
             )
         return sol
 
-    def _run(self) -> BackendSolution:
+    def _run(self, budget: float) -> BackendSolution:
         h = self._h
-        h.setOptionValue("time_limit", h.getRunTime() + self._time_limit_s)
+        if budget <= 0.0:
+            return BackendSolution(BackendStatus.TIME_LIMIT, None, float("nan"), 0, 0.0,
+                                   "time limit")  # fmt: skip
+        # HiGHS's time limit counts from the object's creation: offset by its run time.
+        h.setOptionValue("time_limit", h.getRunTime() + budget)
         t0 = time.perf_counter()
         run_status = h.run()
         elapsed = time.perf_counter() - t0
         model_status = h.getModelStatus()
         status = _STATUS.get(model_status, BackendStatus.ERROR)
-        info = h.getInfo()
-        iters = int(info.simplex_iteration_count)
+        iters = int(h.getInfoValue("simplex_iteration_count")[1])
         if run_status == highspy.HighsStatus.kError:
             status = BackendStatus.ERROR
         if status != BackendStatus.OPTIMAL:
             msg = h.modelStatusToString(model_status)
             return BackendSolution(status, None, float("nan"), iters, elapsed, msg)
-        z = np.asarray(h.getSolution().col_value)
-        return BackendSolution(status, z, float(info.objective_function_value), iters, elapsed)
+        z = np.array(h.getSolution().col_value)
+        return BackendSolution(status, z, float(h.getObjectiveValue()), iters, elapsed)
 
 
-def solve_lp(model: LinearModel) -> BackendSolution:
+def solve_lp(model: LinearModel | RowwiseLP) -> BackendSolution:
     """One-shot LP solve (a fresh, cold ``HighsLP``)."""
     lp = HighsLP()
     lp.load(model)

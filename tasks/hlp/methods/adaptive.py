@@ -29,8 +29,6 @@ their optimum set (the letter's single weighted QP is ``wlp`` with ``l2``).
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from tasks.hlp.backends.highs import HighsLP
@@ -91,12 +89,14 @@ class AdaptiveWLP:
         lp = self._lp
         gam = self._gammas(el)
         eps = level_weights(el, gam)
-        lp.load(dataclasses.replace(el.model, c=el.weighted_costs(eps)))
-        tally.lp_size = (*el.model.shape, el.model.nnz)
+        lp.load(el.rowwise(el.weighted_costs(eps)))
+        tally.lp_size = (*el.shape, el.nnz)
         pinned = np.full(el.p, np.inf)
         verification = Verification.VERIFIED
         for _ in range(self.max_iter):
-            sol = tally.add(lp.solve())
+            sol = tally.add(lp.solve(time_limit_s=tally.remaining()))
+            if sol.status == BackendStatus.TIME_LIMIT:
+                return failed(sol, "adaptive WLP")
             if sol.status != BackendStatus.OPTIMAL:
                 if verification == Verification.CORRECTED:  # pinned LP numerically hard
                     break
@@ -152,7 +152,7 @@ class AdaptiveWLP:
             rows = el.sum_rows[:i]
             lp.set_costs(el.level_costs(i))
             lp.set_row_bounds(rows, np.full(i, -np.inf), [kept_bound(x) for x in v[:i]])
-            test = tally.add(lp.solve())
+            test = tally.add(lp.solve(time_limit_s=tally.remaining()))
             lp.set_row_bounds(rows, np.full(i, -np.inf), pinned[:i])
             lp.set_costs(weighted)
             margin = ADAPT_IMPROVEMENT + ADAPT_IMPROVEMENT_REL * abs(v[i])

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -14,12 +15,21 @@ from tasks.tolerances import SLP_KEEP_ABS, SLP_KEEP_REL
 
 @dataclass
 class Tally:
-    """Counts of one call: solves, iterations, time inside the solver."""
+    """Counts of one call (solves, iterations, time inside the solver) and its time budget.
+
+    ``deadline`` is a ``time.perf_counter()`` instant: every solve of the call gets what is
+    left of it (:meth:`remaining`), so a call with several solves stays within one budget.
+    """
 
     solves: int = 0
     iterations: int = 0
     solver_time_s: float = 0.0
     lp_size: tuple[int, int, int] | None = None
+    deadline: float | None = None
+
+    def remaining(self) -> float | None:
+        """Seconds left of the call's budget (None: unbounded; may be ≤ 0)."""
+        return None if self.deadline is None else self.deadline - time.perf_counter()
 
     def add(self, sol: BackendSolution) -> BackendSolution:
         self.solves += 1

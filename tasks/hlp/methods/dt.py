@@ -93,8 +93,8 @@ def first_level(el: ElasticLP, k: int) -> GeneralLP:
 
 
 def _level_rows(el: ElasticLP, k: int) -> np.ndarray:
-    start = el.n_hard_rows + sum(b.m for b in el.blocks[:k])
-    return np.arange(start, start + el.blocks[k].m)
+    rows = el.blocks[k].rows
+    return np.arange(rows.start, rows.stop)
 
 
 def fold(lp: GeneralLP, el: ElasticLP, k: int | None) -> GeneralLP:
@@ -164,15 +164,15 @@ class DualityTrickLP:
         if lp is None:  # no relaxable rows: the hard level alone (ℓ2: its min-norm point)
             if el.Q is not None:
                 return l2_step(el, np.full(el.p, np.inf), self._qp, tally)
-            self._lp.load(el.model)
-            sol = tally.add(self._lp.solve())
+            self._lp.load(el.rowwise(np.zeros(el.shape[1])))
+            sol = tally.add(self._lp.solve(time_limit_s=tally.remaining()))
             if sol.status != BackendStatus.OPTIMAL:
                 return failed(sol, "DT")
             return Outcome(sol.status, sol.z[: el.n].copy())  # type: ignore[index]
         model = lp.to_model()
         tally.lp_size = (*model.A.shape, int(model.A.nnz))
         self._lp.load(model)
-        sol = tally.add(self._lp.solve())
+        sol = tally.add(self._lp.solve(time_limit_s=tally.remaining()))
         if sol.status == BackendStatus.OPTIMAL and el.Q is not None:
             # ℓ2: one QP over the optimum set DT found (as SLP's last step).
             return l2_step(el, el.level_values_at(sol.z[: el.n]), self._qp, tally)  # type: ignore[index]

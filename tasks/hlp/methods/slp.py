@@ -36,21 +36,21 @@ class SequentialLP:
 
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
         lp = self._lp
-        shape = el.model.shape
-        lp.load(el.model, basis=self._bank.get(0, shape))  # type: ignore[arg-type]
-        tally.lp_size = (*shape, el.model.nnz)
+        shape = el.shape
+        lp.load(el.rowwise(np.zeros(shape[1])), basis=self._bank.get(0, shape))  # type: ignore[arg-type]
+        tally.lp_size = (*shape, el.nnz)
         kept_ub = np.full(el.p, np.inf)
         sol = None
         active = [k for k, b in enumerate(el.blocks) if b.m > 0]
         if not active:  # only hard rows: any feasible point
             lp.set_costs(np.zeros(shape[1]))
-            sol = tally.add(lp.solve())
+            sol = tally.add(lp.solve(time_limit_s=tally.remaining()))
         optima = np.full(el.p, np.nan)
         for pos, k in enumerate(active):
             lp.set_costs(el.level_costs(k))
             if pos > 0 and (saved := self._bank.get(k, shape)) is not None:
                 lp.set_basis(saved)  # type: ignore[arg-type]
-            sol = tally.add(lp.solve())
+            sol = tally.add(lp.solve(time_limit_s=tally.remaining()))
             widen = 0.1
             while sol.status in _RETRY and pos > 0 and widen < SLP_MAX_WIDEN:
                 # Exactly kept optima can be a hair too tight for the LP's own tolerances.
@@ -58,7 +58,7 @@ class SequentialLP:
                 done = active[:pos]
                 kept_ub[done] = [kept_bound(optima[j], widen) for j in done]
                 lp.set_row_bounds(el.sum_rows[done], np.full(len(done), -np.inf), kept_ub[done])
-                sol = tally.add(lp.solve())
+                sol = tally.add(lp.solve(time_limit_s=tally.remaining()))
             if sol.status != BackendStatus.OPTIMAL:
                 return failed(sol, f"SLP level {el.blocks[k].name!r}")
             self._bank.put(k, lp.basis())

@@ -8,8 +8,6 @@ The HiGHS model is kept and reloaded each call with the previous basis.
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from tasks.hlp.backends.highs import HighsLP
@@ -60,11 +58,10 @@ class WeightedLP:
             msg = (f"WLP weights reach {eps.max():.1e} > {WLP_MAX_WEIGHT:.0e}: HiGHS would treat "
                    "them as infinite; lower γ or use wlp-adaptive")  # fmt: skip
             return Outcome(BackendStatus.ERROR, None, msg, weights=eps, gammas=gammas)
-        c = el.weighted_costs(eps)
-        tally.lp_size = (*el.model.shape, el.model.nnz)
+        tally.lp_size = (*el.shape, el.nnz)
         if el.Q is None:
-            self._lp.load(dataclasses.replace(el.model, c=c))
-            sol = tally.add(self._lp.solve())
+            self._lp.load(el.rowwise(el.weighted_costs(eps)))
+            sol = tally.add(self._lp.solve(time_limit_s=tally.remaining()))
         else:
             sol = tally.add(self._qp.solve(weighted_qp(el, eps)))
         if sol.status != BackendStatus.OPTIMAL:
