@@ -15,12 +15,15 @@ import argparse
 from collections.abc import Callable
 from types import ModuleType
 
-from benchmarks import accuracy, dt_vs_slp, hotstart
+from benchmarks import accuracy, dt_vs_slp, highs_options, hotstart, mink_levels, step
 
 BENCHMARKS: dict[str, tuple[ModuleType, str]] = {
     "accuracy": (accuracy, "letter Table I: accuracy of WLP variants vs SLP, random family"),
     "dt": (dt_vs_slp, "letter Fig. 3: duality-trick LP vs SLP, time and LP size"),
     "hotstart": (hotstart, "hot-started control loop on a dual-arm-sized stack"),
+    "step": (step, "one control step of every method on the same dual-arm sequence"),
+    "highs": (highs_options, "HiGHS options for the control loop: run() time, hot-start errors"),
+    "mink": (mink_levels, "mink.solve_ik (weighted) vs the strict mink adapter, dual iiwa"),
 }
 
 

@@ -205,7 +205,7 @@ def dual_arm_section(out: Path, duration: float | None, budget: float) -> list[s
 
     lines = ["## Dual-arm assembly (letter §V-D, Tables II–III, Fig. 4)", ""]
     lines += [
-        f"Preset `dual_arm_assembly`, {entries[0].m.steps} steps of Ts = {entries[0].m.Ts} s "
+        f"Preset `dual_arm_assembly`, {entries[0].m.steps} steps of Ts = {entries[0].m.ts} s "
         f"({entries[0].m.duration_s:g} s), one run per method. The collision pair of the preset "
         f"is the two tool tips (flange + 0.045 m; see the preset header for why); the flange "
         f"distance is computed from the measured q as well. Clearance {clearance} m.",
@@ -331,7 +331,7 @@ def _segment_rows(e: Entry) -> list[str]:
         v = np.array([r.frame_velocity_meas.get("flange", (np.nan,) * 3)[:2] for r in tail])
         second = np.array([r.violations[1] for r in tail]) if len(names) > 2 else None
         rows.append(
-            f"| {e.label} | {seg} ({recs[idx[0]].t:.0f}–{recs[idx[-1]].t + e.m.Ts:.1f} s) "
+            f"| {e.label} | {seg} ({recs[idx[0]].t:.0f}–{recs[idx[-1]].t + e.m.ts:.1f} s) "
             f"| {names[0]}: {top.mean():.2e} / {top.max():.2e} "
             f"| {'–' if second is None else f'{names[1]}: {second.mean():.2e}'} "
             f"| ({v[:, 0].mean():+.3f}, {v[:, 1].mean():+.3f}) "

@@ -31,11 +31,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--regularization", choices=[r.value for r in Regularization],
                    default=Regularization.NONE.value)  # fmt: skip
     p.add_argument("--indent", type=int, default=None, help="pretty-print the JSON output")
+    p.add_argument("--certificate", action="store_true",
+                   help="add a checkable optimality certificate to each result")  # fmt: skip
     from server.serve import add_serve_parser
     from server.sim.cli import add_run_parser
 
     add_run_parser(sub)
     add_serve_parser(sub)
+    from server.verify_cli import add_verify_parser
+
+    add_verify_parser(sub)
     try:
         from benchmarks.cli import add_bench_parser
     except ImportError:  # benchmarks are not installed with a wheel build
@@ -68,7 +73,16 @@ def cmd_solve(args: argparse.Namespace) -> int:
             print(f"  {line}", file=sys.stderr)
         return EXIT_USAGE
     solver = Solver(args.method, regularization=args.regularization, gamma=args.gamma)
-    results = [solver.solve(d.to_problem(), rate_bounds=d.to_rate_bounds()).to_json() for d in docs]
+    results = []
+    for d in docs:
+        prob, rb = d.to_problem(), d.to_rate_bounds()
+        res = solver.solve(prob, rate_bounds=rb)
+        if args.certificate:
+            from tasks.hlp.certificate import certify_result
+
+            results.append(certify_result(prob, res, rate_bounds=rb))
+        else:
+            results.append(res.to_json())
     json.dump(results if batch else results[0], sys.stdout, indent=args.indent)
     sys.stdout.write("\n")
     return EXIT_OK
@@ -79,6 +93,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)  # argparse exits with 2 on bad usage
     if args.command == "solve":
         return cmd_solve(args)
+    if args.command == "verify":
+        from server.verify_cli import run_verify
+
+        return run_verify(args)
     if args.command == "serve":
         from server.serve import run_serve
 

@@ -8,8 +8,9 @@
 The API port is bound here, before uvicorn starts, so a busy port is an error (exit 1) and
 ``--port 0`` picks a free one; Viser silently moves to the next free port, so its real port is
 read back. Both URLs are printed once the API answers (the line ``ready`` follows them).
-SIGINT/SIGTERM stop uvicorn, then the scene, Viser and the simulation loop; the ports are free
-when the process exits.
+The simulation loop runs in a child process (``server.live.loop``). SIGINT/SIGTERM stop
+uvicorn, then the scene, Viser and the loop process (asked to stop, terminated if it does not
+within a second); the ports are free when the process exits.
 """
 
 from __future__ import annotations
@@ -38,6 +39,8 @@ def add_serve_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--viser-port", type=int, default=8080, help="Viser port (0 = any free)")
     p.add_argument("--no-scene", action="store_true", help="no Viser server")
     p.add_argument("--paused", action="store_true", help="start with the simulation paused")
+    # Tests only: POST /api/debug/stall makes the loop's next step slow.
+    p.add_argument("--test-hooks", action="store_true", help=argparse.SUPPRESS)
     return p
 
 
@@ -95,7 +98,7 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
     import viser
 
     from server.api import create_app
-    from server.live import LiveSession
+    from server.live import LiveClient, LoopError
     from server.scene import LiveScene
 
     try:
@@ -107,7 +110,11 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
     live = viser_server = scene = None
     viser_url = None
     try:
-        live = LiveSession(args.preset, paused=args.paused)
+        try:
+            live = LiveClient(args.preset, paused=args.paused, allow_stall=args.test_hooks)
+        except LoopError as err:
+            print(f"taskstack serve: cannot start the simulation: {err}", file=sys.stderr)
+            return EXIT_ERROR
         if not args.no_scene:
             viser_server = viser.ViserServer(host=args.host, port=args.viser_port, verbose=False)
             viser_port = viser_server.get_port()
@@ -115,7 +122,8 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
             if args.viser_port and viser_port != args.viser_port:
                 print(f"note: Viser port {args.viser_port} was busy, using {viser_port}")
             scene = LiveScene(viser_server, live)
-        app = create_app(live=live, viser_url=viser_url)
+        app = create_app(live=live, viser_url=viser_url, scene=scene,
+                         test_hooks=args.test_hooks)  # fmt: skip
         config = uvicorn.Config(app, log_level="warning", lifespan="off")
         server = uvicorn.Server(config)
         stop.server = server

@@ -18,8 +18,10 @@ from tasks.hlp import (
     Verification,
     solve,
 )
+from tasks.hlp.certificate import Certificate, VerifyReport, certify, verify
 
 __all__ = [
+    "Certificate",
     "HierarchicalProblem",
     "Level",
     "Method",
@@ -30,5 +32,8 @@ __all__ = [
     "Solver",
     "Status",
     "Verification",
+    "VerifyReport",
+    "certify",
     "solve",
+    "verify",
 ]

@@ -8,6 +8,7 @@ LP_PRIMAL_FEASIBILITY = 1e-9  # HiGHS primal_feasibility_tolerance
 LP_DUAL_FEASIBILITY = 1e-9  # HiGHS dual_feasibility_tolerance
 LP_TIME_LIMIT = 10.0  # [s] one HiGHS solve when the caller gives no budget
 LP_ITERATION_LIMIT = 100_000  # simplex iterations of one HiGHS run
+LP_UNSCALED_RANGE = (1e-3, 1e3)  # HiGHS runs unscaled when every |coefficient| and |bound| fits
 QP_EPS_ABS = 1e-9  # ProxSuite eps_abs (1e-6 drifts to wrong priorities, see toolnotes)
 QP_EPS_REL = 0.0  # ProxSuite eps_rel
 QP_MAX_ITER = 1000  # ProxSuite outer iterations; with the inner cap, a bound on one solve
@@ -60,13 +61,42 @@ CERT_PRIMAL = 1e-7
 # (1 + Σ |a_ri y_r| + |z_i| + |c_i|), i.e. relative to the terms that were summed.
 CERT_STATIONARITY = 1e-9
 # Duality gap of level k: v_k(x) − D_k ≤ GAP_ABS + GAP_REL · S_k + GAP_DISTANCE · W_k, S_k the
-# sum of the magnitudes of every term of v_k(x) and D_k (rounding), W_k = N_k + Σ_{i<k} π_i N_i
-# (N_i = Σ_j ‖a_ij‖) how fast v_k(x) − D_k can change as x moves: the gap of a point within
-# GAP_DISTANCE (x units) of an optimum. A level's own units drop out of both.
+# sum of the magnitudes of every term of v_k(x) and D_k (rounding), W_k = N_k + Σ|y_0r|‖a_0r‖ +
+# Σ|z_i| + Σ_{i<k} π_i N_i (N_i = Σ_j ‖a_ij‖): what a margin of GAP_DISTANCE (a distance, x
+# units) on the hard rows, box and keeps would add to the bound. A level's units drop out.
+# Measured (slp, wlp-adaptive, dt; 100 random hierarchies + 60 random-family problems, none and
+# l1): the largest gap was 0.8 % of its tolerance; without the box noise cleanup in certify,
+# ±1e6 boxes made gaps of 5e-6.
 CERT_GAP_ABS = 1e-12
 CERT_GAP_REL = 1e-9
-CERT_GAP_DISTANCE = 1e-9
+CERT_GAP_DISTANCE = 1e-9  # = LP_PRIMAL_FEASIBILITY: the margin HiGHS itself works to
 # Sign conditions (multiplier on an infinite side, |y| above its cap, π < 0) are exact: certify
 # projects onto them, and what the projection moves shows up in the stationarity residual.
 CERT_SIGN = 0.0
 CERT_PSD = 1e-9  # ℓ2 step: λ_min(Q) ≥ −PSD · max(1, ‖Q‖₂), else no ℓ2 certificate
+
+# DAQP (tasks/hlp/backends/daqp.py). Its default primal_tol 1e-6 is also the accuracy of the
+# residuals a hierarchy fixes: 1e-6 errors in x against the exact cascade (measured); 1e-9
+# gave ~1e-9 on the same stacks and no failures on the random family or the dual-arm sequence.
+DAQP_PRIMAL_TOL = 1e-9
+DAQP_ITER_LIMIT = 10_000  # active-set iterations of one solve (all levels of a hierarchy)
+# Soft-constraint regularisation ρ of a DAQP hierarchy (its default 1e-6). With the tight
+# primal_tol any ρ in 1e-10…1e-7 gave ~1e-10 against the exact cascade; below 1e-10 levels fail.
+DAQP_RHO_SOFT = 1e-8
+QP_TIME_LIMIT = 1.0  # [s] one QP solve (either backend) when the caller gives no budget
+# ProxSuite has no clock: a time budget becomes an outer-iteration cap at this many seconds
+# per inner iteration until the first solves of a kept QP have measured their own rate.
+QP_PROXSUITE_S_PER_ITER = 2e-5
+# A level of a DAQP hierarchy is used without residual variables when its row norms agree to
+# this (DAQP normalises rows, which then only scales the level's objective).
+HQP_EQUAL_NORMS = 1e-9
+
+# ℓ2 step (tasks/hlp/methods/l2.py): min ½xᵀQx over the lexicographic optimal set, by cuts.
+# A level whose optimum is ≤ SATISFIED·N_k (N_k = Σ_j ‖a_kj‖: each row met to 1e-9 in its
+# unit-normalised form) keeps its rows as hard rows.
+L2_SATISFIED = 1e-9
+# A cut of level k is added while v_k(x) > bound_k + CUT·N_k; the QP backends hold a cut to
+# ~1e-9 of its unit-normalised form, i.e. to ~1e-9·N_k in v_k.
+L2_CUT = 1e-9
+L2_MAX_ROUNDS = 100  # QP solves of one ℓ2 step (each adds ≥ 1 new cut; typically 1–8)
+L2_HARD = 1e-7  # an ℓ2 answer must meet the hard level to this (as CERT_PRIMAL)

@@ -4,15 +4,16 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
-from server.api import routes_session, routes_solve, routes_stack
+from server.api import routes_debug, routes_session, routes_solve, routes_stack
 from server.api.errors import BodyGuard, install_error_handlers
-from server.live import LiveSession
+from server.live import LiveClient
 from tasks.hlp.document import ProblemDocument
 
 REPO_WEBUI_DIST = Path(__file__).resolve().parents[2] / "webui" / "dist"
@@ -39,14 +40,22 @@ telemetry, and a stateless hierarchical-LP solve (`POST /api/solve`, as `tasksta
 Every error is `{"message", "detail": [{"field", "msg", "loc", "type"}]}`; `field` names the
 offending field (`body.levels.1.gamma`, `path.name`, `stack.levels.0` for the resulting stack).
 
+The simulation and its solver run in a process of their own: requests, the WebSocket and
+the 3D scene are answered from the latest telemetry and never wait for a step. An edit is
+compiled and checked by that process and answered once the new stack is in force (its
+`version` is in the reply); if the simulation does not answer within 2 s the reply is 503
+with `Retry-After`.
+
 **WebSocket `/ws/telemetry`**: one JSON text message per 1/30 s, the latest control step
-downsampled: `type` ("telemetry"), `preset`, `version` (stack; re-fetch `GET /api/stack` when it
-changes), `generation` (preset switches), `paused`, `step`, `t` [s], `steps_since_last`,
-`events` (since the previous message), `failures`, `realtime_factor`, `levels`, `violations`
-(per level, task units), `joints_actuated`, `status`, `ok`, `solver_time_s`, `solves`,
-`control_time_s`, `step_time_s`, `progress`, `progress_rate`, `distances` [m],
-`hard_violation`, `q` [rad], `qdot_cmd`, `qdot_meas` [rad/s] (robot joint order).
-Non-finite numbers are `null`.
+downsampled: `type` ("telemetry"), `loop_late` / `late_s` (no step reported for that long:
+the values are the last known), `running`, `preset`, `version` (stack; re-fetch
+`GET /api/stack` when it changes), `generation` (preset switches), `paused`, `step`, `t` [s],
+`ts` [s], `segment`, `events` (since the previous message), `failures`, `realtime_factor`,
+`levels`, `violations` (per level, task units), `joints_actuated`, `status`, `ok`,
+`solver_time_s`, `solve_wall_time_s`, `solves`, `verification`, `control_time_s`,
+`step_time_s`, `progress`, `progress_rate`, `distances` [m], `hard_violation`, `q` [rad],
+`qdot_cmd`, `qdot_meas` [rad/s] (robot joint order), and `ghost` (the same fields plus its
+solver) when the ghost robot runs. Non-finite numbers are `null`.
 """
 
 
@@ -58,7 +67,12 @@ def webui_dist() -> Path | None:
 
 
 def create_app(
-    *, live: LiveSession, viser_url: str | None = None, static_dir: Path | None = None
+    *,
+    live: LiveClient,
+    viser_url: str | None = None,
+    static_dir: Path | None = None,
+    scene: Any = None,
+    test_hooks: bool = False,
 ) -> FastAPI:
     """The API around ``live`` (whose lifetime the caller owns).
 
@@ -66,6 +80,8 @@ def create_app(
         live: the live session every endpoint acts on.
         viser_url: URL of the Viser scene (shown by ``/`` and ``/api/health``).
         static_dir: a built web UI to serve at ``/`` (default: :func:`webui_dist`).
+        scene: the 3D scene (``/api/health`` reports its frame rate).
+        test_hooks: add ``POST /api/debug/stall`` (tests make the loop's next step slow).
     """
     app = FastAPI(
         title="Taskstack",
@@ -74,10 +90,13 @@ def create_app(
     )
     app.state.live = live
     app.state.viser_url = viser_url
+    app.state.scene = scene
     install_error_handlers(app)
     app.add_middleware(BodyGuard)
     for module in (routes_session, routes_stack, routes_solve):
         app.include_router(module.router)
+    if test_hooks:
+        app.include_router(routes_debug.router)
     _install_openapi(app)
     static = static_dir or webui_dist()
     if static is not None:
@@ -87,8 +106,9 @@ def create_app(
         @app.get("/", include_in_schema=False)
         def root() -> HTMLResponse:
             viser = f'<a href="{viser_url}">3D scene (Viser)</a>' if viser_url else "3D scene: off"
-            return HTMLResponse(_ROOT_PAGE.format(preset=live.preset.name, viser=viser))
+            return HTMLResponse(_ROOT_PAGE.format(preset=live.status().preset, viser=viser))
 
+    app.openapi()  # built now, not by the first request
     return app
 
 

@@ -1,13 +1,23 @@
-"""Errors: one reply shape (:class:`~server.api.models.ErrorResponse`) for every 4xx.
+"""Errors: every refusal has one reply shape, and each *kind* of error one HTTP status, here.
 
-* request validation (pydantic) → 422 naming each field (malformed JSON → 400);
-* :class:`server.live.LiveError` → its status (404 unknown task/level, 422 invalid or
-  infeasible stack);
-* bodies over the size limit → 413 before any parsing; NaN/Infinity (or numbers that overflow
-  to inf) anywhere in a JSON body → 422 naming the field; nesting too deep → 400.
+=====================================  ======
+kind                                   status
+=====================================  ======
+malformed JSON, not UTF-8, too deep    400
+unknown preset, task or level          404
+the stack changed under the edit       409
+body over the size limit               413
+invalid field, infeasible stack        422
+too many solves at once                429 (``Retry-After``)
+the simulation did not answer in time  503 (``Retry-After``)
+a solve over its time limit            504
+=====================================  ======
 
-A guard (:class:`BodyGuard`, pure ASGI) reads each POST/PUT/PATCH body first, bounded, and
-replays it to the application.
+The reply is ``{"message", "detail": [{"field", "msg", "loc", "type"}], "conflict"?}``;
+``field`` names the offending field (``body.levels.1.gamma``, ``path.name``); ``conflict``
+lists the hard task rows of an infeasible stack. A guard (:class:`BodyGuard`, pure ASGI) reads
+each POST/PUT/PATCH body first, bounded — a body over the limit is drained (so that a client
+that sends it all before reading still gets the 413) — and replays it to the application.
 """
 
 from __future__ import annotations
@@ -22,64 +32,122 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from server.live import LiveError
+from server.live import LoopError
+from tasks.errors import error_fields
+from tasks.hlp.document import DocumentError
+from tasks.stack.edits import EditError, EditErrorKind
 
 MAX_BODY_BYTES = 1 << 20  # 1 MiB: stack documents and edits
 MAX_SOLVE_BODY_BYTES = 4 << 20  # 4 MiB: POST /api/solve
+MAX_DRAIN_BYTES = 64 << 20  # an oversized body is read (and dropped) up to this much
 SOLVE_PATH = "/api/solve"
+RETRY_AFTER_S = 1  # [s] the Retry-After of 429 and 503
+
+STATUS: dict[str, int] = {
+    "malformed": 400,
+    "not_found": 404,
+    "conflict": 409,
+    "too_large": 413,
+    "invalid": 422,
+    "too_many": 429,
+    "busy": 503,
+    "internal": 503,  # the loop process is gone or failed: the API itself is fine
+    "timeout": 504,
+}
 
 
-def error_body(status: int, items: list[tuple[str, str, str]]) -> dict[str, Any]:
+class ApiError(Exception):
+    """An error of a ``kind`` with ``(field, message)`` pairs (and extra reply fields)."""
+
+    def __init__(self, kind: str, errors: list[tuple[str, str]], **extra: Any) -> None:
+        super().__init__("; ".join(f"{f}: {m}" for f, m in errors))
+        self.kind, self.errors, self.extra = kind, errors, extra
+
+
+def error_body(items: list[tuple[str, str, str]], **extra: Any) -> dict[str, Any]:
     """The JSON of an :class:`ErrorResponse` from ``(field, message, type)`` triples."""
     detail = [
         {"field": f, "msg": m, "loc": f.split(".") if f else [], "type": t} for f, m, t in items
     ]
-    message = "; ".join(f"{f}: {m}" if f else m for f, m, _ in items) or f"HTTP {status}"
-    return {"message": message, "detail": detail}
+    message = "; ".join(f"{f}: {m}" if f else m for f, m, _ in items) or "error"
+    return {"message": message, "detail": detail, **extra}
 
 
-def error_response(status: int, items: list[tuple[str, str, str]]) -> JSONResponse:
-    return JSONResponse(error_body(status, items), status_code=status)
+def error_response(kind: str, items: list[tuple[str, str, str]], **extra: Any) -> JSONResponse:
+    status = STATUS[kind]
+    headers = {"Retry-After": str(RETRY_AFTER_S)} if status in (429, 503) else None
+    return JSONResponse(error_body(items, **extra), status_code=status, headers=headers)
 
 
-def _field(loc: tuple | list) -> str:
-    return ".".join(str(p) for p in loc)
+def prefixed(prefix: str, field: str) -> str:
+    """``prefix.field`` (just ``prefix`` for an empty field)."""
+    return f"{prefix}.{field}" if field else prefix
+
+
+def from_edit(err: EditError, prefix: str = "body") -> ApiError:
+    kind = "not_found" if err.kind == EditErrorKind.NOT_FOUND else "invalid"
+    return ApiError(kind, [(prefixed(prefix, f), m) for f, m in err.errors])
+
+
+def from_loop(err: LoopError, prefix: str = "body") -> ApiError:
+    extra = {}
+    if isinstance(err.value, dict) and err.value.get("conflict"):
+        extra["conflict"] = err.value["conflict"]
+    fields = [(prefixed(prefix, f) if err.kind in ("invalid", "not_found") else f or "", m)
+              for f, m in err.errors]  # fmt: skip
+    return ApiError(err.kind, fields, **extra)
+
+
+def from_document(err: DocumentError) -> ApiError:
+    """A problem document's errors (``levels[0].A``; a batch's ``[1].n``) under ``body``."""
+    return ApiError("invalid", [("body" + ("" if not f or f.startswith("[") else ".") + f, m)
+                                for f, m in err.fields])  # fmt: skip
 
 
 async def _validation_handler(_: Request, err: Exception) -> JSONResponse:
     assert isinstance(err, RequestValidationError)
-    items, status = [], 422
-    for e in err.errors():
-        if e.get("type") == "json_invalid":
-            status = 400
-        msg = str(e.get("msg", "invalid")).removeprefix("Value error, ")
-        items.append((_field(e.get("loc", ())) or "body", msg, str(e.get("type", "value_error"))))
-    return error_response(status, items)
+    errs = err.errors()
+    kind = "malformed" if any(e.get("type") == "json_invalid" for e in errs) else "invalid"
+    items = [(f or "body", m, str(e.get("type", "value_error")))
+             for (f, m), e in zip(error_fields(errs), errs, strict=True)]  # fmt: skip
+    return error_response(kind, items)
 
 
-async def _live_handler(_: Request, err: Exception) -> JSONResponse:
-    assert isinstance(err, LiveError)
-    kind = "not_found" if err.status == 404 else "value_error"
-    return error_response(err.status, [(f, m, kind) for f, m in err.errors])
+async def _api_handler(_: Request, err: Exception) -> JSONResponse:
+    assert isinstance(err, ApiError)
+    return error_response(err.kind, [(f, m, err.kind) for f, m in err.errors], **err.extra)
+
+
+async def _edit_handler(request: Request, err: Exception) -> JSONResponse:
+    assert isinstance(err, EditError)
+    return await _api_handler(request, from_edit(err))
+
+
+async def _loop_handler(request: Request, err: Exception) -> JSONResponse:
+    assert isinstance(err, LoopError)
+    return await _api_handler(request, from_loop(err))
 
 
 async def _http_handler(_: Request, err: Exception) -> JSONResponse:
     assert isinstance(err, StarletteHTTPException)
     return JSONResponse(
-        error_body(err.status_code, [("", str(err.detail), "http_error")]),
+        error_body([("", str(err.detail), "http_error")]),
         status_code=err.status_code,
         headers=getattr(err, "headers", None),
     )
 
 
 async def _fallback_handler(_: Request, err: Exception) -> JSONResponse:  # pragma: no cover
-    return error_response(500, [("", f"internal error: {type(err).__name__}: {err}", "internal")])
+    return JSONResponse(error_body([("", f"internal error: {type(err).__name__}: {err}",
+                                     "internal")]), status_code=500)  # fmt: skip
 
 
 def install_error_handlers(app: FastAPI) -> None:
     """Register the handlers above on ``app``."""
     app.add_exception_handler(RequestValidationError, _validation_handler)
-    app.add_exception_handler(LiveError, _live_handler)
+    app.add_exception_handler(ApiError, _api_handler)
+    app.add_exception_handler(EditError, _edit_handler)
+    app.add_exception_handler(LoopError, _loop_handler)
     app.add_exception_handler(StarletteHTTPException, _http_handler)
     app.add_exception_handler(Exception, _fallback_handler)
 
@@ -112,7 +180,7 @@ class BodyGuard:
         headers = dict(scope.get("headers") or [])
         declared = headers.get(b"content-length")
         if declared is not None and declared.isdigit() and int(declared) > limit:
-            await self._reply(scope, receive, send, 413, f"body of {int(declared)} bytes", limit)
+            await self._too_large(scope, receive, send, f"body of {int(declared)} bytes", limit)
             return
         chunks, size, more = [], 0, True
         while more:
@@ -121,18 +189,19 @@ class BodyGuard:
                 return
             chunk = message.get("body", b"")
             size += len(chunk)
+            more = message.get("more_body", False)
             if size > limit:
-                await self._reply(scope, receive, send, 413, f"body over {size} bytes", limit)
+                if more:
+                    await self._too_large(scope, receive, send, f"body over {size} bytes", limit)
+                else:
+                    await self._reply(scope, receive, send, limit, f"body over {size} bytes")
                 return
             chunks.append(chunk)
-            more = message.get("more_body", False)
         body = b"".join(chunks)
         problem = _check_json(body, headers.get(b"content-type", b""))
         if problem is not None:
-            status, field, msg = problem
-            await JSONResponse(error_body(status, [(field, msg, "json_invalid")]), status)(
-                scope, receive, send
-            )
+            kind, field, msg = problem
+            await error_response(kind, [(field, msg, "json_invalid")])(scope, receive, send)
             return
         sent = False
 
@@ -145,29 +214,40 @@ class BodyGuard:
 
         await self.app(scope, replay, send)
 
-    @staticmethod
-    async def _reply(
-        scope: Scope, receive: Receive, send: Send, status: int, what: str, limit: int
+    async def _too_large(
+        self, scope: Scope, receive: Receive, send: Send, what: str, limit: int
     ) -> None:
+        """Drain the rest of the body (bounded), then answer 413: a client that writes its
+        whole body before reading would otherwise see a reset connection, not the reply."""
+        drained, more = 0, True
+        while more and drained < MAX_DRAIN_BYTES:
+            message = await receive()
+            if message["type"] == "http.disconnect":
+                return
+            drained += len(message.get("body", b""))
+            more = message.get("more_body", False)
+        await self._reply(scope, receive, send, limit, what)
+
+    @staticmethod
+    async def _reply(scope: Scope, receive: Receive, send: Send, limit: int, what: str) -> None:
         msg = f"{what}: at most {limit} bytes accepted"
-        await JSONResponse(error_body(status, [("body", msg, "too_large")]), status)(
-            scope, receive, send
-        )
+        await error_response("too_large", [("body", msg, "too_large")])(scope, receive, send)
 
 
-def _check_json(body: bytes, content_type: bytes) -> tuple[int, str, str] | None:
-    """``(status, field, message)`` if a JSON body is malformed or holds NaN/inf."""
+def _check_json(body: bytes, content_type: bytes) -> tuple[str, str, str] | None:
+    """``(kind, field, message)`` if a JSON body is malformed or holds NaN/inf."""
     if not body or (content_type and b"json" not in content_type.lower()):
         return None
     try:
         data = json.loads(body)
     except UnicodeDecodeError:
-        return 400, "body", "not UTF-8"
+        return "malformed", "body", "not UTF-8"
     except json.JSONDecodeError as err:
-        return 400, "body", f"malformed JSON: {err.msg} (line {err.lineno}, column {err.colno})"
+        return "malformed", "body", f"malformed JSON: {err.msg} (line {err.lineno}, " \
+            f"column {err.colno})"  # fmt: skip
     except RecursionError:
-        return 400, "body", "JSON nested too deeply"
+        return "malformed", "body", "JSON nested too deeply"
     path = non_finite_path(data)
     if path is not None:
-        return 422, path, "NaN and infinite numbers are not accepted"
+        return "invalid", path, "NaN and infinite numbers are not accepted"
     return None

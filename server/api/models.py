@@ -2,7 +2,8 @@
 
 Units: time [s], joint positions [rad], velocities [rad/s], distances [m], progress [–],
 violations in each level's own units (see :mod:`server.sim.telemetry`). Numbers that may be
-non-finite in the simulation (a failed solve) are sent as ``null``.
+non-finite in the simulation (a failed solve) are sent as ``null``. Method, regularisation and
+QP backend are the library's own enums (:mod:`tasks.hlp.settings`): the names below are theirs.
 """
 
 from __future__ import annotations
@@ -11,14 +12,15 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, RootModel
 
-from server.live import MAX_LEVELS, MAX_STEPS_PER_CALL
+from tasks.hlp.settings import Method, QPBackend, Regularization
+from tasks.limits import MAX_LEVELS, MAX_STEPS_PER_CALL, MAX_TS
 from tasks.stack import StackDocument
 
 Num = float | None
 PositiveFinite = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NonNegativeFinite = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
-MethodName = Literal["slp", "wlp", "wlp-adaptive", "dt", "hqp"]
-RegularizationName = Literal["none", "l1", "l2"]
+LevelIndex = Annotated[int, Field(ge=0, le=MAX_LEVELS)]
+Name = Annotated[str, Field(min_length=1, max_length=200)]
 
 
 class _Body(BaseModel):
@@ -35,11 +37,21 @@ class ErrorItem(BaseModel):
     type: str = "value_error"
 
 
+class ConflictRow(BaseModel):
+    """One hard row of an irreducible conflict: row ``row`` (0-based) of task ``task``."""
+
+    task: str
+    row: int
+
+
 class ErrorResponse(BaseModel):
-    """Every 4xx (and, should one ever happen, 5xx) reply."""
+    """Every 4xx/5xx reply (see :mod:`server.api.errors` for which status means what)."""
 
     message: str
     detail: list[ErrorItem]
+    conflict: list[ConflictRow] | None = Field(
+        default=None, description="an infeasible stack: the hard task rows in conflict"
+    )
 
 
 # --------------------------------------------------------------------- session
@@ -48,11 +60,13 @@ class Health(BaseModel):
     preset: str
     paused: bool
     running: bool
+    loop_late_s: float = Field(description="seconds since the loop last reported (0: on time)")
     t: float
     step: int
     version: int
     telemetry_clients: int
     viser_url: str | None = None
+    scene_frames: int | None = Field(None, description="frames the 3D scene has drawn")
 
 
 class PresetInfo(BaseModel):
@@ -67,7 +81,7 @@ class PresetList(BaseModel):
 
 
 class PresetRequest(_Body):
-    name: str = Field(min_length=1, max_length=200)
+    name: Name
 
 
 class SimStatusModel(BaseModel):
@@ -77,11 +91,13 @@ class SimStatusModel(BaseModel):
     running: bool
     step: int = Field(description="control steps run by this session (all resets)")
     t: float = Field(description="simulated time [s]")
-    Ts: float = Field(description="control period [s]")
-    version: int = Field(description="stack version (increments on every accepted change)")
+    ts: float = Field(description="control period [s]")
+    version: int = Field(description="stack version in force")
     generation: int = Field(description="increments when the session is replaced (preset)")
     failures: int
     realtime_factor: Num = Field(description="simulated / wall time, recent")
+    segment: int = Field(0, description="timeline segment in force")
+    joints_actuated_optimum: int | None = None
 
 
 class StepRequest(_Body):
@@ -90,14 +106,15 @@ class StepRequest(_Body):
 
 # --------------------------------------------------------------------- stack
 class StackResponse(BaseModel):
-    version: int
+    version: int = Field(description="the version of this stack, in force when answered")
     document: StackDocument
-    disabled: list[str] = Field(description="tasks left out of the running stack")
+    disabled: list[str] = Field(description="tasks in the document with enabled: false")
+    timeline: bool = Field(description="the preset's timeline is in force (no edit yet)")
 
 
 class MoveTask(_Body):
-    task: str = Field(min_length=1)
-    level: Annotated[int, Field(ge=0, le=MAX_LEVELS)] = Field(
+    task: Name
+    level: LevelIndex = Field(
         description="target level; the number of levels makes a new lowest level"
     )
     index: Annotated[int, Field(ge=0)] | None = Field(
@@ -108,13 +125,20 @@ class MoveTask(_Body):
 class MoveLevel(_Body):
     model_config = ConfigDict(extra="forbid", populate_by_name=True)
 
-    from_: Annotated[int, Field(ge=0, le=MAX_LEVELS)] = Field(alias="from")
-    to: Annotated[int, Field(ge=0, le=MAX_LEVELS)]
+    from_: LevelIndex = Field(alias="from")
+    to: LevelIndex
 
 
 class LevelPatch(_Body):
     gamma: PositiveFinite | None = Field(default=None, description="γ; null = solver default")
-    name: str | None = Field(default=None, min_length=1, max_length=200)
+    name: Name | None = None
+
+
+class NewLevel(_Body):
+    index: Annotated[int, Field(ge=1, le=MAX_LEVELS)] | None = Field(
+        default=None, description="where (1 … number of levels; default: last)"
+    )
+    name: Name | None = None
 
 
 class TaskPatch(_Body):
@@ -124,26 +148,67 @@ class TaskPatch(_Body):
     )
 
 
+class NewTask(_Body):
+    level: LevelIndex
+    index: Annotated[int, Field(ge=0)] | None = None
+    task: dict[str, Any] = Field(
+        description="a task of the document: name, type and its fields (GET /api/task-types)"
+    )
+
+
+class TargetRequest(_Body):
+    target: tuple[float, float, float] = Field(description="world position [m]")
+
+
 # --------------------------------------------------------------------- solver
 class SolverSettingsModel(BaseModel):
-    method: MethodName
-    regularization: RegularizationName
+    method: Method
+    regularization: Regularization
+    qp_backend: QPBackend
     gamma: Num = Field(description="default γ of levels without one")
-    rate_bounds: Num = Field(description="|q̇ − q̇_prev| ≤ rate_bounds·Ts [rad/s²] (hard)")
-    Ts: float = Field(description="control period [s]")
+    rate_bound: Num = Field(description="|q̇ − q̇_prev| ≤ rate_bound·ts on every joint [rad/s²]")
+    ts: float = Field(description="control period [s]")
     version: int
-    active_method: str
-    active_regularization: str
 
 
 class SolverUpdate(_Body):
-    """Fields left out keep their value; ``gamma``/``rate_bounds`` null clears them."""
+    """Fields left out keep their value; ``gamma``/``rate_bound`` null clears them."""
 
-    method: MethodName | None = None
-    regularization: RegularizationName | None = None
+    method: Method | None = None
+    regularization: Regularization | None = None
+    qp_backend: QPBackend | None = None
     gamma: PositiveFinite | None = None
-    rate_bounds: NonNegativeFinite | None = None
-    Ts: Annotated[float, Field(gt=0.0, le=1.0, allow_inf_nan=False)] | None = None
+    rate_bound: NonNegativeFinite | None = None
+    ts: Annotated[float, Field(gt=0.0, le=MAX_TS, allow_inf_nan=False)] | None = None
+
+
+class Options(BaseModel):
+    """What the solver settings accept (for forms)."""
+
+    methods: list[Method]
+    regularizations: list[Regularization]
+    qp_backends: list[QPBackend]
+
+
+class TaskType(BaseModel):
+    type: str
+    description: str
+    json_schema: dict[str, Any] = Field(description="JSON schema of the task's fields")
+
+
+class GhostRequest(_Body):
+    method: Method
+    regularization: Regularization = Regularization.L1
+    gamma: PositiveFinite | None = None
+    qp_backend: QPBackend = QPBackend.DAQP
+
+
+class GhostState(BaseModel):
+    on: bool
+    method: Method | None = None
+    regularization: Regularization | None = None
+    gamma: Num = None
+    qp_backend: QPBackend | None = None
 
 
 # --------------------------------------------------------------------- telemetry
@@ -177,6 +242,7 @@ class TelemetryRecord(BaseModel):
     segment: int
     event: str
     solves: int = Field(default=0, description="LP/QP solves of the step")
+    measured: bool = Field(default=False, description="derived figures filled in")
 
 
 class TelemetryResponse(BaseModel):
@@ -188,6 +254,8 @@ class TelemetryResponse(BaseModel):
 # --------------------------------------------------------------------- stateless solve
 class SolveResultModel(BaseModel):
     """``SolveResult.to_json()`` — exactly what ``taskstack solve`` prints."""
+
+    model_config = ConfigDict(extra="allow")
 
     status: str
     method: str

@@ -1,15 +1,19 @@
-"""Health, presets, simulation control and telemetry (REST and WebSocket)."""
+"""Health, presets, simulation control, the ghost robot and telemetry (REST and WebSocket)."""
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 from typing import Annotated
 
 from fastapi import APIRouter, Body, Depends, Query, Request, WebSocket
 
 from server.api.deps import BODY_ERRORS, errors, get_live, status_reply
+from server.api.errors import ApiError, from_loop
 from server.api.models import (
+    GhostRequest,
+    GhostState,
     Health,
     PresetInfo,
     PresetList,
@@ -19,90 +23,135 @@ from server.api.models import (
     TelemetryRecord,
     TelemetryResponse,
 )
-from server.live import LiveSession
+from server.live import GHOST, MAIN, GhostSettings, LiveClient, LoopError
+from server.live.client import HISTORY
 from tasks.presets import list_presets, load_preset
 
-MAX_TELEMETRY = 2_000  # ≈ 10 s at Ts = 5 ms; ~4 MB of JSON
+MAX_TELEMETRY = 2_000  # ≈ 10 s at ts = 5 ms; ~4 MB of JSON
 
 router = APIRouter()
-Live = Annotated[LiveSession, Depends(get_live)]
+Live = Annotated[LiveClient, Depends(get_live)]
+SIM_ERRORS = errors(503)
 
 
 @router.get("/api/health", response_model=Health, tags=["session"])
 def health(live: Live, request: Request) -> Health:
-    """Liveness: the preset, whether the simulation runs, its time and the stack version."""
+    """Liveness: the preset, whether the simulation runs (and is on time), its time and the
+    stack version. Answered from the last telemetry: never waits for the simulation."""
     st = live.status()
+    scene = request.app.state.scene
     return Health(
-        preset=st.preset,
-        paused=st.paused,
-        running=st.running,
-        t=st.t,
-        step=st.step,
-        version=st.version,
-        telemetry_clients=live.hub.clients,
+        preset=st.preset, paused=st.paused, running=st.running, loop_late_s=live.late_s,
+        t=st.t, step=st.step, version=live.stack().version, telemetry_clients=live.hub.clients,
         viser_url=request.app.state.viser_url,
-    )
+        scene_frames=None if scene is None else scene.frames,
+    )  # fmt: skip
+
+
+@functools.cache
+def _presets() -> tuple[PresetInfo, ...]:
+    return tuple(PresetInfo(name=name, description=(p := load_preset(name)).description,
+                            model=p.model) for name in list_presets())  # fmt: skip
 
 
 @router.get("/api/presets", response_model=PresetList, tags=["session"])
 def presets(live: Live) -> PresetList:
     """The presets that ``POST /api/session/preset`` accepts."""
-    out = []
-    for name in list_presets():
-        p = load_preset(name)
-        out.append(PresetInfo(name=name, description=p.description, model=p.model))
-    return PresetList(presets=out, current=live.preset.name)
+    return PresetList(presets=list(_presets()), current=live.status().preset)
 
 
-@router.post(
-    "/api/session/preset",
-    response_model=SimStatusModel,
-    responses=errors(400, 404, 413, 422),
-    tags=["session"],
-)
+def _sim(call, prefix: str = "body"):  # type: ignore[no-untyped-def]
+    try:
+        return status_reply(call())
+    except LoopError as err:
+        raise from_loop(err, prefix) from None
+
+
+@router.post("/api/session/preset", response_model=SimStatusModel,
+             responses=errors(400, 404, 413, 422, 503), tags=["session"])  # fmt: skip
 def set_preset(body: PresetRequest, live: Live) -> SimStatusModel:
     """Load a preset: its scene, start state and stack (the simulation restarts)."""
-    return status_reply(live.load_preset(body.name))
+    return _sim(lambda: live.load_preset(body.name))
 
 
-@router.post("/api/sim/reset", response_model=SimStatusModel, tags=["sim"])
+@router.post("/api/sim/reset", response_model=SimStatusModel, responses=SIM_ERRORS, tags=["sim"])
 def sim_reset(live: Live) -> SimStatusModel:
     """Back to the start state; an edited stack stays in force."""
-    return status_reply(live.reset())
+    return _sim(live.reset)
 
 
-@router.post("/api/sim/pause", response_model=SimStatusModel, tags=["sim"])
+@router.post("/api/sim/pause", response_model=SimStatusModel, responses=SIM_ERRORS, tags=["sim"])
 def sim_pause(live: Live) -> SimStatusModel:
-    return status_reply(live.pause())
+    return _sim(live.pause)
 
 
-@router.post("/api/sim/resume", response_model=SimStatusModel, tags=["sim"])
+@router.post("/api/sim/resume", response_model=SimStatusModel, responses=SIM_ERRORS,
+             tags=["sim"])  # fmt: skip
 def sim_resume(live: Live) -> SimStatusModel:
-    return status_reply(live.resume())
+    return _sim(live.resume)
 
 
-@router.post("/api/sim/step", response_model=SimStatusModel, responses=BODY_ERRORS, tags=["sim"])
+@router.post("/api/sim/step", response_model=SimStatusModel,
+             responses={**BODY_ERRORS, **SIM_ERRORS}, tags=["sim"])  # fmt: skip
 def sim_step(live: Live, body: Annotated[StepRequest | None, Body()] = None) -> SimStatusModel:
-    """Pause, then advance ``n`` control steps (default 1)."""
-    return status_reply(live.step(body.n if body is not None else 1))
+    """Pause, then advance ``n`` control steps (default 1) — fewer when they take more than
+    1 s of computation: the reply's ``t`` and ``step`` say how far it went."""
+    return _sim(lambda: live.step(body.n if body is not None else 1))
 
 
-@router.get("/api/telemetry", response_model=TelemetryResponse, responses=errors(422), tags=["sim"])
+@router.get("/api/ghost", response_model=GhostState, tags=["ghost"])
+def get_ghost(live: Live) -> GhostState:
+    """Whether the ghost robot runs, and its solver."""
+    g = live.ghost
+    if g is None:
+        return GhostState(on=False)
+    return GhostState(on=True, method=g.method, regularization=g.regularization, gamma=g.gamma,
+                      qp_backend=g.qp_backend)  # fmt: skip
+
+
+@router.put("/api/ghost", response_model=GhostState, responses={**BODY_ERRORS, **SIM_ERRORS},
+            tags=["ghost"])  # fmt: skip
+def put_ghost(body: GhostRequest, live: Live) -> GhostState:
+    """Switch the ghost on (or change its solver): a second robot running this solver on the
+    same stack, in its own simulation, from the main robot's state."""
+    settings = GhostSettings(body.method.value, body.regularization.value, body.gamma,
+                             body.qp_backend.value)  # fmt: skip
+    _sim(lambda: live.set_ghost(settings))
+    return get_ghost(live)
+
+
+@router.delete("/api/ghost", response_model=GhostState, responses=SIM_ERRORS, tags=["ghost"])
+def delete_ghost(live: Live) -> GhostState:
+    _sim(lambda: live.set_ghost(None))
+    return GhostState(on=False)
+
+
+@router.post("/api/ghost/sync", response_model=SimStatusModel,
+             responses=errors(422, 503), tags=["ghost"])  # fmt: skip
+def sync_ghost(live: Live) -> SimStatusModel:
+    """Put the ghost back onto the main robot's state."""
+    return _sim(live.sync_ghost)
+
+
+@router.get("/api/telemetry", response_model=TelemetryResponse, responses=errors(422),
+            tags=["sim"])  # fmt: skip
 def telemetry(
     live: Live,
     last: Annotated[int, Query(ge=1, le=MAX_TELEMETRY, description="most recent steps")] = 100,
+    robot: Annotated[str, Query(pattern=f"^({MAIN}|{GHOST})$")] = MAIN,
 ) -> TelemetryResponse:
-    """The most recent step records, oldest first."""
-    with live.locked() as session:
-        total = session.telemetry.total
-    records = [TelemetryRecord.model_validate(r) for r in live.telemetry(last)]
-    return TelemetryResponse(records=records, total=total, capacity=live.telemetry_capacity)
+    """The most recent step records of a robot, oldest first (derived figures on the last)."""
+    records, total = live.telemetry(last, robot)
+    if robot == GHOST and live.ghost is None:
+        raise ApiError("invalid", [("query.robot", "the ghost is off")])
+    return TelemetryResponse(records=[TelemetryRecord.model_validate(r) for r in records],
+                             total=total, capacity=HISTORY)  # fmt: skip
 
 
 @router.websocket("/ws/telemetry")
 async def telemetry_ws(websocket: WebSocket) -> None:
-    """A JSON text message at the live session's telemetry rate (≥ 20 Hz), downsampled."""
-    live: LiveSession = websocket.app.state.live
+    """A JSON text message at the live session's telemetry rate (30 Hz), downsampled."""
+    live: LiveClient = websocket.app.state.live
     await websocket.accept()
     sid, queue = live.hub.subscribe()
 

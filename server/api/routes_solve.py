@@ -10,11 +10,13 @@ from fastapi.responses import JSONResponse
 from starlette.concurrency import run_in_threadpool
 
 from server.api.deps import BODY_ERRORS
-from server.api.errors import error_response, non_finite_path
-from server.api.models import MethodName, PositiveFinite, RegularizationName, SolveResponse
-from server.live import finite_json
-from tasks.hlp.document import MAX_ROWS, MAX_VARIABLES, DocumentError, parse_documents
+from server.api.errors import error_response, from_document, non_finite_path
+from server.api.models import PositiveFinite, SolveResponse
+from server.jsonable import finite_json
+from tasks.hlp.document import DocumentError, parse_documents
+from tasks.hlp.settings import Method, QPBackend, Regularization
 from tasks.hlp.solver import Solver
+from tasks.limits import MAX_ROWS, MAX_VARIABLES
 
 MAX_BATCH = 100
 
@@ -36,9 +38,10 @@ def solve_request_schema() -> dict:
 )
 async def solve(
     request: Request,
-    method: MethodName = "wlp",
-    regularization: RegularizationName = "none",
+    method: Method = Method.WLP,
+    regularization: Regularization = Regularization.NONE,
     gamma: Annotated[PositiveFinite | None, Query()] = None,
+    qp_backend: QPBackend = QPBackend.DAQP,
 ) -> JSONResponse:
     """Stateless solve of a problem document or a JSON array of them (CLI flags as query).
 
@@ -48,40 +51,27 @@ async def solve(
     try:
         data = json.loads(await request.body())
     except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
-        return error_response(400, [("body", f"malformed JSON: {err}", "json_invalid")])
+        return error_response("malformed", [("body", f"malformed JSON: {err}", "json_invalid")])
     bad = non_finite_path(data)  # the guard skips bodies not labelled JSON
     if bad is not None:
-        return error_response(422, [(bad, "NaN and infinite numbers are not accepted", "value")])
+        return error_response("invalid", [(bad, "NaN and infinite numbers are not accepted",
+                                           "value")])  # fmt: skip
     if isinstance(data, list) and len(data) > MAX_BATCH:
-        return error_response(
-            422, [("body", f"{len(data)} documents, at most {MAX_BATCH} per batch", "too_many")]
-        )
+        return error_response("invalid", [("body", f"{len(data)} documents, at most {MAX_BATCH} "
+                                                   "per batch", "too_many")])  # fmt: skip
     try:
         docs, batch = parse_documents(data)
     except DocumentError as err:
-        return error_response(422, [_split(line) for line in err.errors])
+        raise from_document(err) from None
 
     def run() -> list[dict]:
-        solver = Solver(method, regularization=regularization, gamma=gamma)
+        solver = Solver(method, regularization=regularization, gamma=gamma, qp_backend=qp_backend)
         return [
             solver.solve(d.to_problem(), rate_bounds=d.to_rate_bounds()).to_json() for d in docs
         ]
 
     results = finite_json(await run_in_threadpool(run))
     return JSONResponse(results if batch else results[0])
-
-
-def _split(line: str) -> tuple[str, str, str]:
-    """``"field: reason"`` of a :class:`DocumentError` → ``(body.field, reason, type)``."""
-    field, _, msg = line.partition(": ")
-    field = "" if field == "(root)" else field
-    head, sep, rest = msg.partition(": ")
-    if sep and head and " " not in head:  # a model-level message names the field itself
-        field = f"{field}.{head}" if field and not head.startswith("[") else field + head
-        msg = rest
-    if not msg:
-        return "body", line, "value_error"
-    return "body" + ("" if not field or field.startswith("[") else ".") + field, msg, "value_error"
 
 
 __all__ = ["MAX_BATCH", "MAX_ROWS", "MAX_VARIABLES", "router"]

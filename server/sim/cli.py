@@ -54,7 +54,7 @@ def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentP
 def _summary(m: dict) -> str:
     dist = m["min_distance"]
     return (
-        f"{m['preset']}: {m['steps']} steps of {m['Ts']} s with {m['method']}+"
+        f"{m['preset']}: {m['steps']} steps of {m['ts']} s with {m['method']}+"
         f"{m['regularization']} in {m['wall_time_s']:.2f} s wall "
         f"(real-time factor {m['real_time_factor']:.2f}); step "
         f"{m['step_time_us']['median']:.0f} µs median, solver "

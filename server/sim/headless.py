@@ -113,7 +113,7 @@ def run_preset(
     """
     session = Session(preset, solver=SolverConfig(method, regularization, gamma), capacity=1)
     duration = duration if duration is not None else (preset.duration or DEFAULT_DURATION)
-    steps = max(1, round(duration / session.Ts))
+    steps = max(1, round(duration / session.ts))
     session.telemetry = type(session.telemetry)(steps)
     records: list[StepRecord] = []
     t0 = time.perf_counter()
@@ -124,13 +124,13 @@ def run_preset(
             on_step(session, k)
         records.append(session.step())
     wall = time.perf_counter() - t0
-    method_used, reg_used, _ = session.solver_settings
+    method_used, reg_used, *_ = session.solver_settings
     metrics = compute_metrics(
         records,
         preset=label or preset.name,
         method=method_used,
         regularization=reg_used,
-        Ts=session.Ts,
+        ts=session.ts,
         wall_time_s=wall,
         steps_planned=steps,
     )

@@ -3,7 +3,7 @@
 Timing vocabulary (all per control step, medians and 99th percentiles in µs):
 
 * ``step_time_us`` — the whole control step: read q/q̇ from MuJoCo, kinematics, rows, solve,
-  command, telemetry, and the physics (``mj_step`` × Ts/timestep);
+  command, telemetry, and the physics (``mj_step`` × ts/timestep);
 * ``control_time_us`` — the controller only: read q → command written (no physics);
 * ``solve_wall_time_us`` — the whole ``Solver.solve`` call (elastic model build, every LP/QP
   solve of the step incl. verification/test solves, extraction);
@@ -48,7 +48,7 @@ class Metrics:
     steps: int
     steps_planned: int  # steps asked for; more than ``steps`` when the run was cut short
     truncated: bool  # stopped early (wall-time budget)
-    Ts: float  # [s]
+    ts: float  # [s]
     duration_s: float  # simulated [s]
     wall_time_s: float  # whole run [s]
     real_time_factor: float  # simulated / wall (> 1: faster than real time)
@@ -66,7 +66,7 @@ class Metrics:
     hard_violation_max_failed_steps: float  # the same over failed (safe-stop) steps
     joint_limit_violation_max: float  # measured q outside the joint ranges [rad]
     velocity_command_max: float  # max |q̇_cmd| [rad/s]
-    acceleration_command_max: float  # max |Δq̇_cmd|/Ts [rad/s²] (first step from rest included)
+    acceleration_command_max: float  # max |Δq̇_cmd|/ts [rad/s²] (first step from rest included)
     progress_final: dict[str, float]
     min_distance: float | None  # [m] over every collision pair and step
     min_distance_by_pair: dict[str, float]
@@ -103,7 +103,7 @@ def compute_metrics(
     preset: str,
     method: str,
     regularization: str,
-    Ts: float,
+    ts: float,
     wall_time_s: float,
     steps_planned: int | None = None,
 ) -> Metrics:
@@ -113,7 +113,7 @@ def compute_metrics(
         records: telemetry, oldest first (the whole run).
         preset: a label of what was run.
         method, regularization: the solver used.
-        Ts: control period [s].
+        ts: control period [s].
         wall_time_s: wall time of the whole run [s].
         steps_planned: steps the run should have had (default: ``len(records)``).
     """
@@ -144,18 +144,18 @@ def compute_metrics(
     acc = 0.0
     if n:
         prev = np.vstack([np.zeros((1, qd.shape[1])), qd[:-1]])
-        acc = float(np.abs(qd - prev).max() / Ts)
-    sim = n * Ts
+        acc = float(np.abs(qd - prev).max() / ts)
+    sim = n * ts
     last = records[-1] if n else None
     final = {}
     if last is not None:
-        final = {k: s + Ts * last.progress_rate.get(k, 0.0) for k, s in last.progress.items()}
+        final = {k: s + ts * last.progress_rate.get(k, 0.0) for k, s in last.progress.items()}
     return Metrics(
         preset=preset,
         steps=n,
         steps_planned=n if steps_planned is None else steps_planned,
         truncated=steps_planned is not None and n < steps_planned,
-        Ts=Ts,
+        ts=ts,
         duration_s=sim,
         wall_time_s=wall_time_s,
         real_time_factor=sim / wall_time_s if wall_time_s > 0 else float("inf"),

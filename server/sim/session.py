@@ -1,9 +1,9 @@
 """A simulation session: MuJoCo plant + task stack + persistent solver + telemetry.
 
-Each control step (period ``Ts`` from the stack's solver settings)::
+Each control step (period ``ts`` from the stack's solver settings)::
 
     read q, q̇ from MuJoCo → kinematics + rows (compiled stack) → solve (persistent Solver)
-    → command q̇ to the velocity actuators → mj_step × (Ts / timestep)
+    → command q̇ to the velocity actuators → mj_step × (ts / timestep)
 
 **Why velocity actuators** (and not integrated position targets): the controller's decision
 variable *is* the joint velocity (letter eq. 1, ``q ← q + Ts·q̇``), and every scene of
@@ -16,17 +16,21 @@ whose target would jump whenever the measured q drifts from the integrated one. 
 first-order tracking lag (≈ inertia/kv, ~1 ms); the controller closes the loop on the *measured*
 q each step, so the task feedback (paths, clearance) absorbs it.
 
-Changes (:meth:`Session.set_stack`, :meth:`Session.set_solver`) may come from any thread; they
-are stored under a lock and applied together at the start of the next step, never in the middle
-of one. A failed solve (infeasible hard level, solver error, exception) never stops the loop:
-the previous command is brought toward zero by at most the rate bound (``|Δq̇| ≤ q̈_max·Ts``),
-progress is frozen, the event is recorded and counted, and the next step tries again.
+A session belongs to one thread (the headless runner, or the live loop's process). A new stack
+is compiled once (:meth:`Session.compile`), may be checked against the current state
+(:meth:`Session.check`: hard level feasible now) and is installed between two steps
+(:meth:`Session.install`), which also solves it once at the current state so the first step
+that counts starts hot. A failed solve (infeasible hard level, solver error, time limit,
+exception) never stops the loop: the previous command is brought toward zero by at most the
+rate bound (``|Δq̇| ≤ q̈_max·Ts``), progress is frozen, the event is recorded and counted, and
+the next step tries again.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
-import threading
+import math
 import time
 from collections import deque
 from dataclasses import dataclass
@@ -34,16 +38,21 @@ from typing import Any
 
 import mujoco
 import numpy as np
+from pydantic import ValidationError
 
 from server.sim.telemetry import StepRecord, TelemetryBuffer
+from tasks.hlp.diagnose import conflicting_set
+from tasks.hlp.problem import HierarchicalProblem
 from tasks.hlp.result import SolveResult
-from tasks.hlp.settings import Method, Regularization
+from tasks.hlp.rows import Block
+from tasks.hlp.settings import Method, QPBackend, Regularization
 from tasks.hlp.solver import Solver
+from tasks.limits import MAX_ROW_MAGNITUDE, MAX_TS
 from tasks.presets import Preset
 from tasks.robot import models
 from tasks.stack import CompiledStack, StackDocument, StackState, compile_stack
-from tasks.stack.collision import CollisionAvoidanceTask
-from tasks.stack.joint_acceleration_limit import JointAccelerationLimitTask
+from tasks.stack.build import TaskRow
+from tasks.stack.edits import validation_errors
 from tasks.tolerances import JOINT_ACTUATED
 
 EXCEPTION_STATUS = "exception"  # a solve (or row build) raised
@@ -53,7 +62,18 @@ PRIME_BUDGET = 1.0  # real time: a new stack/solver is first solved cold within 
 
 
 class SessionError(ValueError):
-    """The preset or stack cannot be simulated (no MuJoCo scene, wrong Ts, ...)."""
+    """The preset cannot be simulated (no MuJoCo scene, joints without actuators)."""
+
+
+class StackRefused(ValueError):
+    """A stack this session cannot run; ``errors`` are ``(field, message)`` pairs of the
+    document (``levels.0``, ``solver.ts``), ``conflict`` the hard rows that contradict each
+    other at the current state (an irreducible set), if that is why."""
+
+    def __init__(self, errors: list[tuple[str, str]], conflict: tuple[TaskRow, ...] = ()):
+        super().__init__("; ".join(f"{f}: {m}" for f, m in errors))
+        self.errors = errors
+        self.conflict = conflict
 
 
 @dataclass(frozen=True)
@@ -63,6 +83,7 @@ class SolverConfig:
     method: str | None = None
     regularization: str | None = None
     gamma: float | None = None  # γ of levels without one (adaptive: starting γ)
+    qp_backend: str | None = None  # QP solver of hqp and the ℓ2 steps
 
 
 @dataclass(frozen=True)
@@ -71,19 +92,23 @@ class SessionEvent:
 
     step: int
     t: float  # [s]
-    kind: str  # "solve_failed", "stack_changed", "solver_changed", "segment", "compile_failed"
+    kind: str  # "solve_failed", "stack_changed", "solver_changed", "segment"
     message: str
 
 
 @dataclass(frozen=True)
-class _Compiled:
+class Plan:
     """A compiled stack and what the session derives from it once."""
 
     stack: CompiledStack
     rate_limit: np.ndarray  # [rad/s²] per velocity coordinate, for the safe stop
-    pairs: tuple[tuple[str, int, int], ...]  # collision pairs: (label, frame a, frame b)
+    pairs: tuple[tuple[str, int, int], ...]  # clearances: (label, frame a, frame b)
     frames: tuple[tuple[str, int], ...]  # task frames for velocity telemetry
     substeps: int  # MuJoCo steps per control step
+
+    @property
+    def document(self) -> StackDocument:
+        return self.stack.document
 
 
 class Session:
@@ -91,10 +116,10 @@ class Session:
 
     Args:
         preset: scene, start state, stack (and optional timeline).
-        solver: method / regularisation / γ overrides of the stack's solver settings.
+        solver: method / regularisation / γ / QP overrides of the stack's solver settings.
         capacity: telemetry ring size [steps].
         excluded_joints: joints not counted as "arm joints" when counting joints actuated.
-        follow_timeline: follow the preset's priority timeline (until :meth:`set_stack`).
+        follow_timeline: follow the preset's priority timeline (until a stack is installed).
         measure_every_step: compute the derived figures (distances, frame velocities, hard
             violation per task, joint-limit excess) of every step, as headless metrics need;
             otherwise only when asked for (:meth:`measured`), as a live loop publishing at
@@ -132,16 +157,17 @@ class Session:
         self.telemetry = TelemetryBuffer(capacity)
         self.events: deque[SessionEvent] = deque(maxlen=1000)
         self.failures = 0
-        self._lock = threading.Lock()  # guards _pending
-        self._step_lock = threading.Lock()  # one step at a time
-        self._pending: dict[str, Any] = {}
         self._config = solver or SolverConfig()
         self.measure_every_step = measure_every_step
         self.solve_budget = solve_budget
+        self._pending: Plan | None = None
+        self._step_events: list[SessionEvent] = []  # events of the step under way
         self._primed: tuple[Any, Any] | None = None
         self._last: tuple[StepRecord, np.ndarray, np.ndarray] | None = None
+        self._segment_plans: dict[int, Plan] = {}
         self._follow_timeline = follow_timeline and bool(preset.timeline)
         self._timeline = self._follow_timeline
+        self._solver_key: tuple[str, str, float | None, str] | None = None
         self.reset()
 
     # ----------------------------------------------------------------- setup
@@ -169,160 +195,212 @@ class Session:
         self._finite_lo = np.isfinite(robot.q_min)
         self._finite_hi = np.isfinite(robot.q_max)
 
-    def _compile(self, doc: StackDocument) -> _Compiled:
-        stack = compile_stack(doc, self.robot)
-        Ts = stack.dt
-        n_sub = round(Ts / self.mj_model.opt.timestep)
-        if n_sub < 1 or abs(n_sub * self.mj_model.opt.timestep - Ts) > 1e-9:
-            raise SessionError(
-                f"Ts = {Ts} s is not a multiple of the MuJoCo timestep "
-                f"{self.mj_model.opt.timestep} s"
-            )
-        rate = np.full(self.robot.nv, np.inf)
-        for task in stack.hard.tasks:
-            if isinstance(task, JointAccelerationLimitTask):
-                rate[task.iv] = np.minimum(rate[task.iv], task.limit)
-        rate = np.where(np.isfinite(rate), rate, self.robot.a_max)
-        tasks = [t for lvl in (stack.hard, *stack.levels) for t in lvl.tasks]
-        names = self.robot.model.frames
-        pairs = tuple(
-            (f"{names[t.fa].name}–{names[t.fb].name}", t.fa, t.fb)
-            for t in tasks
-            if isinstance(t, CollisionAvoidanceTask)
-        )
-        frames: dict[str, int] = {}
-        for lvl in stack.document.levels:
-            for spec in lvl.tasks:
-                for attr in ("frame", "frame_a", "frame_b"):
-                    f = getattr(spec, attr, None)
-                    if isinstance(f, str) and f not in frames:
-                        frames[f] = self.robot.frame_id(f)
-        return _Compiled(stack, rate, pairs, tuple(frames.items()), n_sub)
+    # ----------------------------------------------------------------- stacks
+    def compile(self, doc: StackDocument | dict[str, Any]) -> Plan:
+        """Compile ``doc`` for this robot, once.
 
-    def _effective(self, doc: StackDocument, cfg: SolverConfig) -> tuple[str, str, float | None]:
-        method = Method(cfg.method or doc.solver.method).value
-        reg = Regularization(cfg.regularization or doc.solver.regularization).value
-        return method, reg, cfg.gamma
-
-    def _make_solver(self) -> None:
-        key = self._effective(self._compiled.stack.document, self._config)
-        if getattr(self, "_solver_key", None) != key:
-            method, reg, gamma = key
-            self.solver = Solver(method, regularization=reg, gamma=gamma)
-            self._solver_key = key
-        budget = self.solve_budget
-        self.solver.time_limit_s = None if budget is None else budget * self._compiled.stack.dt
-        if self._primed != (self._compiled, self.solver):
-            self._prime()
-
-    def _prime(self) -> None:
-        """Solve once at the current state, unapplied: the compiled LP and the solver's hot
-        start exist before the first step that counts (a cold solve takes ~1 ms)."""
-        self._primed = (self._compiled, self.solver)
-        q, _ = self.read_state()
-        try:
-            problem = self._compiled.stack.fill(StackState(q, self._qdot_prev, self._s, self._t))
-            limit = None if self.solve_budget is None else PRIME_BUDGET * self._compiled.stack.dt
-            self.solver.solve(problem, time_limit_s=limit)
-        except Exception:
-            pass
-
-    def reset(self) -> None:
-        """Back to the preset's start: state (MuJoCo data, q̇, progress, time), the preset's
-        stack (and timeline), a fresh solver. Solver overrides and pending changes stay."""
-        with self._step_lock:
-            self._timeline = self._follow_timeline
-            mujoco.mj_resetData(self.mj_model, self.mj_data)
-            state = self.preset.initial_state_for(self.robot)
-            self.mj_data.qpos[self._qadr] = state.q[self._iq]
-            self.mj_data.qvel[:] = 0.0
-            self.mj_data.ctrl[:] = 0.0
-            mujoco.mj_forward(self.mj_model, self.mj_data)
-            self._t = 0.0
-            self._step_index = 0
-            self._qdot_prev = np.zeros(self.robot.nv)
-            self._segment = self.preset.segment_index(0.0) if self._timeline else 0
-            doc = self.preset.segments[self._segment] if self._timeline else self.preset.stack
-            self._compiled = self._compile(doc)
-            self._s = {k: float(state.s.get(k, 0.0)) for k in self._compiled.stack.layout.extra}
-            self._solver_key = None
-            self._make_solver()
-
-    # ----------------------------------------------------------------- thread-safe changes
-    def set_stack(self, doc: StackDocument | dict[str, Any]) -> StackDocument:
-        """Replace the stack from the next step on (also stops following the timeline).
-
-        The document is validated against the robot here (raises ``pydantic.ValidationError``
-        on unknown frames/joints), compiled at the next step. γ, rate bounds, Ts, method and
-        regularisation travel in the document (``solver``); overrides of
-        :meth:`set_solver` stay in force.
+        Raises:
+            StackRefused: unknown frames or joints, a period that is not a multiple of the
+                MuJoCo timestep (or over ``MAX_TS``), a task that cannot be built.
         """
-        if isinstance(doc, dict):
-            doc = StackDocument.parse(doc, self.robot)
-        else:
-            doc = doc.for_robot(self.robot)
-        with self._lock:
-            self._pending["stack"] = doc
-        return doc
+        try:
+            if isinstance(doc, dict):
+                doc = StackDocument.model_validate(doc)
+            stack = compile_stack(doc, self.robot)
+        except ValidationError as err:
+            raise StackRefused(validation_errors(err)) from None
+        except (KeyError, ValueError) as err:
+            raise StackRefused([("levels", f"cannot build the stack: {err}")]) from None
+        ts, timestep = stack.ts, self.mj_model.opt.timestep
+        if not ts <= MAX_TS:
+            raise StackRefused([("solver.ts", f"{ts} s is too long (at most {MAX_TS} s)")])
+        n_sub = round(ts / timestep)
+        if n_sub < 1 or abs(n_sub * timestep - ts) > 1e-9:
+            raise StackRefused([("solver.ts", f"{ts} s is not a multiple of the MuJoCo "
+                                              f"timestep {timestep} s")])  # fmt: skip
+        rate = np.full(self.robot.nv, np.inf)
+        pairs, frames = [], {}
+        names = self.robot.model.frames
+        for task in (t for lvl in (stack.hard, *stack.levels) for t in lvl.tasks):
+            limits = task.rate_limits()
+            if limits is not None:
+                rate[limits[0]] = np.minimum(rate[limits[0]], limits[1])
+            for c in task.clearances():
+                a, b = self.robot.frame_id(c.frame_a), self.robot.frame_id(c.frame_b)
+                pairs.append((f"{names[a].name}–{names[b].name}", a, b))
+            for f in task.frames():
+                frames.setdefault(f, self.robot.frame_id(f))
+        rate = np.where(np.isfinite(rate), rate, self.robot.a_max)
+        return Plan(stack, rate, tuple(pairs), tuple(frames.items()), n_sub)
+
+    def check(self, plan: Plan) -> None:
+        """Can ``plan`` run from the current state? Its rows are finite and of a sane size,
+        and its hard level is feasible now — unless the stack in force is infeasible too
+        (then refusing would not help the robot).
+
+        Raises:
+            StackRefused: naming the level, or the hard rows in conflict (irreducible set).
+        """
+        with np.errstate(all="ignore"):  # huge numbers are reported, not warned about
+            try:
+                problem = plan.stack.problem(self._state())
+            except Exception as err:
+                msg = f"cannot build the rows: {type(err).__name__}: {err}"
+                raise StackRefused([("levels", msg)]) from None
+            blocks = [("levels.0", problem.hard)] + [
+                (f"levels.{k + 1}", lv.rows) for k, lv in enumerate(problem.levels)
+            ]
+            for where, (A, lb, ub) in blocks:
+                if not (np.isfinite(A).all() and not np.isnan(lb).any() and not np.isnan(ub).any()):
+                    raise StackRefused([(where, "its rows are not finite at the current state")])
+                big = max(np.abs(A).max(initial=0.0), _finite_max(lb), _finite_max(ub))
+                if big > MAX_ROW_MAGNITUDE:
+                    raise StackRefused([(where, f"row entries up to {big:.3g}, at most "
+                                                f"{MAX_ROW_MAGNITUDE:g}")])  # fmt: skip
+        conflict = hard_conflict(plan.stack, problem)
+        if conflict and not hard_conflict(
+            self._plan.stack, self._plan.stack.problem(self._state())
+        ):
+            names = ", ".join(str(r) for r in conflict)
+            raise StackRefused([("levels.0", f"the hard level is infeasible now: {names}")],
+                               conflict)  # fmt: skip
+
+    def install(self, plan: Plan) -> None:
+        """Run ``plan`` from now on (call between two steps); leaves the timeline."""
+        self._timeline = False
+        self._set_plan(plan)
+        self._event("stack_changed", plan.document.name)
+
+    def set_stack(self, doc: StackDocument | dict[str, Any]) -> StackDocument:
+        """Compile ``doc`` now and install it at the start of the next step (no check).
+
+        Raises:
+            StackRefused: as :meth:`compile`.
+        """
+        self._pending = self.compile(doc)
+        return self._pending.document
 
     def set_solver(
         self,
         method: str | None = None,
         regularization: str | None = None,
         gamma: float | None = None,
+        qp_backend: str | None = None,
     ) -> SolverConfig:
-        """Override method / regularisation / γ from the next step on (None = the stack's)."""
-        cfg = SolverConfig(
+        """Override method / regularisation / γ / QP backend (None = the stack's)."""
+        self._config = SolverConfig(
             None if method is None else Method(method).value,
             None if regularization is None else Regularization(regularization).value,
             gamma,
+            None if qp_backend is None else QPBackend(qp_backend).value,
         )
-        with self._lock:
-            self._pending["solver"] = cfg
-        return cfg
-
-    def _apply_pending(self) -> list[SessionEvent]:
-        with self._lock:
-            pending, self._pending = self._pending, {}
-        events: list[SessionEvent] = []
-        if "solver" in pending:
-            self._config = pending["solver"]
-            events.append(self._event("solver_changed", str(self._config)))
-        if "stack" in pending:
-            try:
-                self._compiled = self._compile(pending["stack"])
-            except Exception as err:  # validated already; keep the old stack
-                events.append(self._event("compile_failed", f"{type(err).__name__}: {err}"))
-            else:
-                self._timeline = False
-                self._rebase_progress()
-                events.append(self._event("stack_changed", pending["stack"].name))
-        if self._timeline:
-            seg = self.preset.segment_index(self._t + 1e-9)
-            if seg != self._segment:
-                self._segment = seg
-                self._compiled = self._compile(self.preset.segments[seg])
-                self._rebase_progress()
-                events.append(self._event("segment", f"segment {seg} from t = {self._t:.3f} s"))
+        self._event("solver_changed", str(self._config))
         self._make_solver()
-        return events
+        return self._config
 
-    def _rebase_progress(self) -> None:
+    def _set_plan(self, plan: Plan) -> None:
+        self._plan = plan
         start = self.preset.initial_state.s
-        self._s = {
-            k: self._s.get(k, float(start.get(k, 0.0))) for k in self._compiled.stack.layout.extra
-        }
+        self._s = {k: self._s.get(k, float(start.get(k, 0.0))) for k in plan.stack.layout.extra}
+        self._make_solver()
+
+    def _effective(self, doc: StackDocument) -> tuple[str, str, float | None, str]:
+        cfg, s = self._config, doc.solver
+        return (
+            Method(cfg.method or s.method).value,
+            Regularization(cfg.regularization or s.regularization).value,
+            cfg.gamma,
+            QPBackend(cfg.qp_backend or s.qp_backend).value,
+        )
+
+    def _make_solver(self) -> None:
+        key = self._effective(self._plan.document)
+        if self._solver_key != key:
+            method, reg, gamma, qp = key
+            self.solver = Solver(method, regularization=reg, gamma=gamma, qp_backend=qp)
+            self._solver_key = key
+        budget = self.solve_budget
+        self.solver.time_limit_s = None if budget is None else budget * self._plan.stack.ts
+        if self._primed != (self._plan, self.solver):
+            self._prime()
+
+    def _prime(self) -> None:
+        """Solve once at the current state, unapplied: the compiled LP and the solver's hot
+        start exist before the first step that counts (a cold solve takes ~1 ms)."""
+        self._primed = (self._plan, self.solver)
+        limit = None if self.solve_budget is None else PRIME_BUDGET * self._plan.stack.ts
+        with contextlib.suppress(Exception):  # the step itself will report it
+            self.solver.solve(self._plan.stack.fill(self._state()), time_limit_s=limit)
+
+    def _follow(self) -> None:
+        """The pending stack, or the timeline's next segment (at the start of a step)."""
+        if self._pending is not None:
+            plan, self._pending = self._pending, None
+            self.install(plan)
+        if not self._timeline:
+            return
+        seg = self.preset.segment_index(self._t + 1e-9)
+        if seg != self._segment:
+            self._segment = seg
+            plan = self._segment_plans.get(seg)
+            if plan is None:
+                plan = self._segment_plans[seg] = self.compile(self.preset.segments[seg])
+            self._set_plan(plan)
+            self._event("segment", f"segment {seg} from t = {self._t:.3f} s")
+
+    def reset(self, *, keep_stack: bool = False) -> None:
+        """Back to the preset's start state (MuJoCo data, q̇, progress, time) and — unless
+        ``keep_stack`` — its stack and timeline. Solver overrides stay."""
+        mujoco.mj_resetData(self.mj_model, self.mj_data)
+        state = self.preset.initial_state_for(self.robot)
+        self.mj_data.qpos[self._qadr] = state.q[self._iq]
+        self.mj_data.qvel[:] = 0.0
+        self.mj_data.ctrl[:] = 0.0
+        mujoco.mj_forward(self.mj_model, self.mj_data)
+        self._t = 0.0
+        self._step_index = 0
+        self._qdot_prev = np.zeros(self.robot.nv)
+        self._s = {k: float(v) for k, v in state.s.items()}
+        self._last = None
+        if keep_stack:
+            self._primed = None
+            self._set_plan(self._plan)
+            return
+        self._timeline = self._follow_timeline
+        self._segment = self.preset.segment_index(0.0) if self._timeline else 0
+        doc = self.preset.segments[self._segment] if self._timeline else self.preset.stack
+        plan = self.compile(doc)
+        if self._timeline:
+            self._segment_plans = {self._segment: plan}
+        self._s = {k: float(state.s.get(k, 0.0)) for k in plan.stack.layout.extra}
+        self._set_plan(plan)
+
+    def set_state(self, q: np.ndarray, qdot: np.ndarray, s: dict[str, float], t: float) -> None:
+        """Put the plant at ``q`` [rad] moving at ``qdot`` [rad/s] (also the previous command),
+        with progress ``s`` at time ``t`` [s]: replaying a recorded run, or syncing a second
+        robot onto another one's state."""
+        q = np.asarray(q, dtype=float)
+        qdot = np.asarray(qdot, dtype=float)
+        self.mj_data.qpos[self._qadr] = q[self._iq]
+        self.mj_data.qvel[self._dadr] = qdot[self._iv]
+        self.mj_data.ctrl[self._act] = qdot[self._iv]
+        mujoco.mj_forward(self.mj_model, self.mj_data)
+        self._qdot_prev = qdot.copy()
+        self._s = {k: float(s.get(k, 0.0)) for k in self._plan.stack.layout.extra}
+        self._t = float(t)
+        self._last = None
 
     def _event(self, kind: str, message: str) -> SessionEvent:
         ev = SessionEvent(self._step_index, self._t, kind, message)
         self.events.append(ev)
+        self._step_events.append(ev)
         return ev
 
     # ----------------------------------------------------------------- the control step
     @property
-    def Ts(self) -> float:
+    def ts(self) -> float:
         """Control period of the stack in force [s]."""
-        return self._compiled.stack.dt
+        return self._plan.stack.ts
 
     @property
     def t(self) -> float:
@@ -330,23 +408,50 @@ class Session:
         return self._t
 
     @property
+    def step_index(self) -> int:
+        return self._step_index
+
+    @property
+    def segment(self) -> int:
+        """Timeline segment in force (0 without a timeline)."""
+        return self._segment if self._timeline else 0
+
+    @property
+    def following_timeline(self) -> bool:
+        return self._timeline
+
+    @property
     def progress(self) -> dict[str, float]:
         return dict(self._s)
 
     @property
-    def solver_settings(self) -> tuple[str, str, float | None]:
-        """``(method, regularization, γ override)`` of the solver in use."""
+    def qdot_prev(self) -> np.ndarray:
+        """The last command [rad/s]."""
+        return self._qdot_prev.copy()
+
+    @property
+    def solver_settings(self) -> tuple[str, str, float | None, str]:
+        """``(method, regularization, γ override, QP backend)`` of the solver in use."""
+        assert self._solver_key is not None
         return self._solver_key
 
     @property
     def arm_joints(self) -> list[str]:
         """Joints counted for "joints actuated" (robot order)."""
-        names = self.robot.joint_names
-        return [n for n in names if self.robot.joint_velocity_index(n) in set(self._arm_v)]
+        arm = set(self._arm_v.tolist())
+        return [n for n in self.robot.joint_names if self.robot.joint_velocity_index(n) in arm]
+
+    @property
+    def plan(self) -> Plan:
+        return self._plan
 
     @property
     def compiled(self) -> CompiledStack:
-        return self._compiled.stack
+        return self._plan.stack
+
+    @property
+    def document(self) -> StackDocument:
+        return self._plan.document
 
     def read_state(self) -> tuple[np.ndarray, np.ndarray]:
         """``(q [rad], q̇ [rad/s])`` from MuJoCo, in the robot's order."""
@@ -356,81 +461,76 @@ class Session:
         v[self._iv] = self.mj_data.qvel[self._dadr]
         return q, v
 
+    def _state(self) -> StackState:
+        q, _ = self.read_state()
+        return StackState(q, self._qdot_prev, self._s, self._t)
+
     def safe_command(self, qdot_prev: np.ndarray) -> np.ndarray:
         """The previous command brought toward zero by at most ``q̈_max·Ts`` per joint [rad/s]."""
-        step = self._compiled.rate_limit * self.Ts
+        step = self._plan.rate_limit * self.ts
         return np.sign(qdot_prev) * np.maximum(np.abs(qdot_prev) - step, 0.0)
 
     def step(self) -> StepRecord:
         """One control step (see the module docstring); returns its telemetry record."""
-        with self._step_lock:
-            t0 = time.perf_counter()
-            events = self._apply_pending()
-            c = self._compiled
-            layout, Ts = c.stack.layout, c.stack.dt
-            q, v = self.read_state()
-            state = StackState(q, self._qdot_prev, self._s, self._t)
-            problem, res, message = None, None, ""
-            try:
-                problem = c.stack.fill(state)
-                res = self.solver.solve(problem)
-            except Exception as err:  # never let the loop die
-                message = f"{type(err).__name__}: {err}"
-            ok = res is not None and res.x is not None
-            if ok:
-                x = res.x
-            else:
-                x = np.zeros(layout.n)
-                x[: layout.nv] = self.safe_command(self._qdot_prev)
-                message = message or (res.message if res is not None else "")
-                self.failures += 1
-                status = res.status.value if res is not None else EXCEPTION_STATUS
-                events.append(self._event("solve_failed", f"{status}: {message}"))
-            qdot = x[: layout.nv]
-            self.mj_data.ctrl[self._act] = qdot[self._iv]
-            t_control = time.perf_counter() - t0
-            hard = self._hard_violation(problem, x)
-            for _ in range(c.substeps):
-                mujoco.mj_step(self.mj_model, self.mj_data)
-            rec = self._record(res, q, v, x, t_control, t0, events, hard, message)
-            if problem is not None:
-                self._last = (rec, q, x)
-            if self.measure_every_step:
-                rec = self.measured(rec)
-            self.telemetry.append(rec)
-            s = self._s
-            for i, k in enumerate(layout.extra):
-                s[k] = s.get(k, 0.0) + Ts * float(x[layout.nv + i])
-            self._qdot_prev = qdot
-            self._t = round(self._t + Ts, 12)  # [s] no drift: 200 steps of 0.005 = 1.0
-            self._step_index += 1
-            return rec
-
-    def _hard_violation(self, problem: Any, x: np.ndarray) -> float:
-        """Largest hard-row violation of the applied command (0 when the rows failed)."""
-        if problem is None:
-            return 0.0
-        return self._compiled.stack.hard_violation(x)
+        t0 = time.perf_counter()
+        self._follow()
+        plan = self._plan
+        layout, ts = plan.stack.layout, plan.stack.ts
+        q, v = self.read_state()
+        problem, res, message = None, None, ""
+        try:
+            problem = plan.stack.fill(StackState(q, self._qdot_prev, self._s, self._t))
+            res = self.solver.solve(problem)
+        except Exception as err:  # never let the loop die
+            message = f"{type(err).__name__}: {err}"
+        ok = res is not None and res.x is not None
+        if ok:
+            x = res.x
+        else:
+            x = np.zeros(layout.n)
+            x[: layout.nv] = self.safe_command(self._qdot_prev)
+            message = message or (res.message if res is not None else "")
+            self.failures += 1
+            status = res.status.value if res is not None else EXCEPTION_STATUS
+            self._event("solve_failed", f"{status}: {message}")
+        events, self._step_events = self._step_events, []
+        qdot = x[: layout.nv]
+        self.mj_data.ctrl[self._act] = qdot[self._iv]
+        t_control = time.perf_counter() - t0
+        hard = plan.stack.hard_violation(x) if problem is not None else 0.0
+        for _ in range(plan.substeps):
+            mujoco.mj_step(self.mj_model, self.mj_data)
+        rec = self._record(res, q, v, x, t_control, t0, events, hard, message)
+        if problem is not None:
+            self._last = (rec, q, x)
+        if self.measure_every_step:
+            rec = self.measured(rec)
+        self.telemetry.append(rec)
+        s = self._s
+        for i, k in enumerate(layout.extra):
+            s[k] = s.get(k, 0.0) + ts * float(x[layout.nv + i])
+        self._qdot_prev = qdot
+        self._t = round(self._t + ts, 12)  # [s] no drift: 200 steps of 0.005 = 1.0
+        self._step_index += 1
+        return rec
 
     def measured(self, rec: StepRecord) -> StepRecord:
         """``rec`` with its derived figures (distances, frame velocities, hard violation per
         task, joint-limit excess), if ``rec`` is the latest step; otherwise ``rec`` as it is.
-
-        Called between two steps (the loop's thread, or with the step lock held).
         """
         if rec.measured or self._last is None or self._last[0] is not rec:
             return rec
         _, q, x = self._last
-        c = self._compiled
+        plan = self._plan
         robot = self.robot
         robot.update(q)
-        dist = {
-            label: float(np.linalg.norm(robot.frame_position(a) - robot.frame_position(b)))
-            for label, a, b in c.pairs
-        }
+        dist = {}
+        for label, a, b in plan.pairs:
+            d = robot.frame_position(a) - robot.frame_position(b)
+            dist[label] = math.sqrt(float(d @ d))
         v_cmd, v_meas = {}, {}
         qdot, v = rec.qdot_cmd, rec.qdot_meas
-        for name, fid in c.frames:
+        for name, fid in plan.frames:
             J = robot.frame_jacobian(fid)[:3]
             v_cmd[name] = tuple((J @ qdot).tolist())
             v_meas[name] = tuple((J @ v).tolist())
@@ -439,8 +539,8 @@ class Session:
         jl = float(max(0.0, lo.max(initial=0.0), hi.max(initial=0.0)))
         return dataclasses.replace(
             rec, distances=dist, frame_velocity_cmd=v_cmd, frame_velocity_meas=v_meas,
-            hard_violation_by_task=c.stack.hard_violation_by_task(x), joint_limit_violation=jl,
-            measured=True,
+            hard_violation_by_task=plan.stack.hard_violation_by_task(x),
+            joint_limit_violation=jl, measured=True,
         )  # fmt: skip
 
     def _record(
@@ -456,7 +556,7 @@ class Session:
         message: str,
     ) -> StepRecord:
         ok = res is not None and res.x is not None
-        layout = self._compiled.stack.layout
+        layout = self._plan.stack.layout
         nv = layout.nv
         qdot = x[:nv]
         names = res.level_names if res is not None else tuple(self.compiled.level_names)
@@ -480,7 +580,7 @@ class Session:
             control_time_s=t_control,
             step_time_s=time.perf_counter() - t0,
             hard_violation=hard,
-            segment=self._segment,
+            segment=self.segment,
             event=event if event else ("" if ok else message),
             solves=res.solves if res is not None else 0,
             verification=None
@@ -491,3 +591,18 @@ class Session:
     def run(self, steps: int) -> list[StepRecord]:
         """``steps`` control steps back to back (as fast as possible)."""
         return [self.step() for _ in range(steps)]
+
+
+def hard_conflict(stack: CompiledStack, problem: HierarchicalProblem) -> tuple[TaskRow, ...]:
+    """The hard rows of ``problem`` (every hard task as rows) that contradict each other, as
+    task rows — an irreducible set; () when the hard level is feasible."""
+    hard_only = HierarchicalProblem(n=problem.n, levels=(), hard=problem.hard)
+    found = conflicting_set(hard_only)
+    if found is None or not found.rows:
+        return ()
+    return tuple(stack.hard_row_owner(r.index) for r in found.rows if r.block == Block.HARD)
+
+
+def _finite_max(v: np.ndarray) -> float:
+    a = np.abs(v[np.isfinite(v)])
+    return float(a.max(initial=0.0))

@@ -6,7 +6,7 @@
      "bounds": {"lb": [...n], "ub": [...n]},                  optional box on x
      "hard":   {"A": [[...n], ...], "lb": [...], "ub": [...]}, optional level 0
      "levels": [{"name": "L1", "A": [[...]], "lb": [...], "ub": [...], "gamma": 0.5}],
-     "rate_bounds": {"x_prev": [...n], "rate_lb": [...n], "rate_ub": [...n], "Ts": 0.005}}
+     "rate_bounds": {"x_prev": [...n], "rate_lb": [...n], "rate_ub": [...n], "ts": 0.005}}
 
 Rows are ``lb ≤ A x ≤ ub``; ``null`` (or a missing ``lb``/``ub``) is an unbounded
 side; ``lb == ub`` is an equality. ``levels`` are relaxable, highest priority
@@ -20,14 +20,13 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from tasks.errors import FieldError
 from tasks.hlp.problem import HierarchicalProblem, Level, Rows
 from tasks.hlp.settings import RateBounds
+from tasks.limits import MAX_ROWS, MAX_VARIABLES
 
 Finite = Annotated[float, Field(allow_inf_nan=False)]
 Bound = Annotated[float | None, Field(allow_inf_nan=False)]
-
-MAX_VARIABLES = 2000  # n above this is refused (a dense LP of that size is the user's mistake)
-MAX_ROWS = 20000  # total rows over all levels
 
 
 class _Strict(BaseModel):
@@ -54,7 +53,7 @@ class RateBoundsDoc(_Strict):
     x_prev: list[Finite]
     rate_lb: list[Finite]
     rate_ub: list[Finite]
-    Ts: Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+    ts: Annotated[float, Field(gt=0.0, allow_inf_nan=False)]  # [s] control period
 
 
 class ProblemDocument(_Strict):
@@ -82,22 +81,22 @@ class ProblemDocument(_Strict):
             total += m
             for r, row in enumerate(rows.A):
                 if len(row) != n:
-                    raise ValueError(f"{where}.A[{r}]: {len(row)} entries, n = {n}")
+                    raise FieldError(f"{where}.A[{r}]", f"{len(row)} entries, n = {n}")
             _check_len(rows.lb, m, f"{where}.lb", what="rows of A")
             _check_len(rows.ub, m, f"{where}.ub", what="rows of A")
             _check_order(rows.lb, rows.ub, where)
         if total > MAX_ROWS:
-            raise ValueError(f"levels: {total} rows in all, at most {MAX_ROWS} accepted")
+            raise FieldError("levels", f"{total} rows in all, at most {MAX_ROWS} accepted")
         names = [lv.name for lv in self.levels if lv.name is not None]
         if len(set(names)) != len(names):
-            raise ValueError("levels: level names must be unique")
+            raise FieldError("levels", "level names must be unique")
         if self.rate_bounds is not None:
             rb = self.rate_bounds
             for key in ("x_prev", "rate_lb", "rate_ub"):
                 _check_len(getattr(rb, key), n, f"rate_bounds.{key}")
             for i, (lo, hi) in enumerate(zip(rb.rate_lb, rb.rate_ub, strict=True)):
                 if lo > hi:
-                    raise ValueError(f"rate_bounds: rate_lb[{i}] = {lo} > rate_ub[{i}] = {hi}")
+                    raise FieldError("rate_bounds", f"rate_lb[{i}] = {lo} > rate_ub[{i}] = {hi}")
         return self
 
     def to_problem(self) -> HierarchicalProblem:
@@ -115,15 +114,21 @@ class ProblemDocument(_Strict):
         rb = self.rate_bounds
         if rb is None:
             return None
-        return RateBounds(np.array(rb.x_prev), np.array(rb.rate_lb), np.array(rb.rate_ub), rb.Ts)
+        return RateBounds(np.array(rb.x_prev), np.array(rb.rate_lb), np.array(rb.rate_ub), rb.ts)
 
 
 class DocumentError(ValueError):
-    """An invalid problem document; ``errors`` are ``"field: reason"`` strings."""
+    """An invalid problem document; ``fields`` are ``(field, reason)`` pairs (``levels[0].A``;
+    ``(root)`` for the document itself)."""
 
-    def __init__(self, errors: list[str]) -> None:
-        super().__init__("; ".join(errors))
-        self.errors = errors
+    def __init__(self, fields: list[tuple[str, str]]) -> None:
+        self.fields = fields
+        super().__init__("; ".join(self.errors))
+
+    @property
+    def errors(self) -> list[str]:
+        """``"field: reason"`` lines, as the CLI prints them."""
+        return [f"{f or '(root)'}: {m}" for f, m in self.fields]
 
 
 def parse_documents(data: object) -> tuple[list[ProblemDocument], bool]:
@@ -138,14 +143,19 @@ def parse_documents(data: object) -> tuple[list[ProblemDocument], bool]:
     batch = isinstance(data, list)
     items = data if batch else [data]
     if batch and not items:
-        raise DocumentError(["(root): empty batch"])
+        raise DocumentError([("", "empty batch")])
     docs, errors = [], []
     for i, item in enumerate(items):  # type: ignore[union-attr]
         try:
             docs.append(ProblemDocument.model_validate(item))
         except ValidationError as err:
             prefix = f"[{i}]" if batch else ""
-            errors += [f"{_where(prefix, e['loc'])}: {_reason(e['msg'])}" for e in err.errors()]
+            for e in err.errors():
+                field, reason = _where(prefix, e["loc"]), e["msg"].removeprefix("Value error, ")
+                original = (e.get("ctx") or {}).get("error")
+                if isinstance(original, FieldError):  # a model check: its own field
+                    field, reason = _join(field, original.field), original.reason
+                errors.append((field, reason))
     if errors:
         raise DocumentError(errors)
     return docs, batch
@@ -155,17 +165,19 @@ def _where(prefix: str, loc: tuple) -> str:
     parts = prefix
     for p in loc:
         parts += f"[{p}]" if isinstance(p, int) else (f".{p}" if parts else str(p))
-    return parts or "(root)"
+    return parts
 
 
-def _reason(msg: str) -> str:
-    return msg.removeprefix("Value error, ")
+def _join(where: str, field: str) -> str:
+    if not where:
+        return field
+    return where + field if field.startswith("[") else f"{where}.{field}"
 
 
 def _check_len(values: list | None, m: int, where: str, *, what: str = "n") -> None:
     if values is not None and len(values) != m:
         expected = f"n = {m}" if what == "n" else f"{m} {what}"
-        raise ValueError(f"{where}: {len(values)} entries, expected {expected}")
+        raise FieldError(where, f"{len(values)} entries, expected {expected}")
 
 
 def _check_order(lb: list | None, ub: list | None, where: str) -> None:
@@ -173,7 +185,7 @@ def _check_order(lb: list | None, ub: list | None, where: str) -> None:
         return
     for j, (lo, hi) in enumerate(zip(lb, ub, strict=True)):
         if lo is not None and hi is not None and lo > hi:
-            raise ValueError(f"{where}: lb[{j}] = {lo} > ub[{j}] = {hi}")
+            raise FieldError(where, f"lb[{j}] = {lo} > ub[{j}] = {hi}")
 
 
 def _side(values: list | None, m: int, missing: float) -> np.ndarray:
@@ -211,6 +223,6 @@ def problem_to_document(
             "x_prev": list(map(float, rate_bounds.x_prev)),
             "rate_lb": list(map(float, rate_bounds.rate_lb)),
             "rate_ub": list(map(float, rate_bounds.rate_ub)),
-            "Ts": float(rate_bounds.Ts),
+            "ts": float(rate_bounds.ts),
         }
     return doc

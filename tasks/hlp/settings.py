@@ -16,6 +16,13 @@ class Method(StrEnum):
     HQP = "hqp"
 
 
+class QPBackend(StrEnum):
+    """Which QP solver answers the QPs (``hqp`` and every ℓ2 step); LPs are always HiGHS."""
+
+    DAQP = "daqp"
+    PROXSUITE = "proxsuite"
+
+
 class Regularization(StrEnum):
     """What the lowest priority level does with the remaining freedom.
 
@@ -35,11 +42,11 @@ class RateBounds:
     x_prev: np.ndarray  # previous decision, e.g. [rad/s]
     rate_lb: np.ndarray  # e.g. [rad/s²], ≤ 0
     rate_ub: np.ndarray  # e.g. [rad/s²], ≥ 0
-    Ts: float  # [s] sampling time
+    ts: float  # [s] control period Ts
 
     def box(self) -> tuple[np.ndarray, np.ndarray]:
         """The bounds on ``x`` these rates imply."""
         x_prev = np.asarray(self.x_prev, dtype=float)
-        return x_prev + np.asarray(self.rate_lb) * self.Ts, x_prev + np.asarray(
+        return x_prev + np.asarray(self.rate_lb) * self.ts, x_prev + np.asarray(
             self.rate_ub
-        ) * self.Ts
+        ) * self.ts

@@ -36,7 +36,7 @@ from tasks.hlp.model import BackendStatus
 from tasks.hlp.problem import HierarchicalProblem
 from tasks.hlp.result import SolveResult, Status
 from tasks.hlp.rows import RowRef
-from tasks.hlp.settings import Method, RateBounds, Regularization
+from tasks.hlp.settings import Method, QPBackend, RateBounds, Regularization
 from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
 
 _STATUS = {
@@ -58,6 +58,7 @@ class Solver:
         gamma: γ for levels whose document gives none (fixed WLP: the γ; adaptive: the
             starting γ). Defaults: ``DEFAULT_GAMMA``, ``DEFAULT_ADAPTIVE_GAMMA0``.
         l2_Q: ``Q`` of the ℓ2 term (identity when None).
+        qp_backend: the QP solver of ``hqp`` and of the ℓ2 steps (``daqp`` or ``proxsuite``).
         time_limit_s: default budget of one call [s] (None: each solve's own limit).
         adaptive_pin: adaptive WLP pins verified levels after a failure (exact);
             False is the letter's plain γ-raising loop.
@@ -71,12 +72,14 @@ class Solver:
         regularization: Regularization | str = Regularization.NONE,
         gamma: float | None = None,
         l2_Q: np.ndarray | None = None,
+        qp_backend: QPBackend | str = QPBackend.DAQP,
         time_limit_s: float | None = None,
         adaptive_pin: bool = True,
         adaptive_cache: bool = True,
     ) -> None:
         self.method = Method(method)
         self.regularization = Regularization(regularization)
+        self.qp_backend = QPBackend(qp_backend)
         self.l2_Q = l2_Q
         self.time_limit_s = time_limit_s
         self.plan_builds = 0  # compilations of the elastic LP (1 when the structure holds)

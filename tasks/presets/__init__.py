@@ -23,6 +23,7 @@ from typing import Annotated, Any
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
+from tasks.errors import FieldError
 from tasks.robot.robot import Robot
 from tasks.stack.context import StackState
 from tasks.stack.document import LevelSpec, StackDocument
@@ -74,10 +75,10 @@ class Preset(BaseModel):
             return self
         starts = [e.t_start for e in self.timeline]
         if starts[0] != 0.0:
-            raise ValueError(f"timeline.0.t_start: the first entry must be 0, not {starts[0]}")
+            raise FieldError("timeline.0.t_start", f"the first entry must be 0, not {starts[0]}")
         for i in range(1, len(starts)):
             if starts[i] <= starts[i - 1]:
-                raise ValueError(f"timeline.{i}.t_start: times must increase ({starts})")
+                raise FieldError(f"timeline.{i}.t_start", f"times must increase ({starts})")
         base = self.stack.model_dump(mode="python")
         segments = []
         for entry in self.timeline:

@@ -93,9 +93,13 @@ stack:
            start: [0.3, -0.24, 0.4], end: [0.6, 0.2, 0.25], gain: 1.0}
         - {name: right_path, type: path_following, frame: right_tool, progress: s_right,
            start: [0.3, 0.54, 0.4], end: [0.6, 0.1, 0.25], gain: 1.0}
+    # Levels 3–4: the letter's rates for the first 5 s (its whole experiment); then the
+    # progress runs back for 5 s and forward again (period 10 s): the assembly cycles.
     - name: left_progress  # level 3: 1 equality
       tasks:
-        - {name: left_progress_rate, type: progress_rate, progress: s_left, rate: 0.25}
+        - {name: left_progress_rate, type: progress_rate, progress: s_left, rate: 0.25,
+           period: 10.0}
     - name: right_progress  # level 4: 1 equality
       tasks:
-        - {name: right_progress_rate, type: progress_rate, progress: s_right, rate: 0.5}
+        - {name: right_progress_rate, type: progress_rate, progress: s_right, rate: 0.5,
+           period: 10.0}

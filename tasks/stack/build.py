@@ -129,7 +129,8 @@ class CompiledStack:
         return self.layout.n
 
     @property
-    def dt(self) -> float:
+    def ts(self) -> float:
+        """Control period [s]."""
         return self.document.solver.ts
 
     @property
@@ -155,7 +156,7 @@ class CompiledStack:
 
     def context(self, state: StackState, anchors: dict[str, Pose] | None = None) -> Context:
         """Update the robot at ``state.q`` (once) and return the step's context."""
-        return Context.create(self.robot, self.layout, state, self.dt, anchors)
+        return Context.create(self.robot, self.layout, state, self.ts, anchors)
 
     def rows_at(self, ctx: Context) -> tuple[Rows, list[Rows]]:
         """Hard rows (every hard task as rows) and the rows of every relaxable level at ``ctx``."""
@@ -248,7 +249,8 @@ def compile_stack(document: StackDocument, robot: Robot) -> CompiledStack:
     def make(level_index: int) -> CompiledLevel:
         spec = doc.levels[level_index]
         gamma = spec.gamma if spec.gamma is not None else doc.solver.gamma
-        return CompiledLevel(spec.name, gamma, tuple(t.make(robot, layout) for t in spec.tasks))
+        tasks = tuple(t.make(robot, layout) for t in spec.tasks if t.enabled)
+        return CompiledLevel(spec.name, gamma, tasks)
 
     hard = make(0)
     if doc.solver.rate_bound is not None:

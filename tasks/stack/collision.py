@@ -26,7 +26,8 @@ from pydantic import AfterValidator, Field
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import FrameName, Gain, Task, TaskSpec, Vec3
+from tasks.stack.drawing import Clearance as DrawnClearance
+from tasks.stack.task import Clearance, FrameName, Gain, Task, TaskSpec, Vec3
 
 ZERO_DISTANCE = 1e-9  # [m] below this the two origins coincide and the fallback normal is used
 DEFAULT_ZERO_DISTANCE_NORMAL = (1.0, 0.0, 0.0)  # world x
@@ -60,6 +61,7 @@ class CollisionAvoidanceTask(Task):
         zero_distance_normal: np.ndarray | None = None,
     ) -> None:
         super().__init__(name, 1)
+        self.frame_a, self.frame_b = frame_a, frame_b
         self.fa = robot.frame_id(frame_a)
         self.fb = robot.frame_id(frame_b)
         self.d_min = float(d_min)  # [m]
@@ -71,6 +73,12 @@ class CollisionAvoidanceTask(Task):
         self.zero_distance_normal = n / np.linalg.norm(n)
         self.layout = layout
         self._lb = np.array([-np.inf])
+
+    def frames(self) -> tuple[str, ...]:
+        return (self.frame_a, self.frame_b)
+
+    def clearances(self) -> tuple[Clearance, ...]:
+        return (Clearance(self.frame_a, self.frame_b, self.d_min),)
 
     def _dist(self, ctx: Context) -> tuple[float, np.ndarray]:
         return distance_normal(
@@ -114,6 +122,9 @@ class CollisionAvoidanceSpec(TaskSpec):
     d_min: Annotated[float, Field(gt=0.0)]  # [m]
     gain: Gain = 1.0  # [1/s]
     zero_distance_normal: Annotated[Vec3, AfterValidator(_nonzero)] = (1.0, 0.0, 0.0)
+
+    def drawables(self) -> tuple[DrawnClearance, ...]:
+        return (DrawnClearance(self.name, self.frame_a, self.frame_b, self.d_min),)
 
     def make(self, robot: Robot, layout: VariableLayout) -> CollisionAvoidanceTask:
         return CollisionAvoidanceTask(

@@ -96,8 +96,9 @@ class Context:
         q: configuration [rad].
         qdot_prev: previous joint velocities [rad/s].
         s: progress values, one per extra variable of ``layout``, in layout order [–].
-        dt: control period Ts [s].
+        ts: control period Ts [s].
         layout: decision-vector layout.
+        t: time of the step [s] (time-varying targets, e.g. a progress rate that reverses).
         anchors: reference poses for velocity tasks, ``{frame name: Pose}``. A velocity task's
             error is the frame's displacement from its anchor (its derivative is the velocity
             the task constrains); a frame without an anchor is anchored at its current pose.
@@ -107,16 +108,17 @@ class Context:
     q: np.ndarray
     qdot_prev: np.ndarray
     s: np.ndarray
-    dt: float
+    ts: float
     layout: VariableLayout
     anchors: dict[str, Pose] = field(default_factory=dict)
+    t: float = 0.0
 
     @staticmethod
     def create(
         robot: Robot,
         layout: VariableLayout,
         state: StackState,
-        dt: float,
+        ts: float,
         anchors: dict[str, Pose] | None = None,
     ) -> Context:
         """Update ``robot`` at ``state.q`` and wrap the step's state."""
@@ -131,7 +133,8 @@ class Context:
         if unknown:
             raise UnknownVariableError(sorted(unknown)[0], layout.extra)
         s = np.array([float(state.s.get(k, 0.0)) for k in layout.extra])
-        return Context(robot, robot.q, qdot_prev, s, float(dt), layout, dict(anchors or {}))
+        return Context(robot, robot.q, qdot_prev, s, float(ts), layout, dict(anchors or {}),
+                       float(state.t))  # fmt: skip
 
     def progress(self, name: str) -> float:
         """Value of a progress variable [–]."""

@@ -8,6 +8,7 @@ Shape::
     solver:
       method: wlp                     # slp | wlp | wlp-adaptive | dt | hqp
       regularization: l1              # none | l1 | l2 (the core adds the term)
+      qp_backend: daqp                # daqp | proxsuite: QPs of hqp and the ℓ2 steps
       ts: 0.005                       # [s] control period Ts
       rate_bound: null                # [rad/s²] optional |q̇ − q̇_prev| ≤ rate_bound·Ts, hard
       gamma: null                     # default γ of levels without their own
@@ -19,8 +20,9 @@ Shape::
         gamma: 150
         tasks: [...]
 
-Every task has ``name`` (unique in the document) and ``type``; the other fields depend on the
-type (see the ``*Spec`` classes, one per file in ``tasks/stack/``). Errors are
+Every task has ``name`` (unique in the document), ``type`` and ``enabled`` (default true: a
+disabled task stays in the document and adds no rows); the other fields depend on the type
+(see the ``*Spec`` classes, one per file in ``tasks/stack/``). Errors are
 ``pydantic.ValidationError`` whose location names the field, e.g.
 ``levels.1.tasks.0.frame_position.gain``. Frame and joint names are checked against a robot when
 the document is validated with one (:meth:`StackDocument.for_robot`, done by the builder).
@@ -33,15 +35,19 @@ import json
 import pkgutil
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Union
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from tasks.errors import FieldError
+from tasks.hlp.settings import Method, QPBackend, Regularization
+from tasks.limits import MAX_LEVELS, MAX_TASKS
 from tasks.robot.robot import Robot
 from tasks.stack.task import TaskSpec
 
-_NOT_TASK_MODULES = {"document", "build", "normalize", "context", "task", "limit"}
+_NOT_TASK_MODULES = {"document", "build", "normalize", "context", "task", "limit", "edits",
+                     "drawing"}  # fmt: skip
 
 
 def _walk(cls: type) -> Iterator[type]:
@@ -76,20 +82,19 @@ TaskSpecUnion = Annotated[
     Field(discriminator="type"),
 ]
 
-Method = Literal["slp", "wlp", "wlp-adaptive", "dt", "hqp"]
-Regularization = Literal["none", "l1", "l2"]
-
 
 class SolverSettings(BaseModel):
     """Solver settings carried by the document (the core reads ``method``/``regularization``)."""
 
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", use_enum_values=True)
 
-    method: Method = "wlp"
-    regularization: Regularization = "l1"
-    ts: Annotated[float, Field(gt=0.0)] = 0.005  # [s]
-    rate_bound: Annotated[float, Field(ge=0.0)] | None = None  # [rad/s²], hard rows if set
-    gamma: Annotated[float, Field(gt=0.0)] | None = None  # default γ per level
+    method: Method = Method.WLP
+    regularization: Regularization = Regularization.L1
+    qp_backend: QPBackend = QPBackend.DAQP  # QP solver of hqp and the ℓ2 steps
+    ts: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] = 0.005  # [s] control period
+    # [rad/s²] |q̇ − q̇_prev| ≤ rate_bound·ts on every joint, hard, when set
+    rate_bound: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] | None = None
+    gamma: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] | None = None  # default γ
 
 
 class LevelSpec(BaseModel):
@@ -97,8 +102,8 @@ class LevelSpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    name: str = Field(min_length=1)
-    gamma: Annotated[float, Field(gt=0.0)] | None = None
+    name: str = Field(min_length=1, max_length=200)
+    gamma: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] | None = None
     tasks: list[TaskSpecUnion] = Field(default_factory=list)
 
 
@@ -115,28 +120,33 @@ class StackDocument(BaseModel):
 
     @model_validator(mode="after")
     def _check_names_and_variables(self) -> StackDocument:
+        if len(self.levels) > MAX_LEVELS:
+            raise FieldError("levels", f"{len(self.levels)} levels, at most {MAX_LEVELS}")
+        n_tasks = sum(len(lv.tasks) for lv in self.levels)
+        if n_tasks > MAX_TASKS:
+            raise FieldError("levels", f"{n_tasks} tasks, at most {MAX_TASKS}")
         seen: dict[str, str] = {}
         level_names: set[str] = set()
         for i, level in enumerate(self.levels):
             if level.name in level_names:
-                raise ValueError(f"levels.{i}.name: duplicate level name {level.name!r}")
+                raise FieldError(f"levels.{i}.name", f"duplicate level name {level.name!r}")
             level_names.add(level.name)
             for j, task in enumerate(level.tasks):
                 where = f"levels.{i}.tasks.{j}.name"
                 if task.name in seen:
-                    raise ValueError(
-                        f"{where}: duplicate task name {task.name!r} (also at {seen[task.name]})"
+                    raise FieldError(
+                        where, f"duplicate task name {task.name!r} (also at {seen[task.name]})"
                     )
                 seen[task.name] = where
                 if self.variables is not None:
                     for var in task.progress_variables():
                         if var not in self.variables:
-                            raise ValueError(
-                                f"levels.{i}.tasks.{j}.progress: variable {var!r} is not "
-                                f"declared in variables {self.variables}"
+                            raise FieldError(
+                                f"levels.{i}.tasks.{j}.progress",
+                                f"variable {var!r} is not declared in variables {self.variables}",
                             )
         if self.variables is not None and len(set(self.variables)) != len(self.variables):
-            raise ValueError(f"variables: duplicate names in {self.variables}")
+            raise FieldError("variables", f"duplicate names in {self.variables}")
         return self
 
     # ----------------------------------------------------------------- layout

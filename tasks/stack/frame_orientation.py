@@ -74,6 +74,9 @@ class FrameOrientationTask(Task):
     def compute_rows(self, ctx: Context) -> Rows:
         return equality_rows(self.compute_jacobian(ctx), -self.gain * self.compute_error(ctx))
 
+    def frames(self) -> tuple[str, ...]:
+        return (self.frame,)
+
     def row_labels(self) -> list[str]:
         return [f"{self.name}[r{a}]" for a in self.axes]
 

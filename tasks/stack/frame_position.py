@@ -13,6 +13,7 @@ import numpy as np
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
+from tasks.stack.drawing import Target
 from tasks.stack.task import (
     Axes,
     FrameName,
@@ -60,6 +61,9 @@ class FramePositionTask(Task):
     def compute_rows(self, ctx: Context) -> Rows:
         return equality_rows(self.compute_jacobian(ctx), -self.gain * self.compute_error(ctx))
 
+    def frames(self) -> tuple[str, ...]:
+        return (self.frame,)
+
     def row_labels(self) -> list[str]:
         return [f"{self.name}[{a}]" for a in self.axes]
 
@@ -72,6 +76,9 @@ class FramePositionSpec(TaskSpec):
     target: Vec3  # [m]
     gain: Gain = 1.0  # [1/s]
     axes: Axes = ("x", "y", "z")
+
+    def drawables(self) -> tuple[Target, ...]:
+        return (Target(self.name, tuple(self.target), self.frame),)
 
     def make(self, robot: Robot, layout: VariableLayout) -> FramePositionTask:
         return FramePositionTask(

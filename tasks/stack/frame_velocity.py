@@ -54,5 +54,8 @@ class FrameVelocityTask(Task):
     def compute_rows(self, ctx: Context) -> Rows:
         return equality_rows(self.compute_jacobian(ctx), self.target)
 
+    def frames(self) -> tuple[str, ...]:
+        return (self.frame,)
+
     def row_labels(self) -> list[str]:
         return [f"{self.name}[{self.label}{a}]" for a in self.axes]

@@ -37,12 +37,15 @@ class JointAccelerationLimitTask(JointTask):
         super().__init__(name, robot, layout, joints)
         self.limit = np.asarray(limit, dtype=float)  # [rad/s²]
 
+    def rate_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.iv, self.limit
+
     def compute_rows(self, ctx: Context) -> Rows:
         return Rows(self._S, *self.compute_bounds(ctx))
 
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         prev = ctx.qdot_prev[self.iv]
-        step = self.limit * ctx.dt  # [rad/s]
+        step = self.limit * ctx.ts  # [rad/s]
         return prev - step, prev + step
 
 

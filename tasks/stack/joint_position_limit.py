@@ -54,17 +54,17 @@ class JointPositionLimitTask(JointTask):
         q = ctx.q[self.iq]
         lo, hi = self.lower - q, self.upper - q  # [rad]
         if self.brake is not None:
-            ts, a = ctx.dt, self.brake
+            ts, a = ctx.ts, self.brake
             hi = np.minimum(hi, ts * a * (np.sqrt(ts**2 + 2.0 * np.maximum(hi, 0.0) / a) - ts))
             lo = np.maximum(lo, -ts * a * (np.sqrt(ts**2 + 2.0 * np.maximum(-lo, 0.0) / a) - ts))
         return lo, hi
 
     def compute_rows(self, ctx: Context) -> Rows:
-        return Rows(ctx.dt * self._S, *self._travel(ctx))
+        return Rows(ctx.ts * self._S, *self._travel(ctx))
 
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = self._travel(ctx)
-        return lo / ctx.dt, hi / ctx.dt  # [rad/s]
+        return lo / ctx.ts, hi / ctx.ts  # [rad/s]
 
 
 _Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]

@@ -18,6 +18,7 @@ import numpy as np
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
+from tasks.stack.drawing import Segment
 from tasks.stack.task import FrameName, Gain, Task, TaskSpec, Vec3
 
 
@@ -38,6 +39,7 @@ class PathFollowingTask(Task):
         gain: float,
     ) -> None:
         super().__init__(name, 3)
+        self.frame = frame
         self.fid = robot.frame_id(frame)
         self.start = np.asarray(start, dtype=float)  # [m]
         self.end = np.asarray(end, dtype=float)  # [m]
@@ -66,6 +68,9 @@ class PathFollowingTask(Task):
         b *= -self.gain
         return Rows(self.compute_jacobian(ctx), b, b)
 
+    def frames(self) -> tuple[str, ...]:
+        return (self.frame,)
+
     def row_labels(self) -> list[str]:
         return [f"{self.name}[{a}]" for a in "xyz"]
 
@@ -82,6 +87,9 @@ class PathFollowingSpec(TaskSpec):
 
     def progress_variables(self) -> tuple[str, ...]:
         return (self.progress,)
+
+    def drawables(self) -> tuple[Segment, ...]:
+        return (Segment(self.name, tuple(self.start), tuple(self.end), self.progress),)
 
     def make(self, robot: Robot, layout: VariableLayout) -> PathFollowingTask:
         return PathFollowingTask(

@@ -42,11 +42,11 @@ class ProgressLimitTask(Task):
 
     def compute_rows(self, ctx: Context) -> Rows:
         s = ctx.progress(self.progress)
-        return Rows(ctx.dt * self._J, np.array([self.lower - s]), np.array([self.upper - s]))
+        return Rows(ctx.ts * self._J, np.array([self.lower - s]), np.array([self.upper - s]))
 
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         s = ctx.progress(self.progress)
-        return np.array([(self.lower - s) / ctx.dt]), np.array([(self.upper - s) / ctx.dt])
+        return np.array([(self.lower - s) / ctx.ts]), np.array([(self.upper - s) / ctx.ts])
 
 
 class ProgressLimitSpec(TaskSpec):

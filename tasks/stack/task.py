@@ -20,7 +20,7 @@ Typical rows: feedback equality ``J x = −K e`` (position, orientation, path), 
 from __future__ import annotations
 
 import abc
-from typing import Annotated, Any, ClassVar, Literal
+from typing import Annotated, Any, ClassVar, Literal, NamedTuple
 
 import numpy as np
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo
@@ -28,6 +28,7 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot, name_hint
 from tasks.stack.context import Context, VariableLayout
+from tasks.stack.drawing import Drawable
 
 
 class Task(abc.ABC):
@@ -61,6 +62,19 @@ class Task(abc.ABC):
     def compute_rows(self, ctx: Context) -> Rows:
         """Rows ``lb ≤ A x ≤ ub`` (m of them) in physical units."""
 
+    def frames(self) -> tuple[str, ...]:
+        """The robot frames the task reads (telemetry reports their velocities)."""
+        return ()
+
+    def clearances(self) -> tuple[Clearance, ...]:
+        """Distances the task keeps (telemetry reports them; headless metrics check them)."""
+        return ()
+
+    def rate_limits(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(velocity columns, |q̈| limits [rad/s²])`` the task imposes, if any: the safe stop
+        of a failed step brakes no harder than this."""
+        return None
+
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         """The rows as bounds ``lo ≤ x[bound_columns] ≤ hi`` [units of x].
 
@@ -79,6 +93,18 @@ class Task(abc.ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.name!r}, m={self.m})"
+
+
+class Clearance(NamedTuple):
+    """A distance a task keeps: ``‖p_a − p_b‖ ≥ d_min`` between two frame origins."""
+
+    frame_a: str
+    frame_b: str
+    d_min: float  # [m]
+
+    @property
+    def label(self) -> str:
+        return f"{self.frame_a}–{self.frame_b}"
 
 
 # --------------------------------------------------------------------- helpers for tasks
@@ -181,11 +207,16 @@ class TaskSpec(BaseModel):
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
-    name: str = Field(min_length=1)
+    name: str = Field(min_length=1, max_length=200)
+    enabled: bool = True  # a disabled task stays in the document but adds no rows
 
     def make(self, robot: Robot, layout: VariableLayout) -> Task:
         """Build the runtime task for ``robot`` and ``layout``."""
         raise NotImplementedError
+
+    def drawables(self) -> tuple[Drawable, ...]:
+        """What a 3D scene shows for this task (:mod:`tasks.stack.drawing`)."""
+        return ()
 
     def progress_variables(self) -> tuple[str, ...]:
         """Extra decision variables this task refers to (declared into the layout)."""

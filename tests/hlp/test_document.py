@@ -65,12 +65,12 @@ def test_batch_is_a_list() -> None:
         ({"levels": [{"A": [[1, 1]], "name": "x"}, {"A": [[1, 1]], "name": "x"}]}, "unique"),
         ({"levels": [{"A": [[1, 1]], "weight": 2}]}, "levels[0].weight"),
         (
-            {"rate_bounds": {"x_prev": [0, 0], "rate_lb": [1, 0], "rate_ub": [0, 0], "Ts": 0.1}},
+            {"rate_bounds": {"x_prev": [0, 0], "rate_lb": [1, 0], "rate_ub": [0, 0], "ts": 0.1}},
             "rate_bounds: rate_lb[0]",
         ),
         (
-            {"rate_bounds": {"x_prev": [0, 0], "rate_lb": [0, 0], "rate_ub": [0, 0], "Ts": 0}},
-            "rate_bounds.Ts",
+            {"rate_bounds": {"x_prev": [0, 0], "rate_lb": [0, 0], "rate_ub": [0, 0], "ts": 0}},
+            "rate_bounds.ts",
         ),
     ],
 )

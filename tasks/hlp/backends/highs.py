@@ -11,9 +11,10 @@ docs/ARCHITECTURE.md "The compiled LP"):
   basis, so the next ``run`` starts from the last optimum.
 * Presolve is off: it invalidates the basis, and it has declared feasible rank-deficient steps
   infeasible. ``threads = 1``: otherwise every ``run`` re-reads the CPU topology (~20 µs).
-  Simplex scaling is off (``HIGHS_SCALE_STRATEGY``): the benchmark ``taskstack bench highs``
-  shows it faster on the control-loop LPs and it removes the one hot-start failure ("Not Set")
-  of the dual-arm sequence; the rows are unit-normalised already.
+  Simplex scaling is chosen per model: off when every coefficient and finite bound lies within
+  ``LP_UNSCALED_RANGE`` (the control-loop LPs: unit-normalised rows, bounds of a few rad/s —
+  ``taskstack bench highs`` measures it faster there), HiGHS's own otherwise (the letter's
+  random family has a ±1e6 box: unscaled, HiGHS calls bounded levels "Unbounded").
 * Every ``solve`` is bounded: a time limit (the caller's budget, else ``LP_TIME_LIMIT``) and
   an iteration limit (``LP_ITERATION_LIMIT``). An overrun is a status, not a hang.
 """
@@ -33,6 +34,7 @@ from tasks.tolerances import (
     LP_ITERATION_LIMIT,
     LP_PRIMAL_FEASIBILITY,
     LP_TIME_LIMIT,
+    LP_UNSCALED_RANGE,
 )
 
 _MS = highspy.HighsModelStatus
@@ -53,7 +55,6 @@ HIGHS_OPTIONS: dict[str, object] = {
     "output_flag": False,
     "presolve": "off",
     "threads": 1,
-    "simplex_scale_strategy": 0,
     "primal_feasibility_tolerance": LP_PRIMAL_FEASIBILITY,
     "dual_feasibility_tolerance": LP_DUAL_FEASIBILITY,
     "simplex_iteration_limit": LP_ITERATION_LIMIT,
@@ -91,6 +92,8 @@ class HighsLP:
         self._h = highspy.Highs()
         for name, value in {**HIGHS_OPTIONS, **(options or {})}.items():
             self._h.setOptionValue(name, value)
+        self._auto_scale = options is None or "simplex_scale_strategy" not in options
+        self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
         self._ncol = 0
         self._cols = np.zeros(0, dtype=np.int32)
@@ -119,6 +122,8 @@ class HighsLP:
         if self._integrality.size != ncol:
             self._integrality = np.zeros(ncol, dtype=np.int32)  # mandatory, all continuous
             self._cols = np.arange(ncol, dtype=np.int32)
+        if self._auto_scale:
+            self._choose_scaling(lp)
         status = self._h.passModel(
             ncol, nrow, int(lp.values.size), 2, 1, 0.0,
             lp.c, lp.col_lb, lp.col_ub, lp.row_lb, lp.row_ub,
@@ -131,6 +136,20 @@ class HighsLP:
         self._ncol = ncol
         if basis is not None and basis.valid and same:
             self._h.setBasis(basis)
+
+    def _choose_scaling(self, lp: RowwiseLP) -> None:
+        """Scaling off for a well-ranged model, HiGHS's default otherwise (module docstring)."""
+        lo, hi = LP_UNSCALED_RANGE
+        v = np.abs(lp.values)
+        v = v[v > 0.0]
+        bounds = np.abs(np.concatenate([lp.col_lb, lp.col_ub, lp.row_lb, lp.row_ub]))
+        bounds = bounds[np.isfinite(bounds)]
+        ok = (not v.size or (v.min() >= lo and v.max() <= hi)) and (
+            not bounds.size or bounds.max() <= hi
+        )
+        if ok != self._unscaled:
+            self._h.setOptionValue("simplex_scale_strategy", 0 if ok else 1)
+            self._unscaled = ok
 
     def set_costs(self, c: np.ndarray) -> None:
         """Replace the whole cost vector (basis kept)."""

@@ -1,4 +1,4 @@
-"""Fixtures: a fresh live session (running in real time) and a TestClient around it."""
+"""Fixtures: one live loop process for the module, a fresh preset per test, a TestClient."""
 
 from __future__ import annotations
 
@@ -13,20 +13,31 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from server.api import create_app
-from server.live import LiveSession
+from server.live import LiveClient
+
+PRESET = "dual_arm_assembly"
 
 
-@pytest.fixture
-def live() -> Iterator[LiveSession]:
-    session = LiveSession("dual_arm_assembly")
+@pytest.fixture(scope="module")
+def loop() -> Iterator[LiveClient]:
+    """The loop process (started once per module: it loads models for ~2 s)."""
+    live = LiveClient(PRESET, allow_stall=True)
     try:
-        yield session
+        yield live
     finally:
-        session.stop()
+        live.stop()
 
 
 @pytest.fixture
-def client(live: LiveSession) -> Iterator[TestClient]:
+def live(loop: LiveClient) -> LiveClient:
+    """The loop, back at a fresh copy of the preset (stack, state, no ghost) and running."""
+    loop.load_preset(PRESET)
+    loop.resume()
+    return loop
+
+
+@pytest.fixture
+def client(live: LiveClient) -> Iterator[TestClient]:
     with TestClient(create_app(live=live, viser_url="http://127.0.0.1:8080")) as c:
         yield c
 

@@ -114,7 +114,7 @@ def test_wrong_types_in_edits(client):
         ("patch", "/api/stack/tasks/left_path", {"enabled": "maybe"}),
         ("patch", "/api/stack/tasks/left_path", {"parameters": {"start": [1, 2]}}),
         ("patch", "/api/stack/tasks/left_path", {"parameters": {"nope": 1}}),
-        ("put", "/api/solver", {"Ts": -1}),
+        ("put", "/api/solver", {"ts": -1}),
         ("put", "/api/solver", {"regularization": "l3"}),
         ("post", "/api/session/preset", {"name": 7}),
     ]

@@ -2,8 +2,8 @@
 
 10 clients × 100 edits (moves, level reorders, γ, enable/disable, parameters, and ~10 % invalid
 edits) in parallel threads. At the end: the version grew by exactly the number of accepted
-edits, no task was lost or duplicated, no relaxable level is empty, the running stack is the
-document minus the disabled tasks, and the simulated time advanced throughout.
+edits, no task was lost or duplicated, no relaxable level is empty, the loop process runs
+exactly the document the API shows, and the simulated time advanced throughout.
 """
 
 from __future__ import annotations
@@ -13,9 +13,11 @@ import threading
 import time
 import warnings
 
-from server.live import LiveSession
+from server.live import LiveClient
+from server.live import protocol as p
+from tasks.presets import load_preset
 from tasks.stack import StackDocument
-from tests.server.api.conftest import sim_advances, wait_for
+from tests.server.api.conftest import sim_advances
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -60,7 +62,7 @@ def one_edit(c: TestClient, rng: random.Random, names: list[str], n_levels: int)
     return getattr(c, bad[0])(bad[1], json=bad[2])
 
 
-def test_concurrent_edits_consistent_and_live(live: LiveSession):
+def test_concurrent_edits_consistent_and_live(live: LiveClient):
     app_client = TestClient(__import__("server.api", fromlist=["create_app"]).create_app(live=live))
     start = app_client.get("/api/stack").json()
     names = relaxable_tasks(start["document"])
@@ -106,21 +108,14 @@ def test_concurrent_edits_consistent_and_live(live: LiveSession):
     # every accepted edit counted exactly once, no lost update
     assert final["version"] == start["version"] + accepted
     doc = final["document"]
-    StackDocument.parse(doc, live.preset.make_robot())
+    StackDocument.parse(doc, load_preset("dual_arm_assembly").make_robot())
     assert sorted(t["name"] for lv in doc["levels"] for t in lv["tasks"]) == all_names
     assert doc["levels"][0] == hard
     assert all(lv["tasks"] for lv in doc["levels"][1:])
     assert set(final["disabled"]) <= set(all_names)
-    # the running stack is the document minus the disabled tasks
-    expected = [
-        [t["name"] for t in lv["tasks"] if t["name"] not in final["disabled"]]
-        for lv in doc["levels"]
-    ]
-
-    def running() -> list[list[str]]:
-        with live.locked() as session:
-            return [[t.name for t in lv.tasks] for lv in session.compiled.document.levels]
-
-    assert wait_for(lambda: running() == expected)
+    # the loop runs exactly this document, at this version
+    running = live.call(p.GetStack)
+    assert running.version == final["version"]
+    assert running.document.model_dump(mode="json") == doc
     assert live.status().t > t_start + 0.5  # it kept running during the edits
     assert sim_advances(app_client)

@@ -6,7 +6,8 @@ import time
 
 import pytest
 
-from server.live import TELEMETRY_RATE, LiveSession
+from server.live import LiveClient
+from server.live.loop import TELEMETRY_RATE
 from tasks.presets import list_presets
 from tasks.stack import StackDocument
 from tests.server.api.conftest import sim_advances, wait_for
@@ -26,11 +27,11 @@ def test_health(client):
     assert sim_advances(client)
 
 
-def test_presets_list_and_switch(client, live: LiveSession):
+def test_presets_list_and_switch(client, live: LiveClient):
     body = client.get("/api/presets").json()
     assert [p["name"] for p in body["presets"]] == list_presets()
     assert body["current"] == "dual_arm_assembly"
-    gen = live.generation
+    gen = live.status().generation
     r = client.post("/api/session/preset", json={"name": "didactical"})
     assert r.status_code == 200, r.text
     assert r.json()["preset"] == "didactical" and r.json()["generation"] == gen + 1
@@ -92,12 +93,14 @@ def test_patch_level_gamma(client):
     assert client.patch("/api/stack/levels/0", json={"gamma": 1}).status_code == 422
 
 
-def test_patch_task_enabled_and_parameters(client, live: LiveSession):
+def test_patch_task_enabled_and_parameters(client, live: LiveClient):
     r = client.patch("/api/stack/tasks/tool_clearance", json={"enabled": False})
     assert r.status_code == 200 and r.json()["disabled"] == ["tool_clearance"]
     assert any(t["name"] == "tool_clearance" for t in r.json()["document"]["levels"][1]["tasks"])
-    # the running stack leaves it out (applied at the next step)
-    assert wait_for(lambda: "tool_clearance" not in _running_task_names(live))
+    # in force when the reply came: the next telemetry measures no clearance any more
+    step = live.status().step
+    assert wait_for(lambda: (r := live.latest()) is not None and r.step > step and r.measured
+                    and r.distances == {})  # fmt: skip
     r = client.patch("/api/stack/tasks/tool_clearance", json={"enabled": True})
     assert r.json()["disabled"] == []
     r = client.patch("/api/stack/tasks/left_path", json={"parameters": {"end": [0.6, 0.2, 0.3]}})
@@ -111,29 +114,26 @@ def test_patch_task_enabled_and_parameters(client, live: LiveSession):
     assert client.patch("/api/stack/tasks/nope", json={"enabled": True}).status_code == 404
 
 
-def _running_task_names(live: LiveSession) -> set[str]:
-    with live.locked() as session:
-        doc = session.compiled.document
-    return {t.name for lv in doc.levels for t in lv.tasks}
-
-
-def test_solver_get_put(client, live: LiveSession):
+def test_solver_get_put(client, live: LiveClient):
     body = client.get("/api/solver").json()
-    assert body["method"] == "wlp-adaptive" and body["Ts"] == 0.005
+    assert body["method"] == "wlp-adaptive" and body["ts"] == 0.005
+    assert body["qp_backend"] == "daqp"
     r = client.put(
-        "/api/solver", json={"method": "slp", "gamma": 100.0, "rate_bounds": 3.0, "Ts": 0.01}
+        "/api/solver", json={"method": "slp", "gamma": 100.0, "rate_bound": 3.0, "ts": 0.01}
     )
     assert r.status_code == 200, r.text
     got = r.json()
-    assert (got["method"], got["gamma"], got["rate_bounds"], got["Ts"]) == ("slp", 100, 3, 0.01)
-    assert wait_for(lambda: client.get("/api/solver").json()["active_method"] == "slp")
-    assert wait_for(lambda: live.status().Ts == 0.01)
-    r = client.put("/api/solver", json={"Ts": 0.0033})
-    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "body.Ts"
+    assert (got["method"], got["gamma"], got["rate_bound"], got["ts"]) == ("slp", 100, 3, 0.01)
+    assert got["version"] == body["version"] + 1
+    assert live.status().ts == 0.01 or wait_for(lambda: live.status().ts == 0.01)
+    r = client.put("/api/solver", json={"ts": 0.0033})
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "body.ts"
     r = client.put("/api/solver", json={"method": "simplex"})
     assert r.status_code == 422 and r.json()["detail"][0]["field"] == "body.method"
-    r = client.put("/api/solver", json={"gamma": None, "rate_bounds": None})
-    assert r.json()["gamma"] is None and r.json()["rate_bounds"] is None
+    r = client.put("/api/solver", json={"gamma": None, "rate_bound": None})
+    assert r.json()["gamma"] is None and r.json()["rate_bound"] is None
+    options = client.get("/api/solver/options").json()
+    assert "wlp-adaptive" in options["methods"] and options["qp_backends"] == ["daqp", "proxsuite"]
 
 
 def test_sim_pause_step_resume_reset(client):
@@ -204,8 +204,10 @@ def test_root_page_and_openapi(client):
     for path in (
         "/api/health", "/api/presets", "/api/session/preset", "/api/stack", "/api/stack/move",
         "/api/stack/levels/move", "/api/stack/levels/{k}", "/api/stack/tasks/{name}",
-        "/api/solver", "/api/sim/reset", "/api/sim/pause", "/api/sim/resume", "/api/sim/step",
-        "/api/telemetry", "/api/solve",
+        "/api/stack/levels", "/api/stack/tasks", "/api/targets/{name}", "/api/task-types",
+        "/api/solver", "/api/solver/options", "/api/sim/reset", "/api/sim/pause",
+        "/api/sim/resume", "/api/sim/step", "/api/telemetry", "/api/solve", "/api/ghost",
+        "/api/ghost/sync",
     ):  # fmt: skip
         assert path in paths, path
     assert "ProblemDocument" in spec["components"]["schemas"]

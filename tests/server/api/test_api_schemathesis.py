@@ -24,7 +24,7 @@ from schemathesis.checks import (
 )
 
 from server.api import create_app
-from server.live import LiveSession
+from server.live import LiveClient
 
 MAX_EXAMPLES = 15  # per operation and generation mode
 CHECKS = [
@@ -63,13 +63,13 @@ def fuzz(schema, operation, mode: GenerationMode, status: Counter[int]) -> list[
 
 
 def test_openapi_fuzzing_no_5xx_no_mismatch() -> None:
-    live = LiveSession("dual_arm_assembly")
+    live = LiveClient("dual_arm_assembly")
     try:
         schema = schemathesis.openapi.from_asgi("/openapi.json", create_app(live=live))
         status: Counter[int] = Counter()
         failures: list[str] = []
         operations = [r.ok() for r in schema.get_all_operations()]
-        assert len(operations) >= 17
+        assert len(operations) >= 25
         t0 = time.perf_counter()
         for op in operations:
             for mode in (GenerationMode.POSITIVE, GenerationMode.NEGATIVE):

@@ -1,4 +1,4 @@
-"""The Viser scene: robot via mjviser at ≥ 30 Hz, overlays, gizmo drags → stack edits."""
+"""The Viser scene: robot via mjviser at ≥ 30 Hz, the tasks' drawables, gizmo drags → edits."""
 
 from __future__ import annotations
 
@@ -8,14 +8,14 @@ from types import SimpleNamespace
 import pytest
 import viser
 
-from server.live import LiveError, LiveSession
+from server.live import LiveClient, LoopError
 from server.scene import LiveScene
 from server.scene.overlays import HIT_COLOR, OK_COLOR, WARN_COLOR, clearance_color
 from tests.server.api.conftest import wait_for
 
 
 @pytest.fixture
-def scene(live: LiveSession):
+def scene(live: LiveClient):
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
     sc = LiveScene(server, live)
     try:
@@ -25,14 +25,18 @@ def scene(live: LiveSession):
         server.stop()
 
 
-def drag(scene: LiveScene, task: str, end: str, pos, *, client=True, phase="end") -> None:
-    gizmo = scene.overlays._gizmos[(task, end)]
+def drag(scene: LiveScene, task: str, field: str, pos, *, client=True, phase="end") -> None:
+    gizmo = scene.overlays._gizmos[(task, field)]
     gizmo.position = pos
     event = SimpleNamespace(client=object() if client else None, target=gizmo, phase=phase)
-    scene.overlays._on_gizmo(task, end)(event)
+    scene.overlays._on_gizmo(task, field)(event)
 
 
-def test_scene_rate_and_overlays(scene: LiveScene, live: LiveSession):
+def version(live: LiveClient) -> int:
+    return live.stack().version
+
+
+def test_scene_rate_and_overlays(scene: LiveScene, live: LiveClient):
     """The loop targets ≥ 30 Hz and keeps drawing; the achieved rate is printed, not
     asserted (a wall-clock limit would fail on a loaded CI machine, not on a defect)."""
     assert scene.rate >= 30
@@ -43,30 +47,30 @@ def test_scene_rate_and_overlays(scene: LiveScene, live: LiveSession):
     print(f"\nscene: {rate:.1f} updates/s (loop measure {scene.update_rate:.1f})")
     assert scene.errors == 0
     ov = scene.overlays
-    assert {p.task for p in ov._paths} == {"left_path", "right_path"}
-    assert len(ov._gizmos) == 4 and set(ov._pair_nodes) == {"tool_clearance"}
+    assert {i.task for i in ov._items} == {"left_path", "right_path", "tool_clearance"}
+    assert len(ov._gizmos) == 4 and set(ov._pairs) == {"tool_clearance"}
 
 
-def test_drag_end_edits_the_stack_and_echo_is_ignored(scene: LiveScene, live: LiveSession):
-    assert wait_for(lambda: scene.overlays is not None and scene.overlays.version == live.version)
-    v = live.version
+def test_drag_end_edits_the_stack_and_echo_is_ignored(scene: LiveScene, live: LiveClient):
+    assert wait_for(lambda: scene.overlays is not None and scene.overlays.version == version(live))
+    v = version(live)
     drag(scene, "left_path", "end", (0.6, 0.2, 0.3), client=False)  # our own change: no edit
     drag(scene, "left_path", "end", (0.6, 0.2, 0.3), phase="update")  # mid-drag: preview only
-    assert live.version == v
+    assert version(live) == v
     drag(scene, "left_path", "end", (0.6, 0.2, 0.3))
-    assert live.version == v + 1
+    assert version(live) == v + 1
     spec = live.stack().document.levels[2].tasks[0]
     assert spec.name == "left_path" and tuple(spec.end) == pytest.approx((0.6, 0.2, 0.3))
-    assert wait_for(lambda: scene.overlays.version == live.version)  # overlays rebuilt
+    assert wait_for(lambda: scene.overlays.version == version(live))  # overlays rebuilt
 
 
-def test_rejected_drag_snaps_back(scene: LiveScene, live: LiveSession, monkeypatch):
-    assert wait_for(lambda: scene.overlays is not None and scene.overlays.version == live.version)
+def test_rejected_drag_snaps_back(scene: LiveScene, live: LiveClient, monkeypatch):
+    assert wait_for(lambda: scene.overlays is not None and scene.overlays.version == version(live))
 
     def refuse(*_a, **_k):
-        raise LiveError(422, [("stack.levels.0", "infeasible")])
+        raise LoopError("invalid", [("levels.0", "infeasible")])
 
-    monkeypatch.setattr(live, "patch_task", refuse)
+    monkeypatch.setattr(live, "edit", refuse)
     start = scene.overlays._gizmos[("right_path", "start")].position
     drag(scene, "right_path", "start", (2.0, 2.0, 2.0))
     assert tuple(scene.overlays._gizmos[("right_path", "start")].position) == pytest.approx(
@@ -75,22 +79,16 @@ def test_rejected_drag_snaps_back(scene: LiveScene, live: LiveSession, monkeypat
     assert scene.overlays.rejected == 1
 
 
-def test_preset_switch_rebuilds_the_robot(scene: LiveScene, live: LiveSession):
+def test_preset_switch_rebuilds_the_robot(scene: LiveScene, live: LiveClient):
     assert wait_for(lambda: scene.frames >= 3, timeout=10)
     live.load_preset("didactical")
     f = scene.frames
     assert wait_for(lambda: scene.frames >= f + 5, timeout=10)
-    assert scene.errors == 0 and scene._generation == live.generation
+    assert wait_for(lambda: scene._generation == live.status().generation)
+    assert scene.errors == 0
 
 
 def test_clearance_colours():
     assert clearance_color(0.1, 0.3) == HIT_COLOR
     assert clearance_color(0.4, 0.3) == WARN_COLOR
     assert clearance_color(0.5, 0.3) == OK_COLOR
-
-
-def test_gui_play_button_follows_pause_from_the_api(scene: LiveScene, live: LiveSession):
-    live.pause()
-    assert wait_for(lambda: scene._play.label == "Play", timeout=5)
-    live.resume()
-    assert wait_for(lambda: scene._play.label == "Pause", timeout=5)

@@ -82,7 +82,8 @@ def _take(queue: Queue[str | None], timeout: float, until: str | None = None) ->
 @pytest.fixture
 def served():
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    cmd = [sys.executable, "-m", "server.serve", "--port", "0", "--viser-port", "0"]
+    cmd = [sys.executable, "-m", "server.serve", "--port", "0", "--viser-port", "0",
+           "--test-hooks"]  # fmt: skip
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)  # fmt: skip
@@ -164,3 +165,52 @@ def test_busy_port_is_an_error_not_a_silent_move(capsys):
         args = parser.parse_args(["serve", "--port", str(port), "--no-scene"])
         assert run_serve(args) == 1
     assert "cannot bind" in capsys.readouterr().err
+
+
+STALL = 6.0  # [s] the injected slow step
+BLOCKED = 1.0  # [s] a request this slow would have waited for the stalled loop
+
+
+def test_a_stuck_loop_freezes_nothing_else(served):
+    """One control step is made to take 6 s (the loop process busy, as a solver at its
+    iteration cap would be). Meanwhile the API answers, the WebSocket keeps sending and says
+    the loop is late, the scene keeps drawing; then Ctrl-C stops it all.
+
+    Latencies and rates are printed; the assertions only separate "answered" from "waited
+    for the stalled loop" (seconds apart), so a loaded machine cannot fail them.
+    """
+    proc, api, _, _ = served
+    with httpx.Client(base_url=api, timeout=10) as http:
+        assert http.post("/api/debug/stall", json={"seconds": STALL}).status_code == 200
+        time.sleep(0.5)  # the stall is under way
+        frames0 = http.get("/api/health").json()["scene_frames"]
+        latency = []
+        for path in ("/api/health", "/api/stack", "/api/solver", "/api/telemetry",
+                     "/api/presets", "/openapi.json"):  # fmt: skip
+            t0 = time.perf_counter()
+            assert http.get(path).status_code == 200, path
+            latency.append(time.perf_counter() - t0)
+        r = http.put("/api/solver", json={"gamma": 5.0})  # an edit must wait: it says so
+        assert r.status_code == 503 and r.headers["retry-after"]
+        ws_url = api.replace("http://", "ws://") + "/ws/telemetry"
+        with connect(ws_url, open_timeout=5) as ws:
+            t0, msgs = time.perf_counter(), []
+            while time.perf_counter() - t0 < 2.0:
+                msgs.append(json.loads(ws.recv(timeout=5)))
+            rate = len(msgs) / (time.perf_counter() - t0)
+        health = http.get("/api/health").json()
+        assert health["loop_late_s"] > 1.0
+        frames = health["scene_frames"] - frames0
+    print(f"\nstuck loop: GET latencies {[round(v * 1e3, 1) for v in latency]} ms, "
+          f"WS {rate:.1f} msg/s (loop_late {msgs[-1]['loop_late']}), scene {frames} frames "
+          "in ~3 s")  # fmt: skip
+    assert max(latency) < BLOCKED
+    assert len(msgs) >= 20 and all(m["loop_late"] for m in msgs[-5:])
+    assert frames > 0
+    t0 = time.perf_counter()
+    proc.send_signal(signal.SIGINT)  # the loop is still stalled
+    proc.wait(20)
+    stop_s = time.perf_counter() - t0
+    print(f"Ctrl-C to exit during the stall: {stop_s:.2f} s")
+    assert proc.returncode == 0, drain(proc)
+    assert stop_s < STALL - 2.5  # it did not wait for the stalled step to end

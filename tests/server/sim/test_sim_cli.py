@@ -8,7 +8,7 @@ import pytest
 
 from server.sim.cli import main
 
-REQUIRED = {"steps", "Ts", "method", "regularization", "step_time_us", "solve_time_us",
+REQUIRED = {"steps", "ts", "method", "regularization", "step_time_us", "solve_time_us",
             "joints_actuated_mean", "levels", "hard_violation_max", "progress_final",
             "min_distance", "failures"}  # fmt: skip
 

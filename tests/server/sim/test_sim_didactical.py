@@ -39,7 +39,7 @@ def test_higher_set_met_after_each_switch(run):
                 continue
             at_v = np.abs(r.qdot_cmd).max() >= V_MAX - 1e-9
             at_rate = (
-                np.abs(r.qdot_cmd - recs[k - 1].qdot_cmd).max() >= RATE * run.metrics.Ts - 1e-9
+                np.abs(r.qdot_cmd - recs[k - 1].qdot_cmd).max() >= RATE * run.metrics.ts - 1e-9
             )
             assert excess <= 1e-3 and (at_v or at_rate), (seg, r.t, r.level_names[0], excess)
 
@@ -57,7 +57,7 @@ def test_limits_and_smoothness(run):
     assert m.hard_violation_max <= TOL_HARD
     assert m.velocity_command_max <= V_MAX + TOL_HARD
     qdot = np.array([r.qdot_cmd for r in run.records])
-    assert max_rate(qdot, m.Ts) <= RATE * (1 + 1e-6)  # smooth through the singularity too
+    assert max_rate(qdot, m.ts) <= RATE * (1 + 1e-6)  # smooth through the singularity too
     assert m.joint_limit_violation_max <= 1e-9
     # The core's WLP has returned HiGHS status "Not Set" on a step or two near t = 0.54 s in
     # some runs (not every run); the safe stop covers it. Reported in issue 4.

@@ -16,7 +16,7 @@ def run(dual_arm):
 
 def test_runs_the_whole_duration_without_failure(run):
     m = run.metrics
-    assert m.steps == 1000 and m.Ts == pytest.approx(0.005)
+    assert m.steps == 1000 and m.ts == pytest.approx(0.005)
     assert m.failures == 0, m.failure_statuses
     assert m.method == "wlp" and m.regularization == "l1"
 
@@ -29,7 +29,7 @@ def test_no_hard_limit_violation(run):
     assert m.joint_limit_violation_max <= 1e-9  # measured q inside the MuJoCo/robot ranges
     assert m.velocity_command_max <= V_MAX + TOL_HARD
     qdot = np.array([r.qdot_cmd for r in run.records])
-    assert max_rate(qdot, m.Ts) <= A_MAX * (1 + 1e-6)
+    assert max_rate(qdot, m.ts) <= A_MAX * (1 + 1e-6)
     assert m.acceleration_command_max <= A_MAX * (1 + 1e-6)  # from rest included
 
 

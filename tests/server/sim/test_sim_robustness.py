@@ -2,13 +2,10 @@
 
 from __future__ import annotations
 
-import threading
-import time
-
 import numpy as np
 
 from server.sim.headless import run_preset
-from server.sim.session import Session, SolverConfig
+from server.sim.session import Session
 from tasks.stack import StackDocument
 from tests.server.sim.conftest import A_MAX, CLEARANCE, TOL_HARD
 
@@ -80,37 +77,8 @@ def test_infeasible_stack_mid_run_slows_to_rest_and_recovers(dual_arm):
     assert speed[off - 1] == 0.0  # commanded to rest
     assert np.abs(recs[off - 1].qdot_meas).max() < 5e-3  # and the plant is at rest
     qdot = np.array([r.qdot_cmd for r in recs])
-    assert np.abs(np.diff(qdot, axis=0)).max() <= A_MAX * m.Ts * (1 + 1e-9)  # rate-bounded
+    assert np.abs(np.diff(qdot, axis=0)).max() <= A_MAX * m.ts * (1 + 1e-9)  # rate-bounded
     assert m.joint_limit_violation_max <= 1e-9
     assert m.min_distance >= CLEARANCE - 1e-3
     assert all(np.isnan(v) for v in recs[on].violations)
     assert "infeasible_hard" in recs[on].event
-
-
-def test_changes_from_another_thread(dual_arm):
-    session = Session(dual_arm, solver=SolverConfig("wlp", "l1"))
-    docs = _variants(dual_arm.stack)
-    stop = threading.Event()
-    errors: list[BaseException] = []
-
-    def poke() -> None:
-        k = 0
-        try:
-            while not stop.is_set():
-                session.set_stack(docs[k % len(docs)])
-                session.set_solver(("wlp", "slp")[k % 2], "l1")
-                k += 1
-                time.sleep(0.002)  # [s] let the stepping thread have the GIL
-        except BaseException as err:  # pragma: no cover - reported below
-            errors.append(err)
-
-    th = threading.Thread(target=poke)
-    th.start()
-    try:
-        recs = session.run(40)
-    finally:
-        stop.set()
-        th.join()
-    assert not errors
-    assert len(recs) == 40 and session.telemetry.total == 40
-    assert all(r.status != "exception" for r in recs)

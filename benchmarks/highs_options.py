@@ -1,0 +1,118 @@
+"""Which HiGHS options for the control loop (``taskstack bench highs``).
+
+Two sequences: the dual-arm preset's states recorded once (closed loop, as ``bench step``),
+and the synthetic 1000-step hot-start sequence of ``bench hotstart`` (where one hot start
+ended "Not Set" with scaling on). One kept ``Solver("wlp", regularization="l1")`` per option
+set and sequence solves every step, the option sets interleaved step by step. Reported per
+option set: the median / p99 time of HiGHS ``run()`` (``SolveResult.solver_time_s``: inside
+``run`` only, the
+retry included), the whole ``Solver.solve`` call, simplex iterations per call, and how many
+first runs ended in an error status ("Not Set", "Unknown": the hot start failed and the cold
+primal retry answered). ``tasks.hlp.backends.highs.HIGHS_OPTIONS`` holds the chosen set; the
+others are the alternatives tried. Writes ``highs_options.csv``.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+import numpy as np
+
+from benchmarks import common, hotstart
+from benchmarks.step import PRESET, record_sequence
+from tasks.hlp.backends.highs import HIGHS_OPTIONS
+from tasks.hlp.model import BackendStatus
+from tasks.hlp.solver import Solver
+from tasks.presets import load_preset
+from tasks.stack import StackState, compile_stack
+
+OPTION_SETS: dict[str, dict[str, object]] = {
+    "chosen (HIGHS_OPTIONS)": {},
+    "HiGHS threads default": {"threads": 0},
+    "scaling on (strategy 1)": {"simplex_scale_strategy": 1},
+    "scaling on (strategy 2)": {"simplex_scale_strategy": 2},
+    "Devex pricing": {"simplex_dual_edge_weight_strategy": 1},
+    "Dantzig pricing": {"simplex_dual_edge_weight_strategy": 0},
+    "no cost perturbation": {"simplex_dual_perturbation_multiplier": 0.0},
+}
+
+
+def _solver(options: dict[str, object]) -> tuple[Solver, list[int]]:
+    solver = Solver("wlp", regularization="l1")
+    lp = solver._impl._lp
+    for name, value in options.items():
+        lp._h.setOptionValue(name, value)
+    first_errors = [0]
+    run = lp._run
+
+    def counted(budget: float) -> Any:
+        sol = run(budget)
+        # A retry follows an error: count only the first run of each solve.
+        if sol.status == BackendStatus.ERROR and not getattr(counted, "in_retry", False):
+            first_errors[0] += 1
+            counted.in_retry = True  # type: ignore[attr-defined]
+        else:
+            counted.in_retry = False  # type: ignore[attr-defined]
+        return sol
+
+    lp._run = counted  # type: ignore[method-assign]
+    return solver, first_errors
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--steps", type=int, default=2000, help="recorded states")
+    common.add_common_arguments(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    out = common.out_dir(args.out)
+    print(common.header("HiGHS options on control-loop sequences (taskstack bench highs)", [
+        f"chosen: {HIGHS_OPTIONS}",
+        f"{args.steps} recorded states of {PRESET} and the 1000-step synthetic hot-start",
+        "sequence; one kept wlp-ℓ1 Solver per option set and sequence.",
+    ]))  # fmt: skip
+    states = record_sequence(args.steps)
+    synthetic = hotstart.record_sequence(1000, args.seed)
+    preset = load_preset(PRESET)
+    stacks = {label: compile_stack(preset.stack, preset.make_robot()) for label in OPTION_SETS}
+    rows = []
+    for seq_name in ("dual arm", "synthetic"):
+        solvers = {label: _solver(opts) for label, opts in OPTION_SETS.items()}
+        samples: dict[str, dict[str, list[float]]] = {
+            k: {"run": [], "call": [], "it": [], "bad": []} for k in OPTION_SETS
+        }
+        steps = states if seq_name == "dual arm" else synthetic
+        for item in common.progress(steps, total=len(steps), desc=seq_name,
+                                    enabled=not args.no_progress):  # fmt: skip
+            for label in OPTION_SETS:
+                problem = (stacks[label].fill(StackState(*item)) if seq_name == "dual arm"
+                           else item)  # fmt: skip
+                res = solvers[label][0].solve(problem)
+                d = samples[label]
+                d["run"].append(res.solver_time_s)
+                d["call"].append(res.wall_time_s)
+                d["it"].append(res.iterations)
+                d["bad"].append(0.0 if res.ok else 1.0)
+        for label, d in samples.items():
+            rows.append({
+                "sequence": seq_name,
+                "options": label,
+                "run_median_us": common.median(d["run"]) * 1e6,
+                "run_p99_us": common.percentile(d["run"], 99) * 1e6,
+                "call_median_us": common.median(d["call"]) * 1e6,
+                "iterations_mean": common.mean(d["it"]),
+                "iterations_max": float(np.max(d["it"])),
+                "first_run_errors": solvers[label][1][0],
+                "failures": int(sum(d["bad"])),
+            })  # fmt: skip
+    common.write_csv(out / "highs_options.csv", rows)
+    print(common.format_table(
+        ["sequence", "options", "run() med µs", "run() p99 µs", "call med µs", "iter mean",
+         "iter max", "hot-start errors", "failures"],
+        [[r["sequence"], r["options"], r["run_median_us"], r["run_p99_us"], r["call_median_us"],
+          r["iterations_mean"], r["iterations_max"], r["first_run_errors"], r["failures"]]
+         for r in rows],
+    ))  # fmt: skip
+    print(f"\nwrote {out / 'highs_options.csv'}")
+    return 0

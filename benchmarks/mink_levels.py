@@ -1,0 +1,356 @@
+"""Strict vs weighted priorities on the dual iiwa14: ``mink.solve_ik`` (DAQP) and the adapter.
+
+The scene is :mod:`benchmarks.mink_baseline`'s (the ``dual_arm_assembly`` preset with mink
+objects: tool targets moving along the preset's paths, tools pointing down, posture to the
+start pose, ``ConfigurationLimit`` + ``VelocityLimit`` 50 °/s; scene ``clearance`` adds the
+0.3 m tool-clearance ``CollisionAvoidanceLimit``). The strict stack
+(:class:`tasks.integrations.mink.StrictIK`, ``wlp-adaptive``, ℓ1 regularisation) has the levels
+
+1. ``vertical tools``: two orientation-only ``FrameTask`` s (rows in rad),
+2. ``left tool``: the left tool tip's position ``FrameTask`` (m),
+3. ``right tool``: the right one's (m) — the preset's right arm yields to the left one,
+4. ``posture``: ``PostureTask`` (rad),
+
+and the limits as hard rows. The weighted calls use the same task objects with their costs
+(1 [1/rad], 1 [1/m], 1e-2 [1/rad]): ``weighted split`` passes those five tasks to
+``mink.solve_ik``; ``weighted 2 frames`` passes what a mink user writes, two pose
+``FrameTask`` s (position and orientation cost 1) and the posture task — the same QP objective.
+
+Every step (``dt = 0.005`` s) all three are called on the same configuration, interleaved;
+the configuration is then integrated with the strict answer (one closed loop, so the strict
+solver's hot start is the control loop's). Each answer's level violations are evaluated on the
+strict stack's rows (:meth:`StrictIK.violations`, ℓ1 in each level's units).
+
+Timings (``time.perf_counter``, µs per call; warm-up steps excluded): **call** = the whole
+``mink.solve_ik`` call (limit check, every task residual and limit row, the dense QP, qpsolvers'
+DAQP interface) or the whole ``StrictIK.solve`` call (limit check, every task's error and
+Jacobian and every limit's rows, ``HierarchicalProblem``, ``Solver.solve``: elastic-LP refresh,
+HiGHS solves incl. verification, result); **solver** = inside ``daqp.solve`` (qpsolvers'
+``solve_time`` of a second, identical solve) or ``SolveResult.solver_time_s`` (inside HiGHS
+``run``). Targets, violation evaluation and integration are outside every timing.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks import common
+
+LEVEL_NAMES = ("vertical tools", "left tool", "right tool", "posture")
+LEVEL_UNITS = ("rad", "m", "m", "rad")
+METHODS = ("weighted 2 frames", "weighted split", "strict")
+SCENES = ("free", "clearance")
+DEFAULT_STEPS = 1000
+WARMUP = 20
+TARGET_RATIO = 2.0  # strict within 2× of mink's weighted call (median)
+
+
+def strict_stack(scene: Any, *, method: str = "wlp-adaptive", regularization: str = "l1") -> Any:
+    """The strict stack of the scene's split tasks (see the module docstring)."""
+    from tasks.integrations.mink import StrictIK
+
+    o, p = scene.orientations, scene.positions
+    return StrictIK(
+        [[o["left"], o["right"]], [p["left"]], [p["right"]], [scene.posture]],
+        limits=scene.limits,
+        method=method,
+        regularization=regularization,
+        names=LEVEL_NAMES,
+    )
+
+
+def split_tasks(scene: Any) -> list[Any]:
+    """The strict stack's five tasks, flat, for ``mink.solve_ik``."""
+    o, p = scene.orientations, scene.positions
+    return [o["left"], o["right"], p["left"], p["right"], scene.posture]
+
+
+@dataclass
+class Trace:
+    """Per-step results of one method on one scene."""
+
+    scene: str
+    method: str
+    call_us: list[float] = field(default_factory=list)
+    solver_us: list[float] = field(default_factory=list)
+    solve_us: list[float] = field(default_factory=list)
+    violations: list[np.ndarray] = field(default_factory=list)
+    hard: list[float] = field(default_factory=list)
+    failures: int = 0
+
+
+def run_levels(
+    *, steps: int = DEFAULT_STEPS, scene: str = "free", show_progress: bool = True
+) -> list[Trace]:
+    """One closed loop on ``scene`` (``free`` or ``clearance``), the three methods per step."""
+    import mink
+    import qpsolvers
+
+    from benchmarks.mink_baseline import TS, make_scene
+
+    sc = make_scene(collision=scene == "clearance")
+    cfg = sc.configuration
+    ik = strict_stack(sc)
+    flat = {"weighted 2 frames": sc.baseline_tasks, "weighted split": split_tasks(sc)}
+    traces = {m: Trace(scene, m) for m in METHODS}
+    for k in common.progress(
+        range(WARMUP + steps), total=WARMUP + steps, desc=scene, enabled=show_progress
+    ):
+        sc.set_targets(k * TS)
+        answers: dict[str, np.ndarray | None] = {}
+        timed = k >= WARMUP
+        for m, tasks in flat.items():
+            t0 = time.perf_counter()
+            try:
+                v = mink.solve_ik(cfg, tasks, TS, solver="daqp", limits=sc.limits)
+            except mink.NoSolutionFound:
+                v = None
+            t1 = time.perf_counter()
+            answers[m] = v
+            if timed:
+                problem = mink.build_ik(cfg, tasks, TS, limits=sc.limits)
+                t2 = time.perf_counter()
+                sol = qpsolvers.solve_problem(problem, solver="daqp")
+                traces[m].solve_us.append((time.perf_counter() - t2) * 1e6)
+                traces[m].call_us.append((t1 - t0) * 1e6)
+                traces[m].solver_us.append(float(sol.solve_time) * 1e6)
+        t0 = time.perf_counter()
+        strict = ik.solve(cfg, TS)
+        t1 = time.perf_counter()
+        answers["strict"] = strict.v
+        if timed:
+            traces["strict"].call_us.append((t1 - t0) * 1e6)
+            traces["strict"].solver_us.append(strict.result.solver_time_s * 1e6)
+            traces["strict"].solve_us.append(strict.result.wall_time_s * 1e6)
+            for m, v in answers.items():
+                tr = traces[m]
+                if v is None:
+                    tr.failures += 1
+                    tr.violations.append(np.full(len(LEVEL_NAMES), np.nan))
+                    tr.hard.append(np.nan)
+                else:
+                    tr.violations.append(ik.violations(cfg, v, TS))
+                    tr.hard.append(ik.hard_violation(cfg, v, TS))
+        step = strict.v if strict.v is not None else answers["weighted split"]
+        if step is not None:
+            cfg.integrate_inplace(step, TS)
+    return list(traces.values())
+
+
+def lex_compare(a: np.ndarray, b: np.ndarray) -> int:
+    """+1 when ``a`` is lexicographically worse than ``b`` (LEVEL_MATCH tolerances), −1 better."""
+    from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
+
+    for x, y in zip(a, b, strict=True):
+        if abs(x - y) > LEVEL_MATCH_ABS + LEVEL_MATCH_REL * abs(y):
+            return 1 if x > y else -1
+    return 0
+
+
+def summarize(traces: Sequence[Trace]) -> list[dict[str, Any]]:
+    """One row per (scene, method): timings, violations per level, lexicographic comparison."""
+    rows = []
+    for tr in traces:
+        ref = next(t for t in traces if t.scene == tr.scene and t.method == "strict")
+        mink_split = next(t for t in traces if t.scene == tr.scene and t.method == "weighted split")
+        v = np.array(tr.violations)
+        cmp = [
+            lex_compare(a, b)
+            for a, b in zip(tr.violations, ref.violations, strict=True)
+            if np.all(np.isfinite(a)) and np.all(np.isfinite(b))
+        ]
+        row: dict[str, Any] = {
+            "scene": tr.scene,
+            "method": tr.method,
+            "steps": len(tr.call_us),
+            "median_us": common.median(tr.call_us),
+            "p99_us": common.percentile(tr.call_us, 99),
+            "median_solve_us": common.median(tr.solve_us),
+            "median_solver_us": common.median(tr.solver_us),
+            "vs_weighted_split": common.median(tr.call_us) / common.median(mink_split.call_us),
+            "lex_worse_than_strict": int(sum(c > 0 for c in cmp)),
+            "lex_better_than_strict": int(sum(c < 0 for c in cmp)),
+            "max_hard_violation": float(np.nanmax(tr.hard)) if tr.hard else float("nan"),
+            "failures": tr.failures,
+        }
+        for i, name in enumerate(LEVEL_NAMES):
+            key = name.replace(" ", "_")
+            row[f"mean_{key}"] = float(np.nanmean(v[:, i])) if v.size else float("nan")
+            row[f"max_{key}"] = float(np.nanmax(v[:, i])) if v.size else float("nan")
+        rows.append(row)
+    return rows
+
+
+def _columns(stat: str) -> list[tuple[str, str]]:
+    return [
+        (f"{stat} {n} [{u}]", f"{stat}_{n.replace(' ', '_')}")
+        for n, u in zip(LEVEL_NAMES, LEVEL_UNITS, strict=True)
+    ]
+
+
+TIME_COLUMNS = [
+    ("scene", "scene"),
+    ("method", "method"),
+    ("median µs", "median_us"),
+    ("p99 µs", "p99_us"),
+    ("solve median µs", "median_solve_us"),
+    ("solver median µs", "median_solver_us"),
+    ("× weighted split", "vs_weighted_split"),
+    ("lex worse than strict", "lex_worse_than_strict"),
+    ("lex better than strict", "lex_better_than_strict"),
+    ("fail", "failures"),
+]
+
+
+def plot(traces: Sequence[Trace], path: Path) -> Path:
+    """Per-call time and the two highest levels' violations, per scene."""
+    plt = common.pyplot()
+    scenes = sorted({t.scene for t in traces}, key=SCENES.index)
+    fig, axes = plt.subplots(len(scenes), 2, figsize=(12, 4 * len(scenes)), squeeze=False)
+    for row, scene in zip(axes, scenes, strict=True):
+        for tr in (t for t in traces if t.scene == scene):
+            steps = np.arange(len(tr.call_us))
+            row[0].plot(steps, tr.call_us, lw=0.6, label=tr.method)
+            v = np.array(tr.violations)
+            if tr.method != "weighted 2 frames":  # same QP as "weighted split"
+                for i in (0, 1, 2):
+                    row[1].plot(
+                        steps,
+                        v[:, i] + 1e-16,
+                        lw=0.8,
+                        label=f"{tr.method}: {LEVEL_NAMES[i]} [{LEVEL_UNITS[i]}]",
+                    )
+        row[0].set(yscale="log", xlabel="step", ylabel="µs per call", title=f"{scene}: call time")
+        row[1].set(
+            yscale="log",
+            xlabel="step",
+            ylabel="ℓ1 violation",
+            title=f"{scene}: level violations (floored at 1e-16)",
+        )
+    return common.save_figure(fig, [ax for r in axes for ax in r], path)
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--steps",
+        type=int,
+        default=DEFAULT_STEPS,
+        help=f"timed control steps per scene (default {DEFAULT_STEPS})",
+    )
+    p.add_argument(
+        "--scenes",
+        nargs="+",
+        choices=SCENES,
+        default=list(SCENES),
+        help="free: configuration + velocity limits; clearance: + tool clearance",
+    )
+    common.add_common_arguments(p, seed_help="unused (the scene is deterministic)")
+
+
+TITLE = "Strict vs weighted priorities: mink.solve_ik (DAQP) vs the adapter's strict stack"
+WHAT = (
+    "call = the whole mink.solve_ik / StrictIK.solve call (task and limit rows, QP/LP build, "
+    "solve); solve = the QP/LP call alone: qpsolvers.solve_problem (a second, identical "
+    "solve) / Solver.solve (SolveResult.wall_time_s); solver = inside daqp.solve / inside "
+    "HiGHS run. × weighted split = median call / median of mink.solve_ik on the same five "
+    "tasks. lex worse/better = steps whose level violations are lexicographically worse/better "
+    "than strict's (LEVEL_MATCH tolerances)."
+)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run from parsed arguments: print the tables, write CSV + PNG."""
+    if args.steps < 1:
+        print("mink: --steps must be ≥ 1")
+        return 2
+    try:
+        import mink  # noqa: F401
+    except ImportError:
+        print("mink: needs mink and daqp: pip install 'taskstack[mink]'")
+        return 2
+    out = common.out_dir(args.out)
+    report = out / "mink_levels.md"
+    report.write_text("", encoding="utf-8")
+    levels = ", ".join(f"{n} [{u}]" for n, u in zip(LEVEL_NAMES, LEVEL_UNITS, strict=True))
+    lines = [
+        TITLE,
+        "=" * len(TITLE),
+        f"Dual iiwa14 (15 joints), dt = 0.005 s, {args.steps} steps per scene after {WARMUP} "
+        "warm-up steps; the three calls interleaved on the same configuration, closed loop "
+        f"on the strict answer. Levels: {levels}.",
+        WHAT,
+        "",
+    ]
+    common.emit("\n".join(lines), report)
+    traces: list[Trace] = []
+    for scene in args.scenes:
+        traces += run_levels(steps=args.steps, scene=scene, show_progress=not args.no_progress)
+    rows = summarize(traces)
+    for title, cols in (
+        ("Timing", TIME_COLUMNS),
+        ("Mean ℓ1 violation per call", TIME_COLUMNS[:2] + _columns("mean")),
+        ("Max ℓ1 violation per call", TIME_COLUMNS[:2] + _columns("max")),
+    ):
+        common.emit(f"\n{title}\n", report)
+        common.emit(
+            common.format_table([h for h, _ in cols], [[r[k] for _, k in cols] for r in rows]),
+            report,
+        )
+    for scene in args.scenes:
+        strict = next(r for r in rows if r["scene"] == scene and r["method"] == "strict")
+        for base in ("weighted split", "weighted 2 frames"):
+            w = next(r for r in rows if r["scene"] == scene and r["method"] == base)
+            ratio = strict["median_us"] / w["median_us"]
+            met = "met" if ratio <= TARGET_RATIO else "NOT met"
+            common.emit(
+                f"{scene}: strict / {base} median call = {ratio:.2f}× (target ≤ "
+                f"{TARGET_RATIO:g}×: {met})",
+                report,
+            )
+    common.write_csv(out / "mink_levels_summary.csv", rows)
+    common.write_csv(out / "mink_levels_steps.csv", _step_rows(traces))
+    plot(traces, out / "mink_levels.png")
+    common.emit(
+        f"\nwrote {out}/mink_levels_summary.csv, mink_levels_steps.csv, "
+        "mink_levels.png, mink_levels.md",
+        report,
+    )
+    return 0
+
+
+def _step_rows(traces: Sequence[Trace]) -> list[dict[str, Any]]:
+    rows = []
+    for tr in traces:
+        for k, (us, sus, v) in enumerate(zip(tr.call_us, tr.solver_us, tr.violations, strict=True)):
+            rows.append(
+                {
+                    "scene": tr.scene,
+                    "method": tr.method,
+                    "step": k,
+                    "call_us": us,
+                    "solver_us": sus,
+                    "violations": tuple(float(x) for x in v),
+                }
+            )
+    return rows
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(
+        prog="python -m benchmarks.mink_levels",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_arguments(p)
+    return run(p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,320 @@
+"""One control step of every method on the same dual-arm sequence (``taskstack bench step``).
+
+**The sequence.** A closed-loop run of the ``dual_arm_assembly`` preset (its own method,
+``wlp-adaptive`` + ℓ1) records ``steps`` states (default 5000 = 25 s: the assembly cycles
+forward and back with a 10 s period). Every configuration then *replays* those states: one
+``Session`` per configuration, put at the recorded state before each step
+(``Session.set_state``), so every method solves the same problems with its own kept solver
+(hot starts from its own previous step). The configurations run interleaved step by step, so
+machine noise hits all alike. Each session has the live loop's budget: the whole solve of a
+step within ``SOLVE_BUDGET × Ts`` (an overrun is the status ``time_limit`` and counts as a
+failure).
+
+**What the timings include.** *control step*: read q from MuJoCo → kinematics → task rows →
+``Solver.solve`` → command written (``StepRecord.control_time_s``). *solve*: the whole
+``Solver.solve`` call (LP refresh, every LP/QP solve of the step, extraction, the result).
+*solver*: time inside the HiGHS ``run`` / QP ``solve`` calls only. *step*: the control step
+plus telemetry and the physics (``mj_step`` × Ts/timestep); the live loop computes derived
+telemetry only for what it publishes, so it is not in *step*.
+
+**Also in the same run:** the phase breakdown of a wlp-ℓ1 step (timers around each phase:
+~0.3 µs of overhead each), WLP against SLP per call and inside HiGHS (same build, same
+states), the headless real-time factor of the 5 s preset run (physics, exact metrics and
+telemetry included), and — when mink is installed (``pip install taskstack[mink]``) — what a
+user would pick instead: ``mink.solve_ik`` (daqp) on the same model with the two tool frame
+tasks, a posture task and configuration/velocity limits (see ``benchmarks.mink_baseline``).
+Writes ``step.csv``, ``step_phases.csv`` and ``step.png`` to ``--out``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks import common
+from server.sim.headless import run_preset
+from server.sim.session import SOLVE_BUDGET, Session, SolverConfig
+from server.sim.telemetry import StepRecord
+from tasks.presets import load_preset
+
+PRESET = "dual_arm_assembly"
+DEFAULT_STEPS = 5000
+
+
+@dataclass(frozen=True)
+class Config:
+    """One benchmarked solver configuration."""
+
+    method: str
+    regularization: str
+    qp_backend: str | None = None
+
+    @property
+    def label(self) -> str:
+        qp = f" ({self.qp_backend})" if self.qp_backend else ""
+        return f"{self.method}-{self.regularization}{qp}"
+
+
+CONFIGS = (
+    Config("wlp", "l1"),
+    Config("wlp-adaptive", "l1"),
+    Config("slp", "l1"),
+    Config("dt", "l1"),
+    Config("wlp", "l2", "daqp"),
+    Config("wlp", "l2", "proxsuite"),
+    Config("wlp-adaptive", "l2", "daqp"),
+    Config("slp", "l2", "daqp"),
+    Config("dt", "l2", "daqp"),
+    Config("hqp", "l2", "daqp"),
+    Config("hqp", "l2", "proxsuite"),
+)
+
+
+@dataclass
+class Series:
+    """What one configuration measured over the sequence."""
+
+    config: Config
+    control: list[float] = field(default_factory=list)  # [s]
+    solve: list[float] = field(default_factory=list)
+    solver: list[float] = field(default_factory=list)
+    step: list[float] = field(default_factory=list)
+    solves: list[int] = field(default_factory=list)
+    statuses: dict[str, int] = field(default_factory=dict)
+
+    def add(self, rec: StepRecord) -> None:
+        self.control.append(rec.control_time_s)
+        self.solve.append(rec.solve_wall_time_s)
+        self.solver.append(rec.solver_time_s)
+        self.step.append(rec.step_time_s)
+        self.solves.append(rec.solves)
+        if not rec.ok:
+            self.statuses[rec.status] = self.statuses.get(rec.status, 0) + 1
+
+    def row(self, ts: float) -> dict[str, Any]:
+        us = 1e6
+
+        def stats(name: str, xs: list[float]) -> dict[str, float]:
+            return {f"{name}_median_us": common.median(xs) * us,
+                    f"{name}_p99_us": common.percentile(xs, 99) * us,
+                    f"{name}_max_us": max(xs, default=float("nan")) * us}  # fmt: skip
+
+        return {
+            "config": self.config.label,
+            **stats("control", self.control),
+            **stats("solve", self.solve),
+            **stats("solver", self.solver),
+            **stats("step", self.step),
+            "solves_per_step": common.mean(self.solves),
+            "failures": sum(self.statuses.values()),
+            "failure_statuses": " ".join(f"{k}:{v}" for k, v in self.statuses.items()),
+            "steps_over_Ts": int(np.count_nonzero(np.asarray(self.step) > ts)),
+        }
+
+
+def record_sequence(steps: int) -> list[tuple[np.ndarray, np.ndarray, dict[str, float], float]]:
+    """States ``(q, q̇_prev, s, t)`` of a closed-loop run of the preset (its own solver)."""
+    session = Session(load_preset(PRESET), capacity=1)
+    out = []
+    for _ in range(steps):
+        q, _ = session.read_state()
+        out.append((q, session._qdot_prev.copy(), dict(session.progress), session.t))
+        session.step()
+    return out
+
+
+def replay(states: list, configs: tuple[Config, ...], *, progress: bool) -> list[Series]:
+    """Every configuration on every recorded state, interleaved."""
+    preset = load_preset(PRESET)
+    sessions = []
+    for c in configs:
+        s = Session(preset, solver=SolverConfig(c.method, c.regularization, None, c.qp_backend),
+                    capacity=1, measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
+        sessions.append(s)
+    series = [Series(c) for c in configs]
+    for q, qdot, s, t in common.progress(states, total=len(states), desc="replay",
+                                         enabled=progress):  # fmt: skip
+        for session, ser in zip(sessions, series, strict=True):
+            session.set_state(q, qdot, s, t)
+            ser.add(session.step())
+    return series
+
+
+class _Timers:
+    """Accumulating timers wrapped around methods of live objects (the phase breakdown)."""
+
+    def __init__(self) -> None:
+        self.samples: dict[str, list[float]] = {}
+        self._calls: dict[str, float] = {}
+
+    def wrap(self, obj: Any, attr: str, phase: str) -> None:
+        inner: Callable[..., Any] = getattr(obj, attr)
+
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t0 = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                self._calls[phase] = self._calls.get(phase, 0.0) + time.perf_counter() - t0
+
+        setattr(obj, attr, timed)
+
+    def end_step(self) -> None:
+        for phase, v in self._calls.items():
+            self.samples.setdefault(phase, []).append(v)
+        self._calls.clear()
+
+
+def phases(states: list, steps: int) -> dict[str, float]:
+    """Median time of each phase of a wlp-ℓ1 step [µs] over the first ``steps`` states."""
+    import mujoco
+
+    preset = load_preset(PRESET)
+    session = Session(preset, solver=SolverConfig("wlp", "l1"), capacity=1,
+                      measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
+    timers = _Timers()
+    stack = session.compiled
+    solver = session.solver
+    lp = solver._impl._lp
+    timers.wrap(stack.robot, "update", "kinematics")
+    timers.wrap(stack, "fill", "kinematics + task rows")
+    timers.wrap(solver, "_refresh", "LP refresh (compiled plan)")
+    timers.wrap(lp, "load", "backend load (passModel + basis)")
+    timers.wrap(lp, "_run", "HiGHS run() + solution")
+    timers.wrap(solver, "solve", "Solver.solve (whole)")
+    timers.wrap(session, "_record", "telemetry record")
+    step_fn = mujoco.mj_step
+
+    def mj_step(m: Any, d: Any) -> None:
+        t0 = time.perf_counter()
+        step_fn(m, d)
+        timers._calls["mj_step × substeps"] = timers._calls.get("mj_step × substeps", 0.0) + (
+            time.perf_counter() - t0
+        )
+
+    mujoco.mj_step = mj_step
+    control = []
+    try:
+        for q, qdot, s, t in states[:steps]:
+            session.set_state(q, qdot, s, t)
+            control.append(session.step().control_time_s)
+            timers.end_step()
+    finally:
+        mujoco.mj_step = step_fn
+    med = {k: common.median(v) * 1e6 for k, v in timers.samples.items()}
+    med["task rows"] = med["kinematics + task rows"] - med["kinematics"]
+    solve = med["Solver.solve (whole)"]
+    parts = ("LP refresh (compiled plan)", "backend load (passModel + basis)",
+             "HiGHS run() + solution")  # fmt: skip
+    med["solve: weights, extraction, result"] = solve - sum(med[k] for k in parts)
+    med["control step (read q → command)"] = common.median(control) * 1e6
+    return med
+
+
+def headless_rtf(repeat: int = 3) -> tuple[float, float]:
+    """Best real-time factor of the 5 s preset run (wlp-ℓ1), and its wall time [s]."""
+    best = None
+    for _ in range(repeat):
+        run = run_preset(load_preset(PRESET), duration=5.0, method="wlp", regularization="l1")
+        m = run.metrics
+        if best is None or m.real_time_factor > best[0]:
+            best = (m.real_time_factor, m.wall_time_s)
+    assert best is not None
+    return best
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--steps", type=int, default=DEFAULT_STEPS, help="length of the sequence")
+    p.add_argument("--phase-steps", type=int, default=1000, help="steps of the phase breakdown")
+    p.add_argument("--mink-steps", type=int, default=2000, help="calls of the mink baseline")
+    common.add_common_arguments(p)
+
+
+def run(args: argparse.Namespace) -> int:
+    out = common.out_dir(args.out)
+    ts = load_preset(PRESET).stack.solver.ts
+    print(common.header("Control step, dual arm (taskstack bench step)", [
+        f"{args.steps} recorded states of {PRESET}, every configuration replays them with the",
+        f"live budget (solve ≤ {SOLVE_BUDGET:g}·Ts = {SOLVE_BUDGET * ts * 1e3:.1f} ms); µs.",
+        "control = read q → command written; solve = Solver.solve; solver = inside HiGHS/QP;",
+        "step = control + telemetry + physics.",
+    ]))  # fmt: skip
+    t0 = time.perf_counter()
+    states = record_sequence(args.steps)
+    series = replay(states, CONFIGS, progress=not args.no_progress)
+    rows = [s.row(ts) for s in series]
+    common.write_csv(out / "step.csv", rows)
+    cols = ("control", "solve", "solver")
+    headers = ["config", *(f"{c} {q}" for c in cols for q in ("med", "p99", "max")),
+               "solves", "failures", "> Ts"]  # fmt: skip
+    table = [[r["config"], *(r[f"{c}_{q}_us"] for c in cols for q in ("median", "p99", "max")),
+              r["solves_per_step"], r["failures"], r["steps_over_Ts"]] for r in rows]  # fmt: skip
+    print(common.format_table(headers, table))
+    by = {r["config"]: r for r in rows}
+    _ratios(by)
+    ph = phases(states, min(args.phase_steps, len(states)))
+    common.write_csv(out / "step_phases.csv", [{"phase": k, "median_us": v} for k, v in ph.items()])
+    print("\nPhases of a wlp-ℓ1 step (medians, µs; a phase's median is not additive exactly):")
+    print(common.format_table(["phase", "median µs"], [[k, v] for k, v in ph.items()]))
+    rtf, wall = headless_rtf()
+    print(f"\nHeadless 5 s dual-arm wlp-ℓ1 run (physics, exact metrics, telemetry): {wall:.3f} s "
+          f"wall, real-time factor {rtf:.1f}× (best of 3)")  # fmt: skip
+    _mink(args.mink_steps, by)
+    _plot(series, out / "step.png", ts)
+    print(f"\nwrote {out / 'step.csv'}, {out / 'step_phases.csv'}, {out / 'step.png'} "
+          f"({time.perf_counter() - t0:.0f} s)")  # fmt: skip
+    return 0
+
+
+def _ratios(by: dict[str, dict[str, Any]]) -> None:
+    wlp, slp, ad = by.get("wlp-l1"), by.get("slp-l1"), by.get("wlp-adaptive-l1")
+    if wlp and slp:
+        print(f"\nSLP / WLP (ℓ1, same build, same states): per call "
+              f"{slp['solve_median_us'] / wlp['solve_median_us']:.2f}×, inside HiGHS "
+              f"{slp['solver_median_us'] / wlp['solver_median_us']:.2f}× (medians)")  # fmt: skip
+    if wlp and ad:
+        print(f"wlp-adaptive / wlp per call: {ad['solve_median_us'] / wlp['solve_median_us']:.2f}×")
+    dq, pq = by.get("hqp-l2 (daqp)"), by.get("hqp-l2 (proxsuite)")
+    if dq and pq:
+        print(
+            f"hqp proxsuite / daqp per call: {pq['solve_median_us'] / dq['solve_median_us']:.1f}×"
+            f" (daqp {dq['solve_median_us']:.0f} µs median, {dq['failures']} failures)"
+        )
+
+
+def _mink(steps: int, by: dict[str, dict[str, Any]]) -> None:
+    try:
+        from benchmarks.mink_baseline import time_mink_solve_ik
+    except ImportError as err:  # mink is a benchmark extra
+        print(f"\nmink baseline skipped: {err} (pip install taskstack[mink])")
+        return
+    res = time_mink_solve_ik(steps=steps)
+    print(f"\n{res['tool']} solve_ik ({res['solver']}), dual iiwa, {', '.join(res['tasks'])}; "
+          f"{', '.join(res['limits'])}: {res['median_us']:.0f} µs median per call (p99 "
+          f"{res['p99_us']:.0f}; QP build {res['median_build_us']:.0f}, inside the solver "
+          f"{res['median_solver_us']:.0f}), {res['failures']} failures")  # fmt: skip
+    wlp = by.get("wlp-l1")
+    if wlp:
+        print(f"strict wlp-ℓ1 control step / mink call: "
+              f"{wlp['control_median_us'] / res['median_us']:.2f}×; Solver.solve / mink call: "
+              f"{wlp['solve_median_us'] / res['median_us']:.2f}×")  # fmt: skip
+
+
+def _plot(series: list[Series], path: Path, ts: float) -> None:
+    plt = common.pyplot()
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    data = [np.asarray(s.control) * 1e6 for s in series]
+    ax.boxplot(data, whis=(1, 99), showfliers=False)
+    ax.set_xticks(range(1, len(series) + 1), [s.config.label for s in series], rotation=30,
+                  ha="right", fontsize=8)  # fmt: skip
+    ax.axhline(SOLVE_BUDGET * ts * 1e6, color="tab:red", lw=0.8, label="solve budget")
+    ax.set_yscale("log")
+    ax.set_ylabel("control step [µs] (box: quartiles, whiskers: p1–p99)")
+    ax.set_title("Dual-arm control step per configuration (same states)")
+    common.save_figure(fig, [ax], path)

@@ -1,0 +1,17 @@
+"""The live session: the simulation loop in a process of its own, and its handle.
+
+::
+
+    from server.live import LiveClient
+    live = LiveClient("dual_arm_assembly")      # starts the loop process
+    live.edit(lambda doc: edits.move_level(doc, 1, 2))
+    live.stop()
+
+See :mod:`server.live.loop` (the loop process), :mod:`server.live.client` (the handle in the
+API process), :mod:`server.live.protocol` (the typed channel between them).
+"""
+
+from server.live.client import LiveClient, LoopError
+from server.live.protocol import GHOST, MAIN, GhostSettings, SimStatus, StackView
+
+__all__ = ["GHOST", "MAIN", "GhostSettings", "LiveClient", "LoopError", "SimStatus", "StackView"]

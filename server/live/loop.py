@@ -1,0 +1,319 @@
+"""The live loop: the simulation and its solver in a process of their own.
+
+:func:`run_loop` is the entry of that process. It owns the sessions (the main robot and, when
+on, the ghost), steps them every ``ts`` in real time (no catch-up bursts after a stall),
+answers one command at a time *between* two steps, and sends a telemetry batch about 30 times
+a second. Nothing else runs in this process, so a slow solve delays only the loop itself; and
+nothing the API process does (requests, WebSocket clients, the 3D scene) can delay a step.
+
+A stack is installed whole or not at all: the loop compiles the document once for each robot,
+checks it at the current state (names, period, finite rows, a feasible hard level), solves it
+once to prime the hot start, and only then puts it in force and increments the version. A
+refused install leaves the stack in force untouched and says why, field by field.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import time
+from collections import deque
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+import numpy as np
+
+from server.live import protocol as p
+from server.sim.session import (
+    SOLVE_BUDGET,
+    Session,
+    SessionError,
+    SolverConfig,
+    StackRefused,
+)
+from tasks.limits import MAX_STEPS_PER_CALL
+from tasks.presets import list_presets, load_preset
+
+TELEMETRY_RATE = 30.0  # [Hz] batches to the API process (≥ 20 Hz with margin)
+RT_WINDOW = 1.0  # [s] of wall time the real-time factor is measured over
+CAPACITY = 512  # step records a session keeps (the API process keeps the long history)
+STEP_CALL_BUDGET = 1.0  # [s] a Step command runs at most this long (then answers)
+
+
+@dataclass(frozen=True)
+class LoopConfig:
+    """How the loop process starts."""
+
+    preset: str
+    paused: bool = False
+    telemetry_rate: float = TELEMETRY_RATE
+    allow_stall: bool = False  # accept the ``Stall`` test hook
+
+
+class Refused(Exception):
+    """A command the loop cannot carry out: ``kind`` (``invalid``, ``not_found``,
+    ``conflict``) and ``(field, message)`` pairs."""
+
+    def __init__(self, kind: str, errors: list[tuple[str, str]], value: Any = None) -> None:
+        super().__init__("; ".join(f"{f}: {m}" for f, m in errors))
+        self.kind, self.errors, self.value = kind, errors, value
+
+
+def _new_session(preset_name: str) -> Session:
+    if preset_name not in list_presets():
+        raise Refused("not_found", [("name", f"unknown preset {preset_name!r}; presets: "
+                                             f"{list_presets()}")])  # fmt: skip
+    try:
+        return Session(load_preset(preset_name), capacity=CAPACITY, measure_every_step=False,
+                       solve_budget=SOLVE_BUDGET)  # fmt: skip
+    except SessionError as err:
+        raise Refused("invalid", [("name", str(err))]) from None
+
+
+class Loop:
+    """The state of the loop process (see the module docstring)."""
+
+    def __init__(self, config: LoopConfig) -> None:
+        self.config = config
+        self.paused = config.paused
+        self.version = 0
+        self.generation = 0
+        self.events: deque[str] = deque(maxlen=64)
+        self.ghost: p.GhostSettings | None = None
+        self.sessions: dict[str, Session] = {}
+        self._rt: deque[tuple[float, float]] = deque(maxlen=512)
+        self._sent: dict[str, int] = {}
+        self._sent_version = -1
+        self._stall = 0.0
+        self.stopped = False
+        self._install_session(_new_session(config.preset))
+
+    # ----------------------------------------------------------------- sessions
+    @property
+    def main(self) -> Session:
+        return self.sessions[p.MAIN]
+
+    def _install_session(self, session: Session) -> None:
+        self.sessions = {p.MAIN: session}
+        self.ghost = None
+        self.version += 1
+        self.generation += 1
+        self._sent = {}
+        self._rt.clear()
+
+    def view(self) -> p.StackView:
+        return p.StackView(self.version, self.main.document, self.main.following_timeline)
+
+    def status(self) -> p.SimStatus:
+        s = self.main
+        return p.SimStatus(
+            preset=s.preset.name, model=s.preset.model, paused=self.paused, running=True,
+            step=s.telemetry.total, t=s.t, ts=s.ts, version=self.version,
+            generation=self.generation, failures=s.failures,
+            realtime_factor=None if self.paused else self._realtime_factor(),
+            segment=s.segment, joints_actuated_optimum=s.preset.joints_actuated_optimum,
+        )  # fmt: skip
+
+    def _realtime_factor(self) -> float | None:
+        if len(self._rt) < 2:
+            return None
+        (w0, t0), (w1, t1) = self._rt[0], self._rt[-1]
+        return (t1 - t0) / (w1 - w0) if w1 > w0 else None
+
+    # ----------------------------------------------------------------- stepping
+    def step_all(self) -> None:
+        if self._stall > 0.0:  # test hook: a step that holds the process busy
+            end = time.perf_counter() + self._stall
+            self._stall = 0.0
+            while time.perf_counter() < end:
+                pass
+        main = self.main
+        version = main.document
+        for session in self.sessions.values():
+            rec = session.step()
+            if session is main and rec.event:
+                self.events.append(f"t={rec.t:.3f}: {rec.event}")
+        if main.document is not version:  # a timeline segment came into force
+            self.version += 1
+            ghost = self.sessions.get(p.GHOST)
+            if ghost is not None:
+                with contextlib.suppress(StackRefused):
+                    ghost.install(ghost.compile(main.document))
+        now = time.perf_counter()
+        self._rt.append((now, main.t))
+        while len(self._rt) > 2 and now - self._rt[0][0] > RT_WINDOW:
+            self._rt.popleft()
+
+    def batch(self) -> p.TelemetryBatch:
+        records, latest, qpos = {}, {}, {}
+        for name, session in self.sessions.items():
+            total = session.telemetry.total
+            new = total - self._sent.get(name, 0)
+            recs = session.telemetry.snapshot(min(new, session.telemetry.capacity)) if new else []
+            self._sent[name] = total
+            records[name] = recs
+            last = session.telemetry.latest()
+            if last is not None:
+                latest[name] = session.measured(last)
+            qpos[name] = np.array(session.mj_data.qpos, copy=True)
+        events, self.events = list(self.events), deque(maxlen=64)
+        stack = None
+        if self._sent_version != self.version:  # a new stack is in force: send it once
+            stack, self._sent_version = self.view(), self.version
+        return p.TelemetryBatch(time.time(), self.status(), records, latest, qpos, events,
+                                self.ghost, stack)  # fmt: skip
+
+    # ----------------------------------------------------------------- commands
+    def handle(self, cmd: p.Command) -> Any:
+        """Carry out ``cmd``; its reply value (raises :class:`Refused`)."""
+        if isinstance(cmd, p.Install):
+            return self.install(cmd.document, cmd.base_version)
+        if isinstance(cmd, p.GetStack):
+            return self.view()
+        if isinstance(cmd, p.GetStatus):
+            pass
+        elif isinstance(cmd, p.Pause):
+            self.paused = True
+        elif isinstance(cmd, p.Resume):
+            self.paused = False
+            self._rt.clear()
+        elif isinstance(cmd, p.Step):
+            if not 1 <= cmd.n <= MAX_STEPS_PER_CALL:
+                raise Refused("invalid", [("n", f"must be between 1 and {MAX_STEPS_PER_CALL}, "
+                                                f"got {cmd.n}")])  # fmt: skip
+            self.paused = True
+            end = time.perf_counter() + STEP_CALL_BUDGET
+            for _ in range(cmd.n):
+                self.step_all()
+                if time.perf_counter() > end:  # slow steps: answer, do not block the API
+                    break
+        elif isinstance(cmd, p.Reset):
+            for session in self.sessions.values():
+                session.reset(keep_stack=not self.main.following_timeline)
+            self.events.append("reset")
+            self._sent = {}
+            self._rt.clear()
+        elif isinstance(cmd, p.LoadPreset):
+            self._install_session(_new_session(cmd.name))
+            self.events.append(f"preset {cmd.name}")
+        elif isinstance(cmd, p.SetGhost):
+            self.set_ghost(cmd.settings)
+        elif isinstance(cmd, p.SyncGhost):
+            self.sync_ghost()
+        elif isinstance(cmd, p.Stall):
+            if not self.config.allow_stall:
+                raise Refused("invalid", [("command", "the loop was not started for tests")])
+            self._stall = float(cmd.seconds)
+        elif isinstance(cmd, p.Stop):
+            self.stopped = True
+        else:  # pragma: no cover - the protocol has no other command
+            raise Refused("invalid", [("command", f"unknown command {type(cmd).__name__}")])
+        return self.status()
+
+    def install(self, document: Any, base_version: int) -> p.StackView:
+        if base_version != self.version:
+            msg = f"the stack changed: version {self.version}, not {base_version}"
+            raise Refused("conflict", [("version", msg)], self.view())
+        main = self.main
+        try:
+            plan = main.compile(document)
+            main.check(plan)
+            ghost = self.sessions.get(p.GHOST)
+            ghost_plan = ghost.compile(document) if ghost is not None else None
+        except StackRefused as err:
+            conflict = [{"task": r.task, "row": r.row} for r in err.conflict]
+            raise Refused("invalid", err.errors, {"conflict": conflict}) from None
+        main.install(plan)
+        if ghost is not None and ghost_plan is not None:
+            ghost.install(ghost_plan)
+        self.version += 1
+        self.events.append(f"stack v{self.version}")
+        return self.view()
+
+    def set_ghost(self, settings: p.GhostSettings | None) -> None:
+        if settings is None:
+            self.sessions.pop(p.GHOST, None)
+            self.ghost = None
+            return
+        main = self.main
+        cfg = SolverConfig(settings.method, settings.regularization, settings.gamma,
+                           settings.qp_backend)  # fmt: skip
+        ghost = self.sessions.get(p.GHOST)
+        if ghost is None:
+            ghost = Session(main.preset, solver=cfg, capacity=CAPACITY, measure_every_step=False,
+                            solve_budget=SOLVE_BUDGET)  # fmt: skip
+            with contextlib.suppress(StackRefused):
+                if not main.following_timeline:
+                    ghost.install(ghost.compile(main.document))
+            self._sync(ghost)
+            self.sessions[p.GHOST] = ghost
+            self._sent.pop(p.GHOST, None)
+        else:
+            ghost.set_solver(cfg.method, cfg.regularization, cfg.gamma, cfg.qp_backend)
+        self.ghost = settings
+
+    def sync_ghost(self) -> None:
+        ghost = self.sessions.get(p.GHOST)
+        if ghost is None:
+            raise Refused("invalid", [("ghost", "the ghost is off")])
+        self._sync(ghost)
+
+    def _sync(self, ghost: Session) -> None:
+        main = self.main
+        q, _ = main.read_state()
+        ghost.set_state(q, main.qdot_prev, main.progress, main.t)
+
+
+def run_loop(config: LoopConfig, commands: Connection, telemetry: Connection) -> None:
+    """Entry of the loop process: step in real time, answer commands, send telemetry."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the API process decides when to stop
+    try:
+        loop = Loop(config)
+    except Exception as err:  # report why, then end
+        commands.send(p.Reply(0, False, kind="invalid", errors=(("preset", str(err)),)))
+        return
+    commands.send(p.Reply(0, True, loop.view()))
+    period_pub = 1.0 / config.telemetry_rate
+    now = time.perf_counter()
+    next_step, next_pub = now, now
+    while not loop.stopped:
+        while commands.poll(0):
+            try:
+                cmd = commands.recv()
+            except (EOFError, OSError):
+                return
+            commands.send(_answer(loop, cmd))
+            if loop.stopped:
+                return
+        now = time.perf_counter()
+        if loop.paused:
+            next_step = now
+        elif now >= next_step:
+            loop.step_all()
+            next_step += loop.main.ts
+            if next_step < now - 0.1:  # fell behind (a stall): no burst to catch up
+                next_step = now
+        if now >= next_pub:
+            try:
+                telemetry.send(loop.batch())
+            except (BrokenPipeError, OSError):
+                return
+            next_pub += period_pub
+            if next_pub < now:
+                next_pub = now + period_pub
+        wait = (next_pub if loop.paused else min(next_pub, next_step)) - time.perf_counter()
+        if wait > 0:
+            commands.poll(wait)
+
+
+def _answer(loop: Loop, cmd: p.Command) -> p.Reply:
+    try:
+        return p.Reply(cmd.id, True, loop.handle(cmd))
+    except Refused as err:
+        return p.Reply(cmd.id, False, err.value, err.kind, tuple(err.errors))
+    except Exception as err:  # a bug: say so, keep stepping
+        return p.Reply(cmd.id, False, None, "internal", (("", f"{type(err).__name__}: {err}"),))
+
+
+__all__ = ["LoopConfig", "run_loop"]

@@ -1,0 +1,167 @@
+"""The typed channel between the API process and the loop process.
+
+Two pipes. *Commands*: the API sends one :class:`Command` at a time with an ``id``; the loop
+answers each with a :class:`Reply` of the same ``id`` between two control steps. *Telemetry*:
+the loop sends a :class:`TelemetryBatch` about 30 times a second — every step record since
+the previous batch, the latest one with its derived figures, and the loop's status. Both carry
+plain dataclasses (pickled); nothing is shared, so neither process can stall the other.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from server.sim.telemetry import StepRecord
+from tasks.stack import StackDocument
+
+MAIN = "main"  # the robot the stack edits drive
+GHOST = "ghost"  # a second robot running another method on the same stack (when on)
+
+
+# --------------------------------------------------------------------- state
+@dataclass(frozen=True)
+class SimStatus:
+    """Where the live simulation is."""
+
+    preset: str
+    model: str
+    paused: bool
+    running: bool
+    step: int  # control steps run by this session (all resets)
+    t: float  # [s] simulated
+    ts: float  # [s] control period
+    version: int  # stack version in force
+    generation: int  # increments when the session is replaced (preset switch)
+    failures: int
+    realtime_factor: float | None  # simulated / wall time over the last second
+    segment: int = 0  # timeline segment in force (presets with a timeline)
+    joints_actuated_optimum: int | None = None  # the preset's sparsest joints actuated
+
+
+@dataclass(frozen=True)
+class StackView:
+    """The stack in force and its version."""
+
+    version: int
+    document: StackDocument
+    timeline: bool  # still following the preset's timeline (no edit yet)
+
+    @property
+    def disabled(self) -> tuple[str, ...]:
+        return tuple(sorted(t.name for lv in self.document.levels for t in lv.tasks
+                            if not t.enabled))  # fmt: skip
+
+
+@dataclass(frozen=True)
+class GhostSettings:
+    """The second robot: its solver (the stack's own otherwise)."""
+
+    method: str
+    regularization: str
+    gamma: float | None = None
+    qp_backend: str = "daqp"
+
+
+# --------------------------------------------------------------------- commands
+@dataclass(frozen=True)
+class Command:
+    """Base of every command (``id`` pairs it with its reply)."""
+
+    id: int
+
+
+@dataclass(frozen=True)
+class Install(Command):
+    """Install ``document`` if the stack in force is still ``base_version``."""
+
+    document: StackDocument
+    base_version: int
+
+
+@dataclass(frozen=True)
+class GetStack(Command):
+    pass
+
+
+@dataclass(frozen=True)
+class GetStatus(Command):
+    pass
+
+
+@dataclass(frozen=True)
+class Pause(Command):
+    pass
+
+
+@dataclass(frozen=True)
+class Resume(Command):
+    pass
+
+
+@dataclass(frozen=True)
+class Step(Command):
+    n: int = 1
+
+
+@dataclass(frozen=True)
+class Reset(Command):
+    """Back to the preset's start state; the stack in force stays."""
+
+
+@dataclass(frozen=True)
+class LoadPreset(Command):
+    name: str
+
+
+@dataclass(frozen=True)
+class SetGhost(Command):
+    """Switch the ghost on with ``settings`` (None: off)."""
+
+    settings: GhostSettings | None
+
+
+@dataclass(frozen=True)
+class SyncGhost(Command):
+    """Put the ghost onto the main robot's state."""
+
+
+@dataclass(frozen=True)
+class Stall(Command):
+    """Test hook (only when the loop was started with ``allow_stall``): the next step takes
+    ``seconds`` longer, holding the loop process busy."""
+
+    seconds: float
+
+
+@dataclass(frozen=True)
+class Stop(Command):
+    pass
+
+
+# --------------------------------------------------------------------- replies
+@dataclass(frozen=True)
+class Reply:
+    """``ok`` with a ``value``, or refused with ``errors`` (``(field, message)``) of a
+    ``kind`` (see :mod:`server.api.errors`)."""
+
+    id: int
+    ok: bool
+    value: Any = None
+    kind: str = ""
+    errors: tuple[tuple[str, str], ...] = ()
+
+
+# --------------------------------------------------------------------- telemetry
+@dataclass(frozen=True)
+class TelemetryBatch:
+    """What the loop sends ~30 times a second."""
+
+    sent: float  # time.time() of sending [s]
+    status: SimStatus
+    records: dict[str, list[StepRecord]]  # per robot, every step since the previous batch
+    latest: dict[str, StepRecord]  # per robot, the last step with its derived figures
+    qpos: dict[str, Any]  # per robot, MuJoCo qpos of the last step (the scene draws it)
+    events: list[str] = field(default_factory=list)
+    ghost: GhostSettings | None = None
+    stack: StackView | None = None  # the stack in force, when it changed since the last batch

@@ -1,0 +1,94 @@
+"""``taskstack verify FILE RESULT``: check the certificates of ``taskstack solve --certificate``.
+
+Exit codes: 0 when every result verifies, 1 when one does not (a failed check, or a result
+that is not optimal), 2 on bad input (unreadable or invalid files, a result without a
+certificate, shapes that do not fit the problem), with a message naming the field.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from typing import Any
+
+from server.cli_args import EXIT_OK, EXIT_USAGE
+from tasks.hlp.certificate import CertificateError, VerifyReport, verify_result
+from tasks.hlp.document import DocumentError, parse_documents
+
+EXIT_NOT_VERIFIED = 1
+
+
+def add_verify_parser(sub: Any) -> None:
+    """Add the ``verify`` subcommand to ``taskstack``'s subparsers."""
+    p = sub.add_parser(
+        "verify",
+        help="check the certificates of `taskstack solve --certificate` output",
+        description="Check, from the numbers alone, that each result's certificate proves its "
+        "x lexicographically optimal for the problem (exit 0: all verified, 1: one is not, "
+        "2: bad input).",
+    )
+    p.add_argument("file", help="problem document JSON, or a JSON array of them ('-': stdin)")
+    p.add_argument("result", help="output of `taskstack solve FILE --certificate` (one or a batch)")
+    p.add_argument("--json", action="store_true", help="print the reports as JSON")
+
+
+def _read(path: str, what: str) -> tuple[Any, str | None]:
+    try:
+        if path == "-":
+            text = sys.stdin.read()
+        else:
+            with open(path, encoding="utf-8") as fh:
+                text = fh.read()
+    except OSError as err:
+        return None, f"cannot read {what} {path}: {err.strerror}"
+    try:
+        return json.loads(text), None
+    except json.JSONDecodeError as err:
+        return None, f"{what} {path}: invalid JSON: {err}"
+
+
+def run_verify(args: argparse.Namespace) -> int:
+    """Verify every result of ``args.result`` against the problems of ``args.file``."""
+    data, err = _read(args.file, "FILE")
+    results, err2 = (None, None) if err else _read(args.result, "RESULT")
+    if err or err2:
+        print(f"taskstack verify: {err or err2}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        docs, batch = parse_documents(data)
+    except DocumentError as e:
+        print(f"taskstack verify: {args.file}: invalid problem document:", file=sys.stderr)
+        for line in e.errors:
+            print(f"  {line}", file=sys.stderr)
+        return EXIT_USAGE
+    if batch != isinstance(results, list) or (batch and len(results) != len(docs)):
+        got = f"a batch of {len(results)} results" if isinstance(results, list) else "one result"
+        want = f"a batch of {len(docs)} problems" if batch else "one problem"
+        print(f"taskstack verify: {args.result}: {got} for {want}", file=sys.stderr)
+        return EXIT_USAGE
+    pairs = list(zip(docs, results if batch else [results], strict=True))
+    reports: list[VerifyReport] = []
+    errors: list[str] = []
+    for i, (doc, res) in enumerate(pairs):
+        prefix = f"[{i}]." if batch else ""
+        try:
+            reports.append(verify_result(doc.to_problem(), res, rate_bounds=doc.to_rate_bounds()))
+        except CertificateError as e:
+            errors += [f"{prefix}{line}" for line in e.errors]
+    if errors:
+        print(f"taskstack verify: {args.result}: cannot check:", file=sys.stderr)
+        for line in errors:
+            print(f"  {line}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.json:
+        out = [r.to_json() for r in reports]
+        json.dump(out if batch else out[0], sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        for i, (rep, (_, res)) in enumerate(zip(reports, pairs, strict=True)):
+            head = f"problem {i}" if batch else "problem"
+            how = f"{res.get('method', '?')}, regularization {res.get('regularization', '?')}"
+            print(f"{head} ({how}): {'verified' if rep.ok else 'NOT VERIFIED'}")
+            print(rep.format() if rep.levels else "\n".join(f"  {m}" for m in rep.messages))
+    return EXIT_OK if all(r.ok for r in reports) else EXIT_NOT_VERIFIED

@@ -1,0 +1,17 @@
+"""Every input limit of Taskstack, named, in one place.
+
+What a document, an edit or a request may hold. The problem document
+(:mod:`tasks.hlp.document`), the stack document and its edits, the API and the CLI all read
+these, so one refusal reads the same everywhere.
+"""
+
+# Problem documents (POST /api/solve, taskstack solve)
+MAX_VARIABLES = 2000  # n above this is refused (a dense LP of that size is the user's mistake)
+MAX_ROWS = 20000  # rows over all levels of one document
+
+# Stack documents and the live session
+MAX_LEVELS = 64  # levels of a stack, the hard one included
+MAX_TASKS = 256  # tasks of a stack
+MAX_TS = 1.0  # [s] longest control period
+MAX_ROW_MAGNITUDE = 1e9  # a stack row entry beyond this is a typo, not a task (HiGHS: 1e20 = ∞)
+MAX_STEPS_PER_CALL = 1000  # POST /api/sim/step
