@@ -97,7 +97,14 @@ class SimStatusModel(BaseModel):
     failures: int
     realtime_factor: Num = Field(description="simulated / wall time, recent")
     segment: int = Field(0, description="timeline segment in force")
+    speed: float = Field(1.0, description="× real time (0: as fast as possible)")
     joints_actuated_optimum: int | None = None
+
+
+class SpeedRequest(_Body):
+    factor: Annotated[float, Field(ge=0.0, le=100.0, allow_inf_nan=False)] = Field(
+        description="× real time; 0 runs as fast as the steps go (fast-forward)"
+    )
 
 
 class StepRequest(_Body):
@@ -209,6 +216,19 @@ class GhostState(BaseModel):
     regularization: Regularization | None = None
     gamma: Num = None
     qp_backend: QPBackend | None = None
+
+
+class LPPattern(BaseModel):
+    """The LP of the last step: ``entries`` are ``[row, column]`` of its non-zeros."""
+
+    rows: int
+    cols: int
+    x_cols: int = Field(description="columns of x; the rest are slacks")
+    nnz: int
+    levels: list[str]
+    row_level: list[int] = Field(description="-1 hard, k level k, p+k the sum row of level k")
+    row_state: list[Literal["violated", "tight", "free"]]
+    entries: list[tuple[int, int]]
 
 
 # --------------------------------------------------------------------- telemetry

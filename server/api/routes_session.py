@@ -15,10 +15,12 @@ from server.api.models import (
     GhostRequest,
     GhostState,
     Health,
+    LPPattern,
     PresetInfo,
     PresetList,
     PresetRequest,
     SimStatusModel,
+    SpeedRequest,
     StepRequest,
     TelemetryRecord,
     TelemetryResponse,
@@ -99,6 +101,13 @@ def sim_step(live: Live, body: Annotated[StepRequest | None, Body()] = None) -> 
     return _sim(lambda: live.step(body.n if body is not None else 1))
 
 
+@router.put("/api/sim/speed", response_model=SimStatusModel,
+            responses={**BODY_ERRORS, **SIM_ERRORS}, tags=["sim"])  # fmt: skip
+def sim_speed(body: SpeedRequest, live: Live) -> SimStatusModel:
+    """Run at ``factor`` × real time; 0 fast-forwards (as fast as the steps go)."""
+    return _sim(lambda: live.set_speed(body.factor))
+
+
 @router.get("/api/ghost", response_model=GhostState, tags=["ghost"])
 def get_ghost(live: Live) -> GhostState:
     """Whether the ghost robot runs, and its solver."""
@@ -131,6 +140,20 @@ def delete_ghost(live: Live) -> GhostState:
 def sync_ghost(live: Live) -> SimStatusModel:
     """Put the ghost back onto the main robot's state."""
     return _sim(live.sync_ghost)
+
+
+@router.get("/api/lp", response_model=LPPattern | None, responses=errors(422, 503),
+            tags=["sim"])  # fmt: skip
+def lp_pattern(
+    live: Live, robot: Annotated[str, Query(pattern=f"^({MAIN}|{GHOST})$")] = MAIN
+) -> LPPattern | None:
+    """The LP of the robot's last step: sparsity pattern, rows by level, active rows (null
+    before the first step, or for a method without a compiled LP)."""
+    try:
+        lp = live.lp(robot)
+    except LoopError as err:
+        raise from_loop(err, "query") from None
+    return None if lp is None else LPPattern(**lp)
 
 
 @router.get("/api/telemetry", response_model=TelemetryResponse, responses=errors(422),

@@ -190,6 +190,10 @@ class LiveClient:
     def step(self, n: int = 1) -> p.SimStatus:
         return self.call(p.Step, n=n, timeout=COMMAND_TIMEOUT + STEP_CALL_BUDGET)
 
+    def set_speed(self, factor: float) -> p.SimStatus:
+        """Run at ``factor`` × real time (0: as fast as possible)."""
+        return self.call(p.SetSpeed, factor=factor)
+
     def reset(self) -> p.SimStatus:
         status = self.call(p.Reset)
         with self._state_lock:
@@ -218,6 +222,10 @@ class LiveClient:
 
     def sync_ghost(self) -> p.SimStatus:
         return self.call(p.SyncGhost)
+
+    def lp(self, robot: str = p.MAIN) -> dict[str, Any] | None:
+        """The LP of ``robot``'s last step (see ``Session.lp_pattern``)."""
+        return self.call(p.GetLP, robot=robot)
 
     def stall(self, seconds: float) -> p.SimStatus:
         """Test hook: the loop's next step takes ``seconds`` longer."""

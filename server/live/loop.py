@@ -39,6 +39,7 @@ TELEMETRY_RATE = 30.0  # [Hz] batches to the API process (≥ 20 Hz with margin)
 RT_WINDOW = 1.0  # [s] of wall time the real-time factor is measured over
 CAPACITY = 512  # step records a session keeps (the API process keeps the long history)
 STEP_CALL_BUDGET = 1.0  # [s] a Step command runs at most this long (then answers)
+MIN_SPEED, MAX_SPEED = 0.05, 100.0  # × real time (0: as fast as possible)
 
 
 @dataclass(frozen=True)
@@ -77,6 +78,7 @@ class Loop:
     def __init__(self, config: LoopConfig) -> None:
         self.config = config
         self.paused = config.paused
+        self.speed = 1.0  # × real time; 0: as fast as possible
         self.version = 0
         self.generation = 0
         self.events: deque[str] = deque(maxlen=64)
@@ -113,6 +115,7 @@ class Loop:
             generation=self.generation, failures=s.failures,
             realtime_factor=None if self.paused else self._realtime_factor(),
             segment=s.segment, joints_actuated_optimum=s.preset.joints_actuated_optimum,
+            speed=self.speed,
         )  # fmt: skip
 
     def _realtime_factor(self) -> float | None:
@@ -171,10 +174,21 @@ class Loop:
             return self.install(cmd.document, cmd.base_version)
         if isinstance(cmd, p.GetStack):
             return self.view()
+        if isinstance(cmd, p.GetLP):
+            session = self.sessions.get(cmd.robot)
+            if session is None:
+                raise Refused("invalid", [("robot", f"no robot {cmd.robot!r} (the ghost is off)")])
+            return session.lp_pattern()
         if isinstance(cmd, p.GetStatus):
             pass
         elif isinstance(cmd, p.Pause):
             self.paused = True
+        elif isinstance(cmd, p.SetSpeed):
+            if not (cmd.factor == 0.0 or MIN_SPEED <= cmd.factor <= MAX_SPEED):
+                raise Refused("invalid", [("factor", f"0 (as fast as possible) or {MIN_SPEED} "
+                                                     f"to {MAX_SPEED}, got {cmd.factor}")])  # fmt: skip
+            self.speed = float(cmd.factor)
+            self._rt.clear()
         elif isinstance(cmd, p.Resume):
             self.paused = False
             self._rt.clear()
@@ -291,9 +305,12 @@ def run_loop(config: LoopConfig, commands: Connection, telemetry: Connection) ->
             next_step = now
         elif now >= next_step:
             loop.step_all()
-            next_step += loop.main.ts
-            if next_step < now - 0.1:  # fell behind (a stall): no burst to catch up
-                next_step = now
+            if loop.speed == 0.0:  # fast-forward: the next step at once
+                next_step = time.perf_counter()
+            else:
+                next_step += loop.main.ts / loop.speed
+                if next_step < now - 0.1:  # fell behind (a stall): no burst to catch up
+                    next_step = now
         if now >= next_pub:
             try:
                 telemetry.send(loop.batch())

@@ -36,6 +36,7 @@ class SimStatus:
     failures: int
     realtime_factor: float | None  # simulated / wall time over the last second
     segment: int = 0  # timeline segment in force (presets with a timeline)
+    speed: float = 1.0  # target simulated / wall time (0: as fast as possible)
     joints_actuated_optimum: int | None = None  # the preset's sparsest joints actuated
 
 
@@ -90,6 +91,13 @@ class GetStatus(Command):
 
 
 @dataclass(frozen=True)
+class GetLP(Command):
+    """The LP of ``robot``'s last step: its sparsity pattern and which rows are active."""
+
+    robot: str = MAIN
+
+
+@dataclass(frozen=True)
 class Pause(Command):
     pass
 
@@ -102,6 +110,13 @@ class Resume(Command):
 @dataclass(frozen=True)
 class Step(Command):
     n: int = 1
+
+
+@dataclass(frozen=True)
+class SetSpeed(Command):
+    """Run at ``factor`` × real time (0: as fast as the steps go — fast-forward)."""
+
+    factor: float
 
 
 @dataclass(frozen=True)

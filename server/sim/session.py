@@ -53,7 +53,7 @@ from tasks.robot import models
 from tasks.stack import CompiledStack, StackDocument, StackState, compile_stack
 from tasks.stack.build import TaskRow
 from tasks.stack.edits import validation_errors
-from tasks.tolerances import JOINT_ACTUATED
+from tasks.tolerances import ACTIVE_SET_TOL, JOINT_ACTUATED
 
 EXCEPTION_STATUS = "exception"  # a solve (or row build) raised
 DEFAULT_EXCLUDED_JOINTS = ("turntable",)  # not "arm joints" for the joints-actuated count
@@ -513,6 +513,41 @@ class Session:
         self._t = round(self._t + ts, 12)  # [s] no drift: 200 steps of 0.005 = 1.0
         self._step_index += 1
         return rec
+
+    def lp_pattern(self) -> dict[str, Any] | None:
+        """The compiled LP of the last step: shape, non-zeros, the level of each row and
+        whether it is active at the applied answer (None before the first solve, or when the
+        method has no compiled LP).
+
+        ``row_level``: −1 for a hard row, ``k`` for a row of LP level ``k``, ``p + k`` for the
+        sum row of level ``k``. ``row_state``: ``violated`` (outside its bounds), ``tight`` (at
+        a bound) or ``free``.
+        """
+        el = getattr(self.solver, "_plan", None)
+        if el is None or self._last is None:
+            return None
+        _, _, x = self._last
+        m = el.model
+        nrow, ncol = m.A.shape
+        n = el.n
+        p = el.p
+        row_level = np.full(nrow, -1, dtype=int)
+        for k, b in enumerate(el.blocks):
+            row_level[b.rows] = k
+            row_level[b.sum_row] = p + k
+        ax = m.A[:, :n] @ x
+        tol = ACTIVE_SET_TOL * 1e3
+        with np.errstate(invalid="ignore"):
+            out = (ax < m.row_lb - tol) | (ax > m.row_ub + tol)
+            tight = (np.abs(ax - m.row_lb) <= tol) | (np.abs(ax - m.row_ub) <= tol)
+        state = np.where(out, "violated", np.where(tight, "tight", "free"))
+        state[row_level >= p] = "free"  # sum rows: no bound set between calls
+        rows, cols = np.nonzero(m.A)
+        return {
+            "rows": int(nrow), "cols": int(ncol), "x_cols": int(n), "nnz": int(rows.size),
+            "levels": el.level_names, "row_level": row_level.tolist(),
+            "row_state": state.tolist(), "entries": np.stack([rows, cols], 1).tolist(),
+        }  # fmt: skip
 
     def measured(self, rec: StepRecord) -> StepRecord:
         """``rec`` with its derived figures (distances, frame velocities, hard violation per

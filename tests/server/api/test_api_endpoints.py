@@ -222,3 +222,18 @@ def test_static_webui_served_when_built(live, tmp_path):
     with TestClient(create_app(live=live, static_dir=tmp_path)) as c:
         assert c.get("/").text == "<html>webui</html>"
         assert c.get("/api/health").status_code == 200
+
+
+def test_the_web_ui_schema_is_current():
+    """webui/openapi.json (the source of the page's TypeScript types) is the served schema."""
+    import json
+    from pathlib import Path
+
+    from server.api.schema import dump, openapi_schema
+
+    path = Path(__file__).resolve().parents[3] / "webui" / "openapi.json"
+    assert path.read_text(encoding="utf-8") == dump(openapi_schema()), (
+        "webui/openapi.json is stale: run `python -m server.api.schema webui/openapi.json` "
+        "and `npm run gen:api` in webui/"
+    )
+    assert json.loads(path.read_text())["paths"]["/api/stack"]
