@@ -225,6 +225,8 @@ def plot(traces: Sequence[Trace], path: Path) -> Path:
                         steps,
                         v[:, i] + 1e-16,
                         lw=0.8,
+                        ls="--" if tr.method == "strict" else "-",
+                        color=f"C{i}",
                         label=f"{tr.method}: {LEVEL_NAMES[i]} [{LEVEL_UNITS[i]}]",
                     )
         row[0].set(yscale="log", xlabel="step", ylabel="µs per call", title=f"{scene}: call time")

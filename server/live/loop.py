@@ -185,8 +185,8 @@ class Loop:
             self.paused = True
         elif isinstance(cmd, p.SetSpeed):
             if not (cmd.factor == 0.0 or MIN_SPEED <= cmd.factor <= MAX_SPEED):
-                raise Refused("invalid", [("factor", f"0 (as fast as possible) or {MIN_SPEED} "
-                                                     f"to {MAX_SPEED}, got {cmd.factor}")])  # fmt: skip
+                msg = f"0 (as fast as possible) or {MIN_SPEED} to {MAX_SPEED}, got {cmd.factor}"
+                raise Refused("invalid", [("factor", msg)])
             self.speed = float(cmd.factor)
             self._rt.clear()
         elif isinstance(cmd, p.Resume):

@@ -5,6 +5,18 @@ inequalities, and column bounds ProxSuite's box constraints. When the
 dimensions repeat, the kept ``QP`` is updated and warm-started from its previous
 result; otherwise it is rebuilt. ``eps_abs`` is tight (``QP_EPS_ABS``): at 1e-6
 ProxSuite drifted to wrong priorities while reporting SOLVED.
+
+**Budget.** ProxSuite has no clock, and a solve that stalls runs to its iteration caps while
+holding the GIL (seconds at the defaults). Every solve is bounded by ``QP_MAX_ITER`` outer ×
+``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` lowers the outer cap to
+``⌊time_limit_s / s_outer⌋`` (at least 1), where ``s_outer`` is the time of one outer
+iteration as this QP has measured it (``solve time / outer iterations`` of its last solve,
+or half the previous estimate if that is larger; restarted when the shape changes), and before any
+measurement ``QP_PROXSUITE_S_PER_ITER`` per inner iteration × the inner cap — a pessimistic
+prior. The bound is therefore approximate: a solve whose outer iterations run longer than the
+measured ones can overrun the budget by that ratio, and never more than the iteration caps
+allow. A solve stopped by a cap that the budget lowered is reported as ``TIME_LIMIT``,
+otherwise as ``ITERATION_LIMIT``.
 """
 
 from __future__ import annotations
@@ -21,6 +33,8 @@ from tasks.tolerances import (
     QP_EPS_REL,
     QP_MAX_ITER,
     QP_MAX_ITER_IN,
+    QP_PROXSUITE_S_PER_ITER,
+    QP_TIME_LIMIT,
 )
 
 _QPOut = proxsuite.proxqp.QPSolverOutput
@@ -38,28 +52,42 @@ PROXSUITE_DEFAULT_PRIMAL_INF = 1e-4  # ProxSuite's own default
 
 
 class ProxQP:
-    """A kept ProxSuite dense QP."""
+    """A kept ProxSuite dense QP (warm-started while the shape repeats; budget: module docs)."""
 
     def __init__(self, *, max_iter: int = QP_MAX_ITER, max_iter_in: int = QP_MAX_ITER_IN) -> None:
         self._qp: proxsuite.proxqp.dense.QP | None = None
         self._dims: tuple[int, int, int] | None = None
         self._max_iter = max_iter
         self._max_iter_in = max_iter_in
+        self._s_outer: float | None = None  # [s] measured time of one outer iteration
 
-    def solve(self, model: LinearModel) -> BackendSolution:
+    def solve(self, model: LinearModel, *, time_limit_s: float | None = None) -> BackendSolution:
         """Solve ``model`` (which must carry ``H``), warm-started when possible.
 
         ProxSuite's default infeasibility test calls optimum sets of a single
         point (a lexicographic step often has one) infeasible; such an answer is
-        retried once with the strict test ``QP_EPS_PRIMAL_INF``.
+        retried once with the strict test ``QP_EPS_PRIMAL_INF``, within what is left of
+        the budget.
+
+        Args:
+            model: the QP.
+            time_limit_s: budget [s] of this call (``QP_TIME_LIMIT`` if None), enforced as
+                an outer-iteration cap (module docstring).
         """
-        sol = self._solve(model, strict=False)
+        budget = QP_TIME_LIMIT if time_limit_s is None else float(time_limit_s)
+        sol = self._solve(model, strict=False, budget=budget)
         if sol.status == BackendStatus.INFEASIBLE:
-            retry = self._solve(model, strict=True)
+            retry = self._solve(model, strict=True, budget=budget - sol.solver_time_s)
             sol = retry._replace(solver_time_s=sol.solver_time_s + retry.solver_time_s)
         return sol
 
-    def _solve(self, model: LinearModel, *, strict: bool) -> BackendSolution:
+    def _outer_cap(self, budget: float) -> int:
+        per_outer = self._s_outer
+        if per_outer is None:
+            per_outer = QP_PROXSUITE_S_PER_ITER * self._max_iter_in
+        return int(min(self._max_iter, max(1.0, budget / per_outer)))
+
+    def _solve(self, model: LinearModel, *, strict: bool, budget: float) -> BackendSolution:
         if model.H is None:
             raise ValueError("ProxQP needs a Hessian; use the HiGHS backend for LPs")
         eq = model.row_lb == model.row_ub
@@ -77,10 +105,14 @@ class ProxQP:
             s.eps_abs, s.eps_rel = QP_EPS_ABS, QP_EPS_REL
             # Both caps: ProxSuite's iterations are outer × inner (defaults would allow
             # 7.5 million: a 90 s solve was seen on the dual arm).
-            s.max_iter, s.max_iter_in, s.verbose = self._max_iter, self._max_iter_in, False
+            s.max_iter_in, s.verbose = self._max_iter_in, False
             s.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS  # nothing to warm from
             qp.init(*args)
+            if dims != self._dims:
+                self._s_outer = None  # another size: its own rate
             self._qp, self._dims = qp, dims
+        cap = self._outer_cap(budget)
+        self._qp.settings.max_iter = cap
         self._qp.settings.eps_primal_inf = (
             QP_EPS_PRIMAL_INF if strict else PROXSUITE_DEFAULT_PRIMAL_INF
         )
@@ -88,12 +120,16 @@ class ProxQP:
         self._qp.solve()
         elapsed = time.perf_counter() - t0
         info = self._qp.results.info
+        outer = max(int(info.iter_ext), 1)
+        rate = elapsed / outer
+        self._s_outer = rate if self._s_outer is None else max(0.5 * self._s_outer, rate)
         status = _STATUS.get(info.status, BackendStatus.ERROR)
+        if status == BackendStatus.ITERATION_LIMIT and cap < self._max_iter:
+            status = BackendStatus.TIME_LIMIT
         if status != BackendStatus.OPTIMAL:
             # A failed solve leaves a useless iterate: restart cold next time.
             self._qp, self._dims = None, None
-            return BackendSolution(
-                status, None, float("nan"), int(info.iter), elapsed, str(info.status)
-            )
+            msg = f"{info.status} ({int(info.iter_ext)} outer iterations, cap {cap})"
+            return BackendSolution(status, None, float("nan"), int(info.iter), elapsed, msg)
         z = np.array(self._qp.results.x)
         return BackendSolution(status, z, float(info.objValue), int(info.iter), elapsed)
