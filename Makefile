@@ -6,7 +6,7 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run webui chromium test lint bench reproduce clean
+.PHONY: install run webui chromium test lint bench soak reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -47,6 +47,10 @@ bench: install
 	$(VENV)/bin/taskstack bench accuracy
 	$(VENV)/bin/taskstack bench dt
 	$(VENV)/bin/taskstack bench hotstart
+
+# A 10-minute soak of `taskstack serve` (not part of `make test`): prints its table, exit 1 on a miss.
+soak: install
+	$(VENV)/bin/taskstack bench soak --minutes 10
 
 # The letter's robot experiments (dual-arm, didactical): markdown report + plots.
 reproduce: install

@@ -1,12 +1,8 @@
-"""``taskstack bench accuracy|dt|hotstart`` (argparse wiring for the lead's CLI).
+"""``taskstack bench NAME``: every benchmark as a sub-command (also ``python -m benchmarks``).
 
-Usage from the main CLI::
-
-    from benchmarks.cli import add_bench_parser, run_bench
-    add_bench_parser(subparsers)          # adds "bench" with its sub-commands
-    ...
-    if args.command == "bench":
-        return run_bench(args)
+``taskstack`` finds this command through the entry point ``taskstack.commands`` (see
+pyproject.toml): the application (``server``) never imports the benchmarks, which depend on
+it and not the other way round.
 """
 
 from __future__ import annotations
@@ -15,7 +11,7 @@ import argparse
 from collections.abc import Callable
 from types import ModuleType
 
-from benchmarks import accuracy, dt_vs_slp, highs_options, hotstart, mink_levels, step
+from benchmarks import accuracy, dt_vs_slp, highs_options, hotstart, mink_levels, soak, step
 
 BENCHMARKS: dict[str, tuple[ModuleType, str]] = {
     "accuracy": (accuracy, "letter Table I: accuracy of WLP variants vs SLP, random family"),
@@ -23,6 +19,7 @@ BENCHMARKS: dict[str, tuple[ModuleType, str]] = {
     "hotstart": (hotstart, "hot-started control loop on a dual-arm-sized stack"),
     "step": (step, "one control step of every method on the same dual-arm sequence"),
     "highs": (highs_options, "HiGHS options for the control loop: run() time, hot-start errors"),
+    "soak": (soak, "a soak of taskstack serve: concurrent clients, limits held (exit 1 on a miss)"),
     "mink": (mink_levels, "mink.solve_ik (weighted) vs the strict mink adapter, dual iiwa"),
 }
 

@@ -253,7 +253,7 @@ COLUMNS = (
     ("solver p99 µs", "p99_solver_us"), ("solver share", "solver_share"),
     ("solves/step", "mean_solves"), ("iters/step", "mean_iterations"),
     ("match slp", "match_slp"), ("speedup (median)", "speedup_median"),
-    ("speedup (mean)", "speedup_mean"), ("verified", "verified"), ("cached", "cached"),
+    ("speedup (mean)", "speedup_mean"), ("verified", "verified"),
     ("corrected", "corrected"), ("slp fb", "slp_fallback"), ("fail", "failures"),
 )  # fmt: skip
 

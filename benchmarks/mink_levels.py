@@ -25,9 +25,13 @@ Timings (``time.perf_counter``, µs per call; warm-up steps excluded): **call** 
 ``mink.solve_ik`` call (limit check, every task residual and limit row, the dense QP, qpsolvers'
 DAQP interface) or the whole ``StrictIK.solve`` call (limit check, every task's error and
 Jacobian and every limit's rows, ``HierarchicalProblem``, ``Solver.solve``: elastic-LP refresh,
-HiGHS solves incl. verification, result); **solver** = inside ``daqp.solve`` (qpsolvers'
-``solve_time`` of a second, identical solve) or ``SolveResult.solver_time_s`` (inside HiGHS
-``run``). Targets, violation evaluation and integration are outside every timing.
+HiGHS solves incl. verification, result); **solve** = the QP/LP call alone: a second,
+identical ``qpsolvers.solve_problem(mink.build_ik(...), "daqp")`` timed around the solve only,
+or ``SolveResult.wall_time_s`` (the whole ``Solver.solve``); **solver** = inside
+``daqp.solve`` (qpsolvers' ``solve_time`` of that second solve) or
+``SolveResult.solver_time_s`` (inside HiGHS ``run``). Targets, violation evaluation and
+integration are outside every timing. The strict / weighted ratio of median calls is printed
+against the target of 2×; timings are never asserted in tests.
 """
 
 from __future__ import annotations

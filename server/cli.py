@@ -10,11 +10,14 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from importlib.metadata import entry_points
 
 from server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
 from tasks.hlp.document import DocumentError, parse_documents
 from tasks.hlp.settings import Method, Regularization
 from tasks.hlp.solver import Solver
+
+COMMANDS_GROUP = "taskstack.commands"  # entry points adding sub-commands (parsers → func)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,12 +44,8 @@ def build_parser() -> argparse.ArgumentParser:
     from server.verify_cli import add_verify_parser
 
     add_verify_parser(sub)
-    try:
-        from benchmarks.cli import add_bench_parser
-    except ImportError:  # benchmarks are not installed with a wheel build
-        pass
-    else:
-        add_bench_parser(sub)
+    for ep in entry_points(group=COMMANDS_GROUP):  # e.g. `bench` (benchmarks/cli.py)
+        ep.load()(sub)
     return parser
 
 
@@ -105,10 +104,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         from server.sim.cli import run_headless
 
         return run_headless(args)
-    if args.command == "bench":
-        from benchmarks.cli import run_bench
-
-        return run_bench(args)
+    if hasattr(args, "func"):  # a command of another package (an entry point)
+        return int(args.func(args))
     parser.error(f"unknown command {args.command}")
     return EXIT_USAGE
 

@@ -107,7 +107,7 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
         print(f"taskstack serve: cannot bind {args.host}:{args.port}: {err}", file=sys.stderr)
         return EXIT_ERROR
     api_port = sock.getsockname()[1]
-    live = viser_server = scene = None
+    live = viser_server = scene = app = None
     viser_url = None
     try:
         try:
@@ -124,6 +124,7 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
             scene = LiveScene(viser_server, live)
         app = create_app(live=live, viser_url=viser_url, scene=scene,
                          test_hooks=args.test_hooks)  # fmt: skip
+        app.state.solve_pool.warm()
         config = uvicorn.Config(app, log_level="warning", lifespan="off")
         server = uvicorn.Server(config)
         stop.server = server
@@ -149,6 +150,8 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
             viser_server.stop()
         if live is not None:
             live.stop()
+        if app is not None:
+            app.state.solve_pool.close()
         with contextlib.suppress(OSError):
             sock.close()
     print("stopped", flush=True)

@@ -13,6 +13,7 @@ from fastapi.staticfiles import StaticFiles
 
 from server.api import routes_debug, routes_session, routes_solve, routes_stack
 from server.api.errors import BodyGuard, install_error_handlers
+from server.api.solve_pool import SolvePool
 from server.live import LiveClient
 from tasks.hlp.document import ProblemDocument
 
@@ -53,7 +54,9 @@ the values are the last known), `running`, `preset`, `version` (stack; re-fetch
 `ts` [s], `segment`, `events` (since the previous message), `failures`, `realtime_factor`,
 `levels`, `violations` (per level, task units), `joints_actuated`, `status`, `ok`,
 `solver_time_s`, `solve_wall_time_s`, `solves`, `verification`, `control_time_s`,
-`step_time_s`, `progress`, `progress_rate`, `distances` [m], `hard_violation`, `q` [rad],
+`step_time_s`, `step_gap_s` (longest wall time between two steps since the previous
+message), `speed`, `progress`, `progress_rate`, `distances` [m], `hard_violation`,
+`joint_limit_violation` [rad], `q` [rad],
 `qdot_cmd`, `qdot_meas` [rad/s] (robot joint order), and `ghost` (the same fields plus its
 solver) when the ghost robot runs. Non-finite numbers are `null`.
 """
@@ -91,6 +94,7 @@ def create_app(
     app.state.live = live
     app.state.viser_url = viser_url
     app.state.scene = scene
+    app.state.solve_pool = SolvePool()
     install_error_handlers(app)
     app.add_middleware(BodyGuard)
     for module in (routes_session, routes_stack, routes_solve):

@@ -98,6 +98,7 @@ class SimStatusModel(BaseModel):
     realtime_factor: Num = Field(description="simulated / wall time, recent")
     segment: int = Field(0, description="timeline segment in force")
     speed: float = Field(1.0, description="× real time (0: as fast as possible)")
+    step_gap_s: float = Field(0.0, description="longest wall time between two steps, recent [s]")
     joints_actuated_optimum: int | None = None
 
 
@@ -294,6 +295,10 @@ class SolveResultModel(BaseModel):
     infeasible_rows: list[str]
     lp_size: list[int] | None
     message: str
+    certificate: dict[str, Any] | None = Field(
+        default=None, description="with certificate=true: the multipliers per level"
+    )
+    certificate_error: str | None = None
 
 
 class SolveResponse(RootModel[SolveResultModel | list[SolveResultModel]]):

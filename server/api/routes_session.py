@@ -5,7 +5,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import functools
-from typing import Annotated
+from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Depends, Query, Request, WebSocket
 
@@ -74,6 +74,25 @@ def _sim(call, prefix: str = "body"):  # type: ignore[no-untyped-def]
 def set_preset(body: PresetRequest, live: Live) -> SimStatusModel:
     """Load a preset: its scene, start state and stack (the simulation restarts)."""
     return _sim(lambda: live.load_preset(body.name))
+
+
+@router.get("/api/experiment", response_model=dict[str, Any], responses=errors(503),
+            tags=["session"])  # fmt: skip
+def get_experiment(live: Live) -> dict[str, Any]:
+    """The whole experiment as one preset document — scene (``model``), start state, stack,
+    timeline (while it is in force), solver — that ``PUT /api/experiment`` loads and
+    ``taskstack run FILE --headless`` runs, to the same result."""
+    try:
+        return live.experiment()
+    except LoopError as err:
+        raise from_loop(err) from None
+
+
+@router.put("/api/experiment", response_model=SimStatusModel,
+            responses=errors(400, 413, 422, 503), tags=["session"])  # fmt: skip
+def put_experiment(body: Annotated[dict[str, Any], Body()], live: Live) -> SimStatusModel:
+    """Load an experiment (a preset document): the simulation restarts from its start state."""
+    return _sim(lambda: live.load_experiment(body))
 
 
 @router.post("/api/sim/reset", response_model=SimStatusModel, responses=SIM_ERRORS, tags=["sim"])

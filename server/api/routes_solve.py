@@ -7,18 +7,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import JSONResponse
-from starlette.concurrency import run_in_threadpool
 
-from server.api.deps import BODY_ERRORS
+from server.api.deps import errors
 from server.api.errors import error_response, from_document, non_finite_path
 from server.api.models import PositiveFinite, SolveResponse
-from server.jsonable import finite_json
+from server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
 from tasks.hlp.document import DocumentError, parse_documents
 from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.hlp.solver import Solver
-from tasks.limits import MAX_ROWS, MAX_VARIABLES
-
-MAX_BATCH = 100
+from tasks.limits import MAX_BATCH, MAX_ROWS, MAX_VARIABLES
 
 router = APIRouter(tags=["solve"])
 
@@ -33,7 +29,7 @@ def solve_request_schema() -> dict:
 @router.post(
     "/api/solve",
     response_model=SolveResponse,
-    responses=BODY_ERRORS,
+    responses=errors(400, 413, 422, 429, 503, 504),
     openapi_extra={"requestBody": solve_request_schema()},
 )
 async def solve(
@@ -42,11 +38,16 @@ async def solve(
     regularization: Regularization = Regularization.NONE,
     gamma: Annotated[PositiveFinite | None, Query()] = None,
     qp_backend: QPBackend = QPBackend.DAQP,
+    certificate: Annotated[bool, Query(description="add a checkable optimality proof")] = False,
 ) -> JSONResponse:
     """Stateless solve of a problem document or a JSON array of them (CLI flags as query).
 
-    Limits: n ≤ MAX_VARIABLES, rows ≤ MAX_ROWS per document, at most MAX_BATCH documents,
-    body ≤ 4 MiB (413).
+    Limits (tasks/limits.py): n ≤ MAX_VARIABLES, rows ≤ MAX_ROWS per document, every number
+    finite and ≤ MAX_MAGNITUDE, at most MAX_BATCH documents, body ≤ 4 MiB (413). Solves run in
+    a worker process, at most one request at a time and four waiting (429 with Retry-After
+    beyond); a request has 10 s for all its documents (504 past it). ``certificate=true``
+    adds to each optimal result the multipliers that prove it lexicographically optimal
+    (``taskstack verify`` checks them).
     """
     try:
         data = json.loads(await request.body())
@@ -56,21 +57,25 @@ async def solve(
     if bad is not None:
         return error_response("invalid", [(bad, "NaN and infinite numbers are not accepted",
                                            "value")])  # fmt: skip
-    if isinstance(data, list) and len(data) > MAX_BATCH:
-        return error_response("invalid", [("body", f"{len(data)} documents, at most {MAX_BATCH} "
-                                                   "per batch", "too_many")])  # fmt: skip
     try:
         docs, batch = parse_documents(data)
     except DocumentError as err:
         raise from_document(err) from None
 
-    def run() -> list[dict]:
-        solver = Solver(method, regularization=regularization, gamma=gamma, qp_backend=qp_backend)
-        return [
-            solver.solve(d.to_problem(), rate_bounds=d.to_rate_bounds()).to_json() for d in docs
-        ]
-
-    results = finite_json(await run_in_threadpool(run))
+    pool: SolvePool = request.app.state.solve_pool
+    job = SolveJob([d.model_dump(mode="json") for d in docs], method.value,
+                   regularization.value, gamma, qp_backend.value, certificate,
+                   pool.time_limit)  # fmt: skip
+    try:
+        results = await pool.run(job)
+    except PoolBusy:
+        msg = f"{pool.workers + pool.queue} solves are under way or waiting: try again"
+        return error_response("too_many", [("", msg, "too_many")])
+    except PoolTimeout:
+        msg = f"the solve ran past its time limit of {pool.time_limit:g} s"
+        return error_response("timeout", [("", msg, "timeout")])
+    except RuntimeError as err:
+        return error_response("internal", [("", str(err), "internal")])
     return JSONResponse(results if batch else results[0])
 
 

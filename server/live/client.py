@@ -210,6 +210,20 @@ class LiveClient:
             self._ghost = None
         return status
 
+    def experiment(self) -> dict[str, Any]:
+        """The whole experiment (scene, start state, stack, timeline) as a preset document."""
+        return self.call(p.GetExperiment)
+
+    def load_experiment(self, preset: dict[str, Any]) -> p.SimStatus:
+        """Replace the session by one of an exported experiment."""
+        status = self.call(p.LoadExperiment, preset=preset, timeout=PRESET_TIMEOUT)
+        self._set_view(self.call(p.GetStack))
+        with self._state_lock:
+            self._history.clear()
+            self._latest.clear()
+            self._ghost = None
+        return status
+
     def set_ghost(self, settings: p.GhostSettings | None) -> p.SimStatus:
         status = self.call(p.SetGhost, settings=settings, timeout=PRESET_TIMEOUT)
         with self._state_lock:
@@ -337,7 +351,8 @@ class LiveClient:
                        generation=status.generation, paused=status.paused, step=status.step,
                        t=status.t, ts=status.ts, failures=status.failures, segment=status.segment,
                        realtime_factor=None if late else status.realtime_factor,
-                       joints_actuated_optimum=status.joints_actuated_optimum)  # fmt: skip
+                       joints_actuated_optimum=status.joints_actuated_optimum,
+                       speed=status.speed, step_gap_s=status.step_gap_s)  # fmt: skip
         main = latest.get(p.MAIN)
         if main is not None:
             msg.update(_record_message(main))
@@ -380,6 +395,7 @@ def _record_message(rec: StepRecord) -> dict[str, Any]:
         "step_time_s": rec.step_time_s, "progress": dict(rec.progress),
         "progress_rate": dict(rec.progress_rate), "distances": dict(rec.distances),
         "hard_violation": rec.hard_violation, "q": rec.q.tolist(),
+        "joint_limit_violation": rec.joint_limit_violation,
         "qdot_cmd": rec.qdot_cmd.tolist(), "qdot_meas": rec.qdot_meas.tolist(),
         "segment": rec.segment,
     }  # fmt: skip

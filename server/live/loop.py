@@ -23,6 +23,7 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
 
 from server.live import protocol as p
 from server.sim.session import (
@@ -32,8 +33,9 @@ from server.sim.session import (
     SolverConfig,
     StackRefused,
 )
+from tasks.errors import error_fields
 from tasks.limits import MAX_STEPS_PER_CALL
-from tasks.presets import list_presets, load_preset
+from tasks.presets import Preset, list_presets, load_preset
 
 TELEMETRY_RATE = 30.0  # [Hz] batches to the API process (≥ 20 Hz with margin)
 RT_WINDOW = 1.0  # [s] of wall time the real-time factor is measured over
@@ -61,15 +63,30 @@ class Refused(Exception):
         self.kind, self.errors, self.value = kind, errors, value
 
 
-def _new_session(preset_name: str) -> Session:
-    if preset_name not in list_presets():
-        raise Refused("not_found", [("name", f"unknown preset {preset_name!r}; presets: "
-                                             f"{list_presets()}")])  # fmt: skip
+def _new_session(preset: str | Preset) -> Session:
+    """A live session of the preset named ``preset`` (or of that preset document)."""
+    if isinstance(preset, str):
+        if preset not in list_presets():
+            msg = f"unknown preset {preset!r}; presets: {list_presets()}"
+            raise Refused("not_found", [("name", msg)])
+        preset = load_preset(preset)
     try:
-        return Session(load_preset(preset_name), capacity=CAPACITY, measure_every_step=False,
+        return Session(preset, capacity=CAPACITY, measure_every_step=False,
                        solve_budget=SOLVE_BUDGET)  # fmt: skip
     except SessionError as err:
-        raise Refused("invalid", [("name", str(err))]) from None
+        raise Refused("invalid", [("model", str(err))]) from None
+    except StackRefused as err:
+        raise Refused("invalid", [(f"stack.{f}", m) for f, m in err.errors]) from None
+
+
+def experiment(session: Session) -> dict[str, Any]:
+    """The whole experiment of ``session`` as a preset document (JSON-ready)."""
+    preset = session.preset
+    data = preset.model_dump(mode="json", exclude={"task_sets"}, exclude_none=True)
+    if not session.following_timeline:  # edited: the stack in force, no timeline
+        data["stack"] = session.document.model_dump(mode="json", exclude_none=True)
+        data.pop("timeline", None)
+    return data
 
 
 class Loop:
@@ -88,6 +105,8 @@ class Loop:
         self._sent: dict[str, int] = {}
         self._sent_version = -1
         self._stall = 0.0
+        self._last_step: float | None = None  # wall time of the last step (None: not running)
+        self._gap = 0.0  # longest gap between two steps since the last batch [s]
         self.stopped = False
         self._install_session(_new_session(config.preset))
 
@@ -97,6 +116,7 @@ class Loop:
         return self.sessions[p.MAIN]
 
     def _install_session(self, session: Session) -> None:
+        self._last_step = None  # the gap across a session switch is not a step gap
         self.sessions = {p.MAIN: session}
         self.ghost = None
         self.version += 1
@@ -115,7 +135,7 @@ class Loop:
             generation=self.generation, failures=s.failures,
             realtime_factor=None if self.paused else self._realtime_factor(),
             segment=s.segment, joints_actuated_optimum=s.preset.joints_actuated_optimum,
-            speed=self.speed,
+            speed=self.speed, step_gap_s=self._gap,
         )  # fmt: skip
 
     def _realtime_factor(self) -> float | None:
@@ -144,6 +164,9 @@ class Loop:
                 with contextlib.suppress(StackRefused):
                     ghost.install(ghost.compile(main.document))
         now = time.perf_counter()
+        if self._last_step is not None:
+            self._gap = max(self._gap, now - self._last_step)
+        self._last_step = now
         self._rt.append((now, main.t))
         while len(self._rt) > 2 and now - self._rt[0][0] > RT_WINDOW:
             self._rt.popleft()
@@ -161,11 +184,13 @@ class Loop:
                 latest[name] = session.measured(last)
             qpos[name] = np.array(session.mj_data.qpos, copy=True)
         events, self.events = list(self.events), deque(maxlen=64)
+        status = self.status()
+        self._gap = 0.0
         stack = None
         if self._sent_version != self.version:  # a new stack is in force: send it once
             stack, self._sent_version = self.view(), self.version
-        return p.TelemetryBatch(time.time(), self.status(), records, latest, qpos, events,
-                                self.ghost, stack)  # fmt: skip
+        return p.TelemetryBatch(time.time(), status, records, latest, qpos, events, self.ghost,
+                                stack)  # fmt: skip
 
     # ----------------------------------------------------------------- commands
     def handle(self, cmd: p.Command) -> Any:
@@ -182,6 +207,7 @@ class Loop:
         if isinstance(cmd, p.GetStatus):
             pass
         elif isinstance(cmd, p.Pause):
+            self._last_step = None  # paused: no gap to measure
             self.paused = True
         elif isinstance(cmd, p.SetSpeed):
             if not (cmd.factor == 0.0 or MIN_SPEED <= cmd.factor <= MAX_SPEED):
@@ -197,6 +223,7 @@ class Loop:
                 raise Refused("invalid", [("n", f"must be between 1 and {MAX_STEPS_PER_CALL}, "
                                                 f"got {cmd.n}")])  # fmt: skip
             self.paused = True
+            self._last_step = None
             end = time.perf_counter() + STEP_CALL_BUDGET
             for _ in range(cmd.n):
                 self.step_all()
@@ -211,6 +238,15 @@ class Loop:
         elif isinstance(cmd, p.LoadPreset):
             self._install_session(_new_session(cmd.name))
             self.events.append(f"preset {cmd.name}")
+        elif isinstance(cmd, p.GetExperiment):
+            return experiment(self.main)
+        elif isinstance(cmd, p.LoadExperiment):
+            try:
+                preset = Preset.model_validate(cmd.preset)
+            except ValidationError as err:
+                raise Refused("invalid", error_fields(err.errors())) from None
+            self._install_session(_new_session(preset))
+            self.events.append(f"experiment {preset.name}")
         elif isinstance(cmd, p.SetGhost):
             self.set_ghost(cmd.settings)
         elif isinstance(cmd, p.SyncGhost):

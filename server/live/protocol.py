@@ -37,6 +37,7 @@ class SimStatus:
     realtime_factor: float | None  # simulated / wall time over the last second
     segment: int = 0  # timeline segment in force (presets with a timeline)
     speed: float = 1.0  # target simulated / wall time (0: as fast as possible)
+    step_gap_s: float = 0.0  # [s] longest wall time between two steps since the last batch
     joints_actuated_optimum: int | None = None  # the preset's sparsest joints actuated
 
 
@@ -127,6 +128,18 @@ class Reset(Command):
 @dataclass(frozen=True)
 class LoadPreset(Command):
     name: str
+
+
+@dataclass(frozen=True)
+class GetExperiment(Command):
+    """The whole experiment as a preset document: scene, start state, stack, timeline."""
+
+
+@dataclass(frozen=True)
+class LoadExperiment(Command):
+    """Replace the session by one of ``preset`` (a preset document, as exported)."""
+
+    preset: dict[str, Any]
 
 
 @dataclass(frozen=True)

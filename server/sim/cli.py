@@ -1,17 +1,14 @@
-"""``taskstack run PRESET_OR_FILE --headless …`` (argparse wiring for the lead's CLI).
+"""``taskstack run PRESET_OR_FILE --headless``: simulate as fast as possible and report.
 
-Usage from ``server/cli.py``::
-
-    from server.sim.cli import add_run_parser, run_headless
-    add_run_parser(sub)                    # in build_parser(), sub = the subparsers
-    ...
-    if args.command == "run":
-        return run_headless(args)
+PRESET_OR_FILE is a preset name, a preset file (scene, start state, stack, timeline — what
+``GET /api/experiment`` exports) or a stack document (it runs from the start state it names,
+else from the neutral configuration, and says so). The run is deterministic: no wall-time
+budget limits a solve (the live server's loop has one).
 
 Exit codes: 0 when the run completed (solve failures are counted in the metrics, not fatal),
 2 with a message on stderr for bad input (unknown preset, unreadable/invalid file, a scene
-without MuJoCo model, a non-positive duration) or without ``--headless`` (the interactive
-server arrives with issue 5).
+without MuJoCo model, a non-positive duration) or without ``--headless`` (to watch a run
+live, use ``taskstack serve --preset NAME``).
 """
 
 from __future__ import annotations
@@ -68,13 +65,23 @@ def _summary(m: dict) -> str:
 def run_headless(args: argparse.Namespace) -> int:
     """Run ``taskstack run`` from parsed arguments; the exit code."""
     if not getattr(args, "headless", False):
-        print("taskstack run: the interactive server arrives with issue 5; use --headless",
-              file=sys.stderr)  # fmt: skip
+        print("taskstack run: use --headless (to watch a run live: taskstack serve --preset "
+              "NAME)", file=sys.stderr)  # fmt: skip
         return EXIT_USAGE
-    from server.sim.headless import SessionError, TargetError, clearance_of, load_target, run_preset
+    from server.sim.headless import (
+        SessionError,
+        TargetError,
+        clearance_of,
+        load_target,
+        run_preset,
+        start_note,
+    )
 
     try:
         preset = load_target(args.target)
+        note = start_note(preset)
+        if note:
+            print(note, file=sys.stderr)
         run = run_preset(
             preset,
             duration=args.duration,

@@ -15,7 +15,8 @@ from server.sim.metrics import Metrics, compute_metrics
 from server.sim.session import Session, SessionError, SessionEvent, SolverConfig
 from server.sim.telemetry import StepRecord
 from tasks.presets import Preset, list_presets, load_preset
-from tasks.stack import StackDocument
+from tasks.stack import InitialState, StackDocument
+from tasks.stack.drawing import Clearance
 
 DEFAULT_DURATION = 5.0  # [s] when neither the caller nor the preset gives one
 
@@ -77,12 +78,22 @@ def load_target(target: str) -> Preset:
         raise TargetError(f"{target}: invalid document:\n{_validation_lines(err)}") from None
     if doc.robot is None:
         raise TargetError(f"{target}: a stack document needs `robot: <scene>` to be simulated")
-    return Preset(name=doc.name, model=doc.robot, stack=doc)
+    return Preset(name=doc.name, model=doc.robot, stack=doc,
+                  initial_state=doc.start or InitialState())  # fmt: skip
+
+
+def start_note(preset: Preset) -> str | None:
+    """What a run assumes when its document names no start state (None when it names one)."""
+    if preset.initial_state.q or preset.initial_state.s or preset.stack.start is not None:
+        return None
+    return (f"{preset.name}: no start state in the document: starting from the neutral "
+            "configuration (q = 0), progress 0")  # fmt: skip
 
 
 def clearance_of(doc: StackDocument) -> float | None:
-    """Smallest ``d_min`` of the document's collision-avoidance tasks [m] (None without)."""
-    d = [t.d_min for lvl in doc.levels for t in lvl.tasks if t.type == "collision_avoidance"]
+    """Smallest clearance the document's enabled tasks keep [m] (None without)."""
+    d = [c.d_min for lvl in doc.levels for t in lvl.tasks if t.enabled
+         for c in t.drawables() if isinstance(c, Clearance)]  # fmt: skip
     return min(d) if d else None
 
 

@@ -47,7 +47,7 @@ from tasks.hlp.result import SolveResult
 from tasks.hlp.rows import Block
 from tasks.hlp.settings import Method, QPBackend, Regularization
 from tasks.hlp.solver import Solver
-from tasks.limits import MAX_ROW_MAGNITUDE, MAX_TS
+from tasks.limits import MAX_MAGNITUDE, MAX_TS
 from tasks.presets import Preset
 from tasks.robot import models
 from tasks.stack import CompiledStack, StackDocument, StackState, compile_stack
@@ -206,6 +206,8 @@ class Session:
         try:
             if isinstance(doc, dict):
                 doc = StackDocument.model_validate(doc)
+            if doc.start is None:  # the document says where it starts from
+                doc = doc.model_copy(update={"start": self.preset.initial_state})
             stack = compile_stack(doc, self.robot)
         except ValidationError as err:
             raise StackRefused(validation_errors(err)) from None
@@ -254,9 +256,9 @@ class Session:
                 if not (np.isfinite(A).all() and not np.isnan(lb).any() and not np.isnan(ub).any()):
                     raise StackRefused([(where, "its rows are not finite at the current state")])
                 big = max(np.abs(A).max(initial=0.0), _finite_max(lb), _finite_max(ub))
-                if big > MAX_ROW_MAGNITUDE:
+                if big > MAX_MAGNITUDE:
                     raise StackRefused([(where, f"row entries up to {big:.3g}, at most "
-                                                f"{MAX_ROW_MAGNITUDE:g}")])  # fmt: skip
+                                                f"{MAX_MAGNITUDE:g}")])  # fmt: skip
         conflict = hard_conflict(plan.stack, problem)
         if conflict and not hard_conflict(
             self._plan.stack, self._plan.stack.problem(self._state())
@@ -352,7 +354,9 @@ class Session:
         """Back to the preset's start state (MuJoCo data, q̇, progress, time) and — unless
         ``keep_stack`` — its stack and timeline. Solver overrides stay."""
         mujoco.mj_resetData(self.mj_model, self.mj_data)
-        state = self.preset.initial_state_for(self.robot)
+        start = self._plan.document.start if keep_stack else None
+        state = StackState(self.robot.q_from_dict((start or self.preset.initial_state).q),
+                           None, dict((start or self.preset.initial_state).s))  # fmt: skip
         self.mj_data.qpos[self._qadr] = state.q[self._iq]
         self.mj_data.qvel[:] = 0.0
         self.mj_data.ctrl[:] = 0.0

@@ -55,7 +55,7 @@ class StepRecord:
         event: what else happened (stack/solver change, failure message), or ``""``.
         solves: LP/QP solves of the step (adaptive WLP's test solves included).
         verification: how adaptive WLP knows the step is lexicographically optimal
-            (``verified``, ``cached``, ``corrected``, ``slp_fallback``); None for other methods.
+            (``verified``, ``corrected``, ``slp_fallback``); None for other methods.
         measured: the derived figures (``distances``, ``frame_velocity_*``,
             ``hard_violation_by_task``, ``joint_limit_violation``) are filled in; a live loop
             computes them only for the records it publishes (``Session.measured``).
@@ -86,7 +86,7 @@ class StepRecord:
     segment: int = 0
     event: str = ""
     solves: int = 0  # LP/QP solves of the step (adaptive test solves included)
-    verification: str | None = None  # adaptive WLP: verified / cached / corrected / slp_fallback
+    verification: str | None = None  # adaptive WLP: verified / corrected / slp_fallback
     measured: bool = False
 
     def __post_init__(self) -> None:

@@ -23,10 +23,20 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from tasks.errors import FieldError
 from tasks.hlp.problem import HierarchicalProblem, Level, Rows
 from tasks.hlp.settings import RateBounds
-from tasks.limits import MAX_ROWS, MAX_VARIABLES
+from tasks.limits import (
+    MAX_BATCH,
+    MAX_GAMMA,
+    MAX_LEVELS,
+    MAX_MAGNITUDE,
+    MAX_ROWS,
+    MAX_TS,
+    MAX_VARIABLES,
+)
 
-Finite = Annotated[float, Field(allow_inf_nan=False)]
-Bound = Annotated[float | None, Field(allow_inf_nan=False)]
+# Every number a document holds is finite and at most MAX_MAGNITUDE in size: beyond that the
+# LP solvers reject the model or lose the answer (tests/hlp/test_limits.py scales levels to it).
+Finite = Annotated[float, Field(allow_inf_nan=False, ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
+Bound = Annotated[float | None, Field(allow_inf_nan=False, ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
 
 
 class _Strict(BaseModel):
@@ -46,14 +56,14 @@ class RowsDoc(_Strict):
 
 class LevelDoc(RowsDoc):
     name: str | None = Field(default=None, min_length=1, max_length=200)
-    gamma: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] | None = None
+    gamma: Annotated[float, Field(gt=0.0, le=MAX_GAMMA, allow_inf_nan=False)] | None = None
 
 
 class RateBoundsDoc(_Strict):
     x_prev: list[Finite]
     rate_lb: list[Finite]
     rate_ub: list[Finite]
-    ts: Annotated[float, Field(gt=0.0, allow_inf_nan=False)]  # [s] control period
+    ts: Annotated[float, Field(gt=0.0, le=MAX_TS, allow_inf_nan=False)]  # [s] control period
 
 
 class ProblemDocument(_Strict):
@@ -62,7 +72,7 @@ class ProblemDocument(_Strict):
     n: Annotated[int, Field(gt=0, le=MAX_VARIABLES)]
     bounds: BoundsDoc | None = None
     hard: RowsDoc | None = None
-    levels: list[LevelDoc] = Field(default_factory=list)
+    levels: list[LevelDoc] = Field(default_factory=list, max_length=MAX_LEVELS)
     rate_bounds: RateBoundsDoc | None = None
 
     @model_validator(mode="after")
@@ -144,6 +154,8 @@ def parse_documents(data: object) -> tuple[list[ProblemDocument], bool]:
     items = data if batch else [data]
     if batch and not items:
         raise DocumentError([("", "empty batch")])
+    if batch and len(items) > MAX_BATCH:  # type: ignore[arg-type]
+        raise DocumentError([("", f"{len(items)} documents, at most {MAX_BATCH} per batch")])  # type: ignore[arg-type]
     docs, errors = [], []
     for i, item in enumerate(items):  # type: ignore[union-attr]
         try:

@@ -26,7 +26,6 @@ class Verification(StrEnum):
     """How adaptive WLP knows its answer is lexicographically optimal."""
 
     VERIFIED = "verified"  # every violated level re-checked this call, no better point
-    CACHED = "cached"  # same active set as the last verified call: check skipped
     CORRECTED = "corrected"  # a failure was found, γ raised, level pinned, re-solved
     SLP_FALLBACK = "slp_fallback"  # budget exhausted or pinned LP failed: SLP answered
 

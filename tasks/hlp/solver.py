@@ -7,7 +7,7 @@ What persists in a ``Solver`` between calls (the hot start of a control loop):
   does not fit is compiled anew (``plan_builds`` counts them) — never answered approximately;
 * ``wlp``, ``wlp-adaptive``: one HiGHS model, reloaded each call with the previous optimal
   basis (same LP shape) — usually 0–5 simplex iterations; adaptive WLP also keeps γ per level
-  name and its verified-active-set cache;
+  name;
 * ``slp``: one HiGHS model; each level starts from its own basis of the last call;
 * ``dt``: one HiGHS model, basis kept when the folded LP keeps its shape;
 * ``hqp`` and every ℓ2 step: QPs warm-started from their last result.
@@ -62,7 +62,6 @@ class Solver:
         time_limit_s: default budget of one call [s] (None: each solve's own limit).
         adaptive_pin: adaptive WLP pins verified levels after a failure (exact);
             False is the letter's plain γ-raising loop.
-        adaptive_cache: adaptive WLP skips its checks while the active set is unchanged.
     """
 
     def __init__(
@@ -75,7 +74,6 @@ class Solver:
         qp_backend: QPBackend | str = QPBackend.DAQP,
         time_limit_s: float | None = None,
         adaptive_pin: bool = True,
-        adaptive_cache: bool = True,
     ) -> None:
         self.method = Method(method)
         self.regularization = Regularization(regularization)
@@ -88,7 +86,7 @@ class Solver:
             self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma)
         elif self.method == Method.WLP_ADAPTIVE:
             g0 = DEFAULT_ADAPTIVE_GAMMA0 if gamma is None else gamma
-            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin, use_cache=adaptive_cache)
+            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin)
         elif self.method == Method.SLP:
             self._impl = SequentialLP()
         elif self.method == Method.DT:
@@ -121,7 +119,14 @@ class Solver:
         except HardInfeasible as err:
             out = Outcome(BackendStatus.INFEASIBLE, None, str(err))
             return self._report(problem, names, out, tally, t0, rows=err.rows)
-        out = self._impl.solve(el, tally)
+        except (ValueError, FloatingPointError) as err:  # numbers the LP cannot hold
+            self._plan = None
+            out = Outcome(BackendStatus.ERROR, None, f"cannot build the LP: {err}")
+            return self._report(problem, names, out, tally, t0, rows=[])
+        try:
+            out = self._impl.solve(el, tally)
+        except Exception as err:  # a solver library raising is a failed solve, not a crash
+            out = Outcome(BackendStatus.ERROR, None, f"{type(err).__name__}: {err}")
         rows: list[RowRef] = []
         if out.status in (BackendStatus.INFEASIBLE, BackendStatus.ITERATION_LIMIT):
             # QP solvers may only run out of iterations on an infeasible hard level.

@@ -26,19 +26,10 @@ from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 from tasks.errors import FieldError
 from tasks.robot.robot import Robot
 from tasks.stack.context import StackState
-from tasks.stack.document import LevelSpec, StackDocument
+from tasks.stack.document import InitialState, LevelSpec, StackDocument
 
 PRESETS_DIR = Path(__file__).resolve().parent
 _SUFFIXES = (".yaml", ".yml", ".json")
-
-
-class InitialState(BaseModel):
-    """Start state: joint positions by name [rad] (others at 0) and progress values [–]."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    q: dict[str, float] = Field(default_factory=dict)
-    s: dict[str, float] = Field(default_factory=dict)
 
 
 class TimelineEntry(BaseModel):

@@ -1,8 +1,10 @@
 # Didactical example (letter §V-A, Fig. 2), numbers from experiments.md §5.
 #
 # One iiwa14 on a fixed base; all tasks are on the flange's linear velocity (vx, vy) in the base
-# (= world) frame. x = q̇ (7 joints). Hard: |q̇| ≤ 50 °/s and, optionally, |q̈| ≤ 60 °/s² (the
-# solver's rate_bound; set it to null to drop it). ℓ1 regularisation last throughout.
+# (= world) frame: site `flange`, the mechanical flange 0.126 m past joint 6 (the authors' end
+# frame "0.081 + 0.045"; tasks/robot/models.py). x = q̇ (7 joints). Hard: |q̇| ≤ 50 °/s and,
+# optionally, |q̈| ≤ 60 °/s² (the solver's rate_bound; set it to null to drop it). ℓ1
+# regularisation last throughout.
 #
 # The priority switches are data: `timeline` lists {t_start, levels}; from t_start on (until the
 # next entry) the relaxable levels are `levels`, below the hard level of `stack`.

@@ -17,17 +17,20 @@
 # Level 5 (regularisation) is the solver setting `regularization: l1` (all 17 ẋ = 0 rows,
 # added by the core), not a level of this document.
 #
-# Task frame: the TOOL tip (sites left_tool / right_tool, flange + 0.045 m), not the flange.
-# Reason: with iiwa14 links the flange cannot be at A with the tool pointing down inside the
-# letter's joint-4 limit. The spherical shoulder (J2, z = 0.36) and wrist (J6, 0.081 above the
-# flange) fix the elbow angle: |W − S| = 0.4028 m → |q4| = 2.1157 rad > 2.094 (the hard
-# position rows would be infeasible at the start). With the tool tip at A, |W − S| = 0.4185 m →
-# |q4| = 2.0713 rad (inside). The authors' iiwa7 flange (d1 0.34, d3 0.40) and the iiwa14 tool
-# tip are nearly the same geometry: the re-solved pose is close to the letter's.
+# Task frame: the mechanical FLANGE (sites left_flange / right_flange, 0.126 m past joint 6 —
+# the authors' end frame "0.081 + 0.045"; tasks/robot/models.py). Not the joint-7 frame
+# (0.081 past J6): with iiwa14 links that frame cannot be at A with the tool pointing down
+# inside the letter's joint-4 limit. The spherical shoulder (J2, z = 0.36) and wrist (J6) fix
+# the elbow angle: joint-7 frame at A, |W − S| = 0.4028 m → |q4| = 2.1157 rad > 2.094 (the hard
+# position rows would be infeasible at the start); flange at A, |W − S| = 0.4185 m →
+# |q4| = 2.0713 rad (inside). The authors' iiwa7 (d1 0.34, d3 0.40) and the iiwa14 flange are
+# nearly the same geometry: the re-solved pose is close to the letter's. (Until issue 10 the
+# site at this point was called *_tool and *_flange sat at the joint-7 frame; the tracked
+# point has not changed. *_tool is the tool centre point, = the flange: no tool is mounted.)
 #
 # Start pose: re-solved for the iiwa14 kinematics of tasks/robot/models (the letter's numbers
-# are for iiwa7) by damped least squares from the letter's pose, θ = 0, q7 unchanged: both tool
-# tips at the path start points A with the tool z axis pointing straight down (residual
+# are for iiwa7) by damped least squares from the letter's pose, θ = 0, q7 unchanged: both
+# flanges at the path start points A with the flange z axis pointing straight down (residual
 # < 1e-12 m; asserted by tests/presets/test_presets_dual_arm.py).
 name: dual_arm_assembly
 joints_actuated_optimum: 10  # per arm 3 translations + 2 rotations pinned (letter §V-D)
@@ -81,17 +84,17 @@ stack:
         - {name: progress_right_bounds, type: progress_limit, progress: s_right, lower: 0.0, upper: 1.0}
     - name: vertical_tools_and_collision  # level 1: 4 equalities + 1 inequality
       tasks:
-        - {name: left_tool_vertical, type: frame_angular_velocity, frame: left_tool,
+        - {name: left_tool_vertical, type: frame_angular_velocity, frame: left_flange,
            axes: xy, reference: world, target: [0.0, 0.0]}
-        - {name: right_tool_vertical, type: frame_angular_velocity, frame: right_tool,
+        - {name: right_tool_vertical, type: frame_angular_velocity, frame: right_flange,
            axes: xy, reference: world, target: [0.0, 0.0]}
-        - {name: tool_clearance, type: collision_avoidance, frame_a: left_tool,
-           frame_b: right_tool, d_min: 0.3, gain: 5.0}  # d = 0.3 − ‖p_L − p_R‖, K = 5
+        - {name: tool_clearance, type: collision_avoidance, frame_a: left_flange,
+           frame_b: right_flange, d_min: 0.3, gain: 5.0}  # d = 0.3 − ‖p_L − p_R‖, K = 5
     - name: paths  # level 2: 6 equalities
       tasks:
-        - {name: left_path, type: path_following, frame: left_tool, progress: s_left,
+        - {name: left_path, type: path_following, frame: left_flange, progress: s_left,
            start: [0.3, -0.24, 0.4], end: [0.6, 0.2, 0.25], gain: 1.0}
-        - {name: right_path, type: path_following, frame: right_tool, progress: s_right,
+        - {name: right_path, type: path_following, frame: right_flange, progress: s_right,
            start: [0.3, 0.54, 0.4], end: [0.6, 0.1, 0.25], gain: 1.0}
     # Levels 3–4: the letter's rates for the first 5 s (its whole experiment); then the
     # progress runs back for 5 s and forward again (period 10 s): the assembly cycles.

@@ -7,7 +7,13 @@ See ``docs/STACK.md``. Public entry points::
 
 from tasks.stack.build import CompiledStack, build_problem, compile_stack
 from tasks.stack.context import Context, StackState, VariableLayout
-from tasks.stack.document import TASK_TYPES, LevelSpec, SolverSettings, StackDocument
+from tasks.stack.document import (
+    TASK_TYPES,
+    InitialState,
+    LevelSpec,
+    SolverSettings,
+    StackDocument,
+)
 from tasks.stack.normalize import normalize_problem, normalize_rows
 from tasks.stack.task import Task, TaskSpec
 
@@ -15,6 +21,7 @@ __all__ = [
     "TASK_TYPES",
     "CompiledStack",
     "Context",
+    "InitialState",
     "LevelSpec",
     "SolverSettings",
     "StackDocument",

@@ -3,7 +3,8 @@
 Shape::
 
     name: dual_arm_assembly
-    robot: dual_iiwa                  # informative: the scene the stack was written for
+    robot: dual_iiwa                  # the scene the stack was written for
+    start: {q: {...}, s: {...}}       # optional start state (default: q = 0, progress 0)
     variables: [s_left, s_right]      # extra decision variables (progress); optional
     solver:
       method: wlp                     # slp | wlp | wlp-adaptive | dt | hqp
@@ -42,7 +43,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from tasks.errors import FieldError
 from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.limits import MAX_LEVELS, MAX_TASKS
+from tasks.limits import MAX_GAMMA, MAX_LEVELS, MAX_MAGNITUDE, MAX_TASKS, MAX_TS
 from tasks.robot.robot import Robot
 from tasks.stack.task import TaskSpec
 
@@ -83,6 +84,15 @@ TaskSpecUnion = Annotated[
 ]
 
 
+class InitialState(BaseModel):
+    """Start state: joint positions by name [rad] (others at 0) and progress values [–]."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    q: dict[str, Annotated[float, Field(allow_inf_nan=False)]] = Field(default_factory=dict)
+    s: dict[str, Annotated[float, Field(allow_inf_nan=False)]] = Field(default_factory=dict)
+
+
 class SolverSettings(BaseModel):
     """Solver settings carried by the document (the core reads ``method``/``regularization``)."""
 
@@ -91,10 +101,10 @@ class SolverSettings(BaseModel):
     method: Method = Method.WLP
     regularization: Regularization = Regularization.L1
     qp_backend: QPBackend = QPBackend.DAQP  # QP solver of hqp and the ℓ2 steps
-    ts: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] = 0.005  # [s] control period
+    ts: Annotated[float, Field(gt=0.0, le=MAX_TS, allow_inf_nan=False)] = 0.005  # [s] period
     # [rad/s²] |q̇ − q̇_prev| ≤ rate_bound·ts on every joint, hard, when set
-    rate_bound: Annotated[float, Field(ge=0.0, allow_inf_nan=False)] | None = None
-    gamma: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] | None = None  # default γ
+    rate_bound: Annotated[float, Field(ge=0.0, le=MAX_MAGNITUDE, allow_inf_nan=False)] | None = None
+    gamma: Annotated[float, Field(gt=0.0, le=MAX_GAMMA, allow_inf_nan=False)] | None = None
 
 
 class LevelSpec(BaseModel):
@@ -103,7 +113,7 @@ class LevelSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     name: str = Field(min_length=1, max_length=200)
-    gamma: Annotated[float, Field(gt=0.0, allow_inf_nan=False)] | None = None
+    gamma: Annotated[float, Field(gt=0.0, le=MAX_GAMMA, allow_inf_nan=False)] | None = None
     tasks: list[TaskSpecUnion] = Field(default_factory=list)
 
 
@@ -114,6 +124,9 @@ class StackDocument(BaseModel):
 
     name: str = "stack"
     robot: str | None = None
+    # The state the stack starts from (a reset goes back to it); None: the neutral
+    # configuration (q = 0) with progress 0. The live session fills in the one it runs from.
+    start: InitialState | None = None
     variables: list[str] | None = None
     solver: SolverSettings = Field(default_factory=SolverSettings)
     levels: list[LevelSpec] = Field(min_length=1)

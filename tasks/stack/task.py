@@ -20,12 +20,24 @@ Typical rows: feedback equality ``J x = −K e`` (position, orientation, path), 
 from __future__ import annotations
 
 import abc
+import math
+from collections.abc import Iterator
 from typing import Annotated, Any, ClassVar, Literal, NamedTuple
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, ValidationInfo
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationInfo,
+    model_validator,
+)
 
+from tasks.errors import FieldError
 from tasks.hlp.problem import Rows
+from tasks.limits import MAX_MAGNITUDE
 from tasks.robot.robot import Robot, name_hint
 from tasks.stack.context import Context, VariableLayout
 from tasks.stack.drawing import Drawable
@@ -210,6 +222,17 @@ class TaskSpec(BaseModel):
     name: str = Field(min_length=1, max_length=200)
     enabled: bool = True  # a disabled task stays in the document but adds no rows
 
+    @model_validator(mode="after")
+    def _numbers_in_range(self) -> TaskSpec:
+        """Every number of a task is finite and at most ``MAX_MAGNITUDE`` in size — also for
+        a disabled task, whose rows are never built: what was accepted stays loadable."""
+        for field, value in self:
+            for where, v in _numbers(value, field):
+                if not (math.isfinite(v) and abs(v) <= MAX_MAGNITUDE):
+                    raise FieldError(where, f"{v!r} is out of range (finite, |x| ≤ "
+                                            f"{MAX_MAGNITUDE:g})")  # fmt: skip
+        return self
+
     def make(self, robot: Robot, layout: VariableLayout) -> Task:
         """Build the runtime task for ``robot`` and ``layout``."""
         raise NotImplementedError
@@ -221,3 +244,12 @@ class TaskSpec(BaseModel):
     def progress_variables(self) -> tuple[str, ...]:
         """Extra decision variables this task refers to (declared into the layout)."""
         return ()
+
+
+def _numbers(value: Any, where: str) -> Iterator[tuple[str, float]]:
+    """``(field, number)`` of every float in a field value (lists and tuples included)."""
+    if isinstance(value, float):
+        yield where, value
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            yield from _numbers(v, f"{where}.{i}")

@@ -47,15 +47,16 @@ def test_hot_start_saves_simplex_iterations() -> None:
     assert hot_iters < 0.5 * cold_iters
 
 
-def test_adaptive_keeps_gamma_and_skips_checks_on_an_unchanged_active_set() -> None:
+def test_adaptive_checks_every_call_of_a_kept_solver() -> None:
+    """A kept solver on a drifting problem: every call checked (no skipped checks) and equal
+    to SLP level by level."""
     problems = drifting(30)
     s = Solver("wlp-adaptive", regularization="l1")
-    seen = [s.solve(p).verification for p in problems]
-    assert Verification.CACHED in seen
     ref = [solve(p, method="slp", regularization="l1") for p in problems]
-    again = Solver("wlp-adaptive", regularization="l1")
     for p, r in zip(problems, ref, strict=True):
-        assert levels_match(again.solve(p).violations, r.violations)
+        got = s.solve(p)
+        assert got.verification in (Verification.VERIFIED, Verification.CORRECTED)
+        assert levels_match(got.violations, r.violations)
 
 
 def test_adaptive_gamma_only_grows_where_it_failed() -> None:

@@ -95,6 +95,7 @@ class HighsLP:
         self._auto_scale = options is None or "simplex_scale_strategy" not in options
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
+        self._rejected = False
         self._ncol = 0
         self._cols = np.zeros(0, dtype=np.int32)
         self._integrality = np.zeros(0, dtype=np.int32)
@@ -111,8 +112,8 @@ class HighsLP:
             basis: basis to start from; defaults to the current one when the new
                 model has the same shape as the loaded one.
 
-        Raises:
-            ValueError: HiGHS rejected the model (e.g. a coefficient ≥ 1e20).
+        A model HiGHS rejects (e.g. a coefficient ≥ 1e15) is not an exception: the next
+        :meth:`solve` reports it as an ``ERROR`` status.
         """
         lp = model if isinstance(model, RowwiseLP) else to_rowwise(model)
         nrow, ncol = lp.shape
@@ -129,9 +130,10 @@ class HighsLP:
             lp.c, lp.col_lb, lp.col_ub, lp.row_lb, lp.row_ub,
             lp.starts, lp.index, lp.values, self._integrality,
         )  # fmt: skip
-        if status == highspy.HighsStatus.kError:
+        self._rejected = status == highspy.HighsStatus.kError
+        if self._rejected:
             self._shape = None
-            raise ValueError("HiGHS rejected the model (passModel returned kError)")
+            return
         self._shape = (nrow, ncol)
         self._ncol = ncol
         if basis is not None and basis.valid and same:
@@ -183,6 +185,9 @@ class HighsLP:
         after hot starts from a stale basis and on badly scaled LPs) is retried once from
         scratch with the primal simplex, within what is left of the budget.
         """
+        if self._rejected:
+            msg = "HiGHS rejected the model (a coefficient or bound out of its range)"
+            return BackendSolution(BackendStatus.ERROR, None, float("nan"), 0, 0.0, msg)
         budget = LP_TIME_LIMIT if time_limit_s is None else time_limit_s
         t0 = time.perf_counter()
         sol = self._run(budget)

@@ -19,10 +19,11 @@ SLP finishes the call (as it does when a pinned re-solve fails numerically),
 so the answer stays exact and the report says so.
 
 γ persists across calls by level name and only grows (bounded so that the
-weights span at most ``ADAPT_MAX_WEIGHT_SPAN``). A call whose WLP optimum has
-the same basis (active set), the same γ, and no violation jump as the
-last verified call skips the checks (``Verification.CACHED``): the letter's rule
-"re-verify only when the active set or violations change". With ℓ2
+weights span at most ``ADAPT_MAX_WEIGHT_SPAN``). Every call is checked: the letter's
+shortcut — skip the checks while the active set is unchanged — is not a proof (the data
+change under the same basis), and it was measured to return answers worse than SLP's
+(11 of 9000 steps on random mink stacks). In a control loop the checks start from the WLP's
+basis and usually need no pivot. With ℓ2
 regularisation the verified LP levels are followed by one QP ``min ½ xᵀQx`` over
 their optimum set (the letter's single weighted QP is ``wlp`` with ``l2``).
 """
@@ -51,7 +52,7 @@ from tasks.tolerances import (
 
 
 class AdaptiveWLP:
-    """Persistent adaptive WLP: kept HiGHS model, γ per level name, verified cache."""
+    """Persistent adaptive WLP: kept HiGHS model, γ per level name."""
 
     def __init__(
         self,
@@ -60,23 +61,19 @@ class AdaptiveWLP:
         factor: float = ADAPT_GAMMA_FACTOR,
         max_iter: int = ADAPT_MAX_ITER,
         pin: bool = True,
-        use_cache: bool = True,
     ) -> None:
         self.gamma0 = gamma0
         self.factor = factor
         self.max_iter = max_iter
         self.pin = pin
-        self.use_cache = use_cache
         self.gammas: dict[str, float] = {}
         self._lp = HighsLP()
         self._qp = ProxQP()
         self._fallback: SequentialLP | None = None
-        self._cache: tuple[bytes, np.ndarray, np.ndarray] | None = None
 
     def reset(self) -> None:
-        """Forget γ state and the verified cache."""
+        """Forget the γ state."""
         self.gammas.clear()
-        self._cache = None
 
     def _gammas(self, el: ElasticLP) -> np.ndarray:
         return np.array(
@@ -104,13 +101,8 @@ class AdaptiveWLP:
             z = sol.z
             assert z is not None
             v = el.level_values(z)
-            sig = el.active_set(z)
-            if el.Q is None and verification == Verification.VERIFIED and self._cached(sig, gam, v):
-                return Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
-                               verification=Verification.CACHED)  # fmt: skip
             failure = self._check(el, v, eps, pinned, tally)
             if failure is None:
-                self._cache = (sig, gam.copy(), v.copy()) if self.use_cache else None
                 out = Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
                               verification=verification)  # fmt: skip
                 if el.Q is not None:  # ℓ2: one QP over the verified optimum set
@@ -130,14 +122,6 @@ class AdaptiveWLP:
         self._fallback = self._fallback or SequentialLP()
         out = self._fallback.solve(el, tally)
         return out._replace(weights=eps, gammas=gam, verification=Verification.SLP_FALLBACK)
-
-    def _cached(self, sig: bytes, gam: np.ndarray, v: np.ndarray) -> bool:
-        if not self.use_cache or self._cache is None:
-            return False
-        c_sig, c_gam, c_v = self._cache
-        if sig != c_sig or c_gam.shape != gam.shape or not np.array_equal(c_gam, gam):
-            return False
-        return bool(np.all(v <= 2.0 * c_v + ADAPT_VIOLATED_ROW))  # no violation jump
 
     def _check(
         self, el: ElasticLP, v: np.ndarray, eps: np.ndarray, pinned: np.ndarray, tally: Tally

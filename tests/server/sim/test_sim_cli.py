@@ -13,9 +13,9 @@ REQUIRED = {"steps", "ts", "method", "regularization", "step_time_us", "solve_ti
             "min_distance", "failures"}  # fmt: skip
 
 
-def test_without_headless_points_to_issue_5(capsys):
+def test_without_headless_points_to_serve(capsys):
     assert main(["run", "dual_arm_assembly"]) == 2
-    assert "issue 5" in capsys.readouterr().err
+    assert "taskstack serve --preset" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
@@ -25,7 +25,7 @@ def test_without_headless_points_to_issue_5(capsys):
         ("levels: [", ".yaml", "not valid YAML"),
         ('{"levels": []}', ".json", "invalid document"),
         ("name: x\nlevels: [{name: hard}]\n", ".yaml", "needs `robot:"),
-        ("name: x\nrobot: panda\nlevels: [{name: hard}]\n", ".yaml", "no MuJoCo scene"),
+        ("name: x\nrobot: ur10\nlevels: [{name: hard}]\n", ".yaml", "no MuJoCo scene"),
     ],
 )
 def test_bad_input_exits_2_with_a_message(tmp_path, capsys, content, suffix, needle):

@@ -24,9 +24,11 @@ def test_timeline_switches_at_1_2_3_s(run):
 
 
 def test_higher_set_met_after_each_switch(run):
-    # Met unless a hard bound is active: around t = 0.93 s joint 4 reaches 50 °/s and the rate
-    # bound (60 °/s²) keeps the other joints from taking over at once, so S1 misses by ~3e-4 m/s
-    # for a few steps. Hence: ≤ 1e-6 m/s, or ≤ 1e-3 m/s with a velocity or rate bound active.
+    # Met unless a hard bound is active: around t = 0.95 s joint 4 reaches 50 °/s and the rate
+    # bound (60 °/s²) keeps the other joints from taking over at once, so S1 misses by up to
+    # ~4.4e-3 m/s (task frame: the mechanical flange, 0.126 past J6; it was ~3e-4 m/s at the
+    # joint-7 frame) until the switch at 1 s. Hence: ≤ 1e-6 m/s, or ≤ 5e-3 m/s with a velocity
+    # or rate bound active.
     recs = run.records
     for seg, (_a, b) in enumerate(SEGMENTS):
         tail = [k for k in range(b - 50, b) if recs[k].ok]
@@ -41,7 +43,7 @@ def test_higher_set_met_after_each_switch(run):
             at_rate = (
                 np.abs(r.qdot_cmd - recs[k - 1].qdot_cmd).max() >= RATE * run.metrics.ts - 1e-9
             )
-            assert excess <= 1e-3 and (at_v or at_rate), (seg, r.t, r.level_names[0], excess)
+            assert excess <= 5e-3 and (at_v or at_rate), (seg, r.t, r.level_names[0], excess)
 
 
 def test_l1_meets_s3_during_the_tie(run):

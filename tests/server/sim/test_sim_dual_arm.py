@@ -65,8 +65,8 @@ def test_telemetry_fields(run):
     assert r.q.shape == r.qdot_cmd.shape == r.qdot_meas.shape == (15,)
     assert r.level_names[-1] == "regularization"
     assert len(r.violations) == len(r.level_names)
-    assert set(r.distances) == {"left_tool–right_tool"}
-    assert set(r.frame_velocity_cmd) >= {"left_tool", "right_tool"}
+    assert set(r.distances) == {"left_flange–right_flange"}
+    assert set(r.frame_velocity_cmd) >= {"left_flange", "right_flange"}
     assert 0 <= r.joints_actuated <= 14
     assert r.solver_time_s <= r.solve_wall_time_s <= r.control_time_s <= r.step_time_s
     assert len(run.arm_joints) == 14 and "turntable" not in run.arm_joints

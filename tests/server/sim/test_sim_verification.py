@@ -5,7 +5,7 @@ from __future__ import annotations
 from server.sim.session import Session, SolverConfig
 from tasks.presets import load_preset
 
-VERIFICATIONS = {"verified", "cached", "corrected", "slp_fallback"}
+VERIFICATIONS = {"verified", "corrected", "slp_fallback"}
 
 
 def test_adaptive_steps_report_their_verification() -> None:

@@ -1,0 +1,220 @@
+"""Worker processes for ``POST /api/solve``: stateless solves off the API and off the loop.
+
+A solve can be long (large documents, DT on many levels) and holds the GIL while HiGHS or a
+QP solver runs, so it never runs in the API process: :class:`SolvePool` keeps ``workers``
+processes (started on first use, at a lower CPU priority than the simulation loop), each fed
+one request at a time through a pipe. At most ``workers + queue`` requests are admitted; more
+are refused at once (HTTP 429 with ``Retry-After``). Each request has ``time_limit`` seconds
+for all its documents: every solver is given what is left of it, and a worker that is still
+busy past the limit (a slow build, a solver ignoring its limit) is killed and replaced — the
+request gets HTTP 504. A worker is also replaced after ``recycle_after`` requests, which keeps
+memory flat however long the server runs.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import multiprocessing as mp
+import os
+import threading
+import time
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+SOLVE_WORKERS = 1  # processes (the loop process needs a core of its own)
+SOLVE_QUEUE = 4  # requests waiting for a worker beyond the busy ones
+SOLVE_TIME_LIMIT = 10.0  # [s] one request, all its documents
+RECYCLE_AFTER = 200  # requests a worker serves before it is replaced
+WORKER_NICE = 10  # solves yield the CPU to the simulation loop
+
+
+@dataclass(frozen=True)
+class SolveJob:
+    """One request: its documents (validated JSON) and the solver settings."""
+
+    documents: list[dict[str, Any]]
+    method: str
+    regularization: str
+    gamma: float | None
+    qp_backend: str
+    certificate: bool
+    time_limit: float
+
+
+class PoolBusy(Exception):
+    """Too many requests at once."""
+
+
+class PoolTimeout(Exception):
+    """The request ran past its time limit."""
+
+
+def solve_job(job: SolveJob, deadline: float) -> list[dict[str, Any]]:
+    """The results of ``job`` (what ``taskstack solve`` prints), within ``deadline``."""
+    from server.jsonable import finite_json
+    from tasks.hlp.certificate import certify_result
+    from tasks.hlp.document import ProblemDocument
+    from tasks.hlp.solver import Solver
+
+    solver = Solver(job.method, regularization=job.regularization, gamma=job.gamma,
+                    qp_backend=job.qp_backend)  # fmt: skip
+    out = []
+    for data in job.documents:
+        doc = ProblemDocument.model_validate(data)
+        problem, rb = doc.to_problem(), doc.to_rate_bounds()
+        left = max(deadline - time.perf_counter(), 0.0)
+        res = solver.solve(problem, rate_bounds=rb, time_limit_s=left)
+        if job.certificate:
+            out.append(certify_result(problem, res, rate_bounds=rb))
+        else:
+            out.append(res.to_json())
+    return finite_json(out)
+
+
+def _worker(conn: Connection) -> None:
+    """A worker process: answer jobs until the pipe closes."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the API process stops its workers
+    with contextlib.suppress(OSError):
+        os.nice(WORKER_NICE)
+    while True:
+        try:
+            job: SolveJob = conn.recv()
+        except (EOFError, OSError):
+            return
+        try:
+            result: Any = ("ok", solve_job(job, time.perf_counter() + job.time_limit))
+        except Exception as err:  # reported to the request, the worker goes on
+            result = ("error", f"{type(err).__name__}: {err}")
+        try:
+            conn.send(result)
+        except (BrokenPipeError, OSError):
+            return
+
+
+class _Worker:
+    def __init__(self) -> None:
+        ctx = mp.get_context("spawn")
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_worker, args=(child,), name="taskstack-solve",
+                                daemon=True)  # fmt: skip
+        self.proc.start()
+        child.close()
+        self.served = 0
+
+    def stop(self) -> None:
+        with contextlib.suppress(OSError):
+            self.conn.close()
+        if self.proc.is_alive():
+            self.proc.terminate()
+            self.proc.join(1.0)
+        if self.proc.is_alive():
+            self.proc.kill()
+            self.proc.join(1.0)
+
+
+class SolvePool:
+    """The bounded worker pool (see the module docstring)."""
+
+    def __init__(
+        self,
+        *,
+        workers: int = SOLVE_WORKERS,
+        queue: int = SOLVE_QUEUE,
+        time_limit: float = SOLVE_TIME_LIMIT,
+        recycle_after: int = RECYCLE_AFTER,
+    ) -> None:
+        self.workers, self.queue = workers, queue
+        self.time_limit, self.recycle_after = time_limit, recycle_after
+        self._idle: list[_Worker] = []
+        self._count = 0  # workers alive (idle or busy)
+        self._admitted = 0
+        self._lock = threading.Lock()
+        self._free: asyncio.Semaphore | None = None
+        self.killed = 0  # workers replaced after a time-out
+
+    def _admit(self) -> None:
+        with self._lock:
+            if self._admitted >= self.workers + self.queue:
+                raise PoolBusy
+            self._admitted += 1
+
+    def _release(self) -> None:
+        with self._lock:
+            self._admitted -= 1
+
+    def _take(self) -> _Worker:
+        with self._lock:
+            if self._idle:
+                return self._idle.pop()
+            self._count += 1
+        return _Worker()
+
+    def _give_back(self, w: _Worker) -> None:
+        if w.served >= self.recycle_after:
+            w.stop()
+            with self._lock:
+                self._count -= 1
+            return
+        with self._lock:
+            self._idle.append(w)
+
+    async def run(self, job: SolveJob) -> list[dict[str, Any]]:
+        """The results of ``job``.
+
+        Raises:
+            PoolBusy: too many requests are admitted already.
+            PoolTimeout: the job ran past ``time_limit`` (its worker was replaced).
+            RuntimeError: the worker failed (its message).
+        """
+        self._admit()
+        try:
+            if self._free is None:
+                self._free = asyncio.Semaphore(self.workers)
+            async with self._free:
+                return await asyncio.to_thread(self._run_blocking, job)
+        finally:
+            self._release()
+
+    def _run_blocking(self, job: SolveJob) -> list[dict[str, Any]]:
+        w = self._take()
+        try:
+            w.conn.send(job)
+            if not w.conn.poll(job.time_limit + 1.0):  # solvers stop themselves before that
+                raise PoolTimeout
+            kind, value = w.conn.recv()
+        except PoolTimeout:
+            self._kill(w)
+            raise
+        except (EOFError, OSError) as err:
+            self._kill(w)
+            raise RuntimeError("the solve worker stopped") from err
+        w.served += 1
+        self._give_back(w)
+        if kind != "ok":
+            raise RuntimeError(value)
+        return value
+
+    def _kill(self, w: _Worker) -> None:
+        w.stop()
+        self.killed += 1
+        with self._lock:
+            self._count -= 1
+
+    def warm(self) -> None:
+        """Start one worker now (its imports take ~1 s), in the background."""
+
+        def start() -> None:
+            w = self._take()
+            self._give_back(w)
+
+        threading.Thread(target=start, name="taskstack-solve-warm", daemon=True).start()
+
+    def close(self) -> None:
+        with self._lock:
+            idle, self._idle = self._idle, []
+        for w in idle:
+            w.stop()

@@ -1,0 +1,390 @@
+r"""The part of the mink and pink adapters that does not depend on either library.
+
+mink and pink define a kinematic task the same way: an error :math:`e(q) \in \mathbb{R}^k`, its
+Jacobian :math:`J(q) \in \mathbb{R}^{k \times n_v}` in the tangent space
+(:math:`e(q \oplus \Delta q) \approx e(q) + J \Delta q`), a gain :math:`\alpha \in [0, 1]` and a
+cost vector :math:`c \in \mathbb{R}^k_{\ge 0}`. Their weighted QP minimises
+
+.. math::
+
+    \sum_t \tfrac12 \| \mathrm{diag}(c_t) (J_t \Delta q + \alpha_t e_t) \|^2
+    \quad \text{s.t.} \quad G \Delta q \le h
+
+over the displacement :math:`\Delta q = v\,\mathrm{d}t` and returns
+:math:`v = \Delta q / \mathrm{d}t`. A limit gives rows :math:`G(q) \Delta q \le h(q)`.
+
+Here the decision variable is the same :math:`\Delta q` (tangent space, one displacement over
+``dt``). Level :math:`k` (a list of tasks, highest priority first) becomes the rows
+
+.. math::
+
+    J_{t,i} \Delta q = -\alpha_t e_{t,i} \qquad \text{for every task } t
+    \text{ of the level and every row } i \text{ with } c_{t,i} > 0
+
+(rows of zero cost — cost masks — are dropped), each limit's :math:`G \Delta q \le h` and each
+equality constraint's :math:`J \Delta q = -\alpha e` are hard rows, and :class:`tasks.Solver`
+finds the lexicographic optimum of the levels' ℓ1 violations
+
+.. math::
+
+    v_k(\Delta q) = \sum_{t \in k} \sum_{i:\,c_{t,i} > 0} w_{t,i}\,
+    | J_{t,i} \Delta q + \alpha_t e_{t,i} |
+
+with :math:`w = 1` (``weighting="mask"``, the default: :math:`v_k` is in the units of the task
+errors — m for a frame position, rad for a frame orientation or a posture) or
+:math:`w = c` (``weighting="cost"``: inside a level rows are traded by their cost, as in the
+weighted QP, and :math:`v_k` is in mink's/pink's [cost] units). Between levels the costs play
+no part: no violation of a level can be reduced without increasing a higher level's. The
+regularisation of the solver (``l1``: :math:`\|\Delta q\|_1`, ``l2``: :math:`\tfrac12\|\Delta
+q\|^2`, both in tangent units) chooses among the remaining optima; it replaces the weighted QP's
+Levenberg–Marquardt ``damping`` and each task's ``lm_damping``, which are not used.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
+from typing import Any, Literal, NamedTuple
+
+import numpy as np
+
+from tasks import (
+    HierarchicalProblem,
+    Level,
+    Method,
+    Regularization,
+    Rows,
+    Solver,
+    SolveResult,
+    Status,
+)
+
+Weighting = Literal["mask", "cost"]
+
+
+class TaskTerm(NamedTuple):
+    """One task's contribution at a configuration, as the adapter reads it.
+
+    ``weighted`` says that ``jacobian`` and ``target`` already carry the cost
+    (``diag(c) J`` and ``-diag(c) α e``, the form of mink's ``compute_qp_residual``).
+    """
+
+    jacobian: np.ndarray  # (k, nv): J, or diag(c) J when weighted
+    target: np.ndarray  # (k,): −α e, or −diag(c) α e when weighted
+    cost: np.ndarray  # (k,): c ≥ 0; rows with c = 0 are dropped
+    weighted: bool = False
+
+
+class IKSolution(NamedTuple):
+    r"""What :meth:`LevelStack.solve` returns.
+
+    Attributes:
+        v: velocity in tangent space [rad/s, m/s], :math:`\Delta q / \mathrm{d}t` as
+            ``mink.solve_ik`` returns it; None unless ``status`` is optimal.
+        dq: the displacement :math:`\Delta q` over ``dt`` [rad, m]; None unless optimal.
+        status: the solve's :class:`tasks.Status`.
+        level_names: one name per level of tasks.
+        violations: ℓ1 violation of each level of tasks at ``dq`` (see the module docstring
+            for the units); NaN unless optimal.
+        result: the :class:`tasks.SolveResult` of the hierarchical solve (its ``x`` is ``dq``;
+            with regularisation its last violation is the regularisation term).
+    """
+
+    v: np.ndarray | None
+    dq: np.ndarray | None
+    status: Status
+    level_names: tuple[str, ...]
+    violations: tuple[float, ...]
+    result: SolveResult
+
+    @property
+    def ok(self) -> bool:
+        return self.status == Status.OPTIMAL
+
+
+class LevelStack(abc.ABC):
+    """Levels of another library's tasks, its limits, and one kept :class:`tasks.Solver`.
+
+    Subclasses read that library's objects (:meth:`_task_term`, :meth:`_limit_rows`, ...).
+    Keep one instance per task stack in a control loop: its solver is hot-started from the last
+    call (basis, γ, compiled plan), which needs the same tasks in the same levels.
+
+    Args:
+        levels: lists of tasks, highest priority first; each list is one level.
+        limits: limits whose rows :math:`G \\Delta q \\le h` are hard. ``None``: the library's
+            own default (see the subclass).
+        constraints: tasks held exactly, :math:`J \\Delta q = -\\alpha e` (all rows, as the
+            ``constraints`` of ``solve_ik``).
+        method: the :class:`tasks.Solver` method (``wlp-adaptive``, as the control loop).
+        regularization: ``none``, ``l1`` (:math:`\\|\\Delta q\\|_1` last) or ``l2``.
+        gamma: the solver's γ (None: its default).
+        names: one name per level (default ``"level 1"``, ...); adaptive WLP keeps γ by name.
+        weighting: ``"mask"`` (a task's cost only drops its zero-cost rows) or ``"cost"``
+            (rows scaled by their cost inside a level).
+        solver: a :class:`tasks.Solver` to use (and keep); overrides method, regularization
+            and gamma.
+    """
+
+    def __init__(
+        self,
+        levels: Sequence[Sequence[Any]],
+        *,
+        limits: Sequence[Any] | None = None,
+        constraints: Sequence[Any] | None = None,
+        method: Method | str = Method.WLP_ADAPTIVE,
+        regularization: Regularization | str = Regularization.L1,
+        gamma: float | None = None,
+        names: Sequence[str] | None = None,
+        weighting: Weighting = "mask",
+        solver: Solver | None = None,
+    ) -> None:
+        self.levels: tuple[tuple[Any, ...], ...] = tuple(tuple(lv) for lv in levels)
+        if not self.levels:
+            raise ValueError("levels: at least one level of tasks is needed")
+        for k, lv in enumerate(self.levels):
+            if not lv:
+                raise ValueError(f"levels[{k}]: a level needs at least one task")
+            for j, task in enumerate(lv):
+                self._check_task(task, f"levels[{k}][{j}]")
+        self.constraints: tuple[Any, ...] = tuple(constraints or ())
+        for j, task in enumerate(self.constraints):
+            self._check_task(task, f"constraints[{j}]")
+        self.limits: tuple[Any, ...] | None = None if limits is None else tuple(limits)
+        if names is None:
+            names = [f"level {k + 1}" for k in range(len(self.levels))]
+        self.level_names: tuple[str, ...] = tuple(names)
+        if len(self.level_names) != len(self.levels):
+            raise ValueError(f"names: {len(self.level_names)} names for {len(self.levels)} levels")
+        if len(set(self.level_names)) != len(self.level_names):
+            raise ValueError(f"names: not unique: {list(self.level_names)}")
+        if weighting not in ("mask", "cost"):
+            raise ValueError(f"weighting: {weighting!r}, expected 'mask' or 'cost'")
+        self.weighting: Weighting = weighting
+        self.solver = (
+            solver
+            if solver is not None
+            else Solver(method, regularization=regularization, gamma=gamma)
+        )
+        self._default: tuple[int, tuple[Any, ...]] | None = None
+        self._plans: dict[int, _Plan] = {}  # id(task) → its row plan (the stack holds the task)
+
+    # --------------------------------------------------------- what a subclass reads
+    @abc.abstractmethod
+    def _check_task(self, task: Any, where: str) -> None:
+        """Raise TypeError unless ``task`` has an error, a Jacobian, a gain and a cost."""
+
+    @abc.abstractmethod
+    def _task_term(self, task: Any, configuration: Any) -> TaskTerm:
+        """The task's Jacobian, target −αe and cost at ``configuration``."""
+
+    @abc.abstractmethod
+    def _constraint_rows(self, task: Any, configuration: Any) -> tuple[np.ndarray, np.ndarray]:
+        """``(J, −αe)`` of an equality constraint (every row)."""
+
+    @abc.abstractmethod
+    def _limit_rows(
+        self, limit: Any, configuration: Any, dt: float
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(G, h)`` of the limit at ``configuration``, or None when it is inactive."""
+
+    @abc.abstractmethod
+    def _default_limits(self, configuration: Any) -> tuple[Any, ...]:
+        """The library's limits when ``limits`` is None (built once per model)."""
+
+    @abc.abstractmethod
+    def _nv(self, configuration: Any) -> int:
+        """Dimension of the tangent space."""
+
+    @abc.abstractmethod
+    def _check_limits(self, configuration: Any, safety_break: bool) -> None:
+        """The library's own check that the configuration is within its limits."""
+
+    # --------------------------------------------------------------------- the stack
+    def active_limits(self, configuration: Any) -> tuple[Any, ...]:
+        """The limits in use: the given ones, or the library's default for this model."""
+        if self.limits is not None:
+            return self.limits
+        key = id(configuration.model)
+        if self._default is None or self._default[0] != key:
+            self._default = (key, self._default_limits(configuration))
+        return self._default[1]
+
+    def level_rows(self, configuration: Any) -> list[Rows]:
+        """The rows of every level at ``configuration`` (equalities, in task units)."""
+        return [self._rows(lv, configuration) for lv in self.levels]
+
+    def hard_rows(self, configuration: Any, dt: float) -> Rows:
+        """Equality constraints and limit rows :math:`G \\Delta q \\le h` at ``configuration``."""
+        A: list[np.ndarray] = []
+        lb: list[np.ndarray] = []
+        ub: list[np.ndarray] = []
+        for task in self.constraints:
+            J, b = self._constraint_rows(task, configuration)
+            A.append(J)
+            lb.append(b)
+            ub.append(b)
+        m_ineq = 0
+        for limit in self.active_limits(configuration):
+            rows = self._limit_rows(limit, configuration, dt)
+            if rows is not None:
+                A.append(rows[0])
+                ub.append(rows[1])
+                m_ineq += rows[1].shape[0]
+        if not A:
+            return Rows.empty(self._nv(configuration))
+        lb.append(np.full(m_ineq, -np.inf))
+        return Rows(np.concatenate(A, axis=0), np.concatenate(lb), np.concatenate(ub))
+
+    def build(self, configuration: Any, dt: float) -> HierarchicalProblem:
+        """The hierarchical problem over :math:`\\Delta q` at ``configuration``.
+
+        Args:
+            configuration: the library's configuration (kinematics up to date).
+            dt: integration timestep [s] (limits use it; tasks do not).
+
+        Returns:
+            ``HierarchicalProblem(n = n_v)``: one level per level of tasks, hard rows from the
+            constraints and limits, no box.
+        """
+        if not dt > 0.0:
+            raise ValueError(f"dt: {dt!r}, must be > 0")
+        levels = tuple(
+            Level(name, rows)
+            for name, rows in zip(self.level_names, self.level_rows(configuration), strict=True)
+        )
+        return HierarchicalProblem(
+            n=self._nv(configuration), levels=levels, hard=self.hard_rows(configuration, dt)
+        )
+
+    def solve(self, configuration: Any, dt: float, *, safety_break: bool = False) -> IKSolution:
+        """Solve the stack at ``configuration``: the strict (lexicographic) answer.
+
+        Args:
+            configuration: the library's configuration (kinematics up to date).
+            dt: integration timestep [s].
+            safety_break: passed to the configuration's ``check_limits``.
+
+        Returns:
+            An :class:`IKSolution`; ``v`` is None unless the solve is optimal (e.g. the limits
+            contradict each other: ``status`` is ``infeasible_hard``).
+        """
+        self._check_limits(configuration, safety_break)
+        problem = self.build(configuration, dt)
+        res = self.solver.solve(problem)
+        p = len(self.levels)
+        if not res.ok or res.x is None:
+            return IKSolution(
+                None, None, res.status, self.level_names, tuple(float("nan") for _ in range(p)), res
+            )
+        dq = res.x
+        return IKSolution(dq / dt, dq, res.status, self.level_names, res.violations[:p], res)
+
+    def violations(self, configuration: Any, v: np.ndarray, dt: float) -> np.ndarray:
+        """Each level's ℓ1 violation at the velocity ``v`` (any answer, e.g. ``solve_ik``'s).
+
+        Args:
+            configuration: the configuration ``v`` was computed at.
+            v: velocity in tangent space; evaluated at :math:`\\Delta q = v\\,\\mathrm{d}t`.
+            dt: integration timestep [s].
+
+        Returns:
+            One violation per level, in the units of :attr:`IKSolution.violations`.
+        """
+        problem = self.build(configuration, dt)
+        return problem.violations(np.asarray(v, dtype=float) * dt)
+
+    def hard_violation(self, configuration: Any, v: np.ndarray, dt: float) -> float:
+        """Largest violation of a limit or constraint row at the velocity ``v``."""
+        return self.build(configuration, dt).hard_violation(np.asarray(v, dtype=float) * dt)
+
+    # ----------------------------------------------------------------------- rows
+    def _rows(self, tasks: tuple[Any, ...], configuration: Any) -> Rows:
+        As: list[np.ndarray] = []
+        bs: list[np.ndarray] = []
+        for task in tasks:
+            J, b, c, weighted = self._task_term(task, configuration)
+            _, _, keep, scale = self._plan(task, c, weighted)
+            if keep is not None:
+                J, b = J[keep], b[keep]
+            if scale is not None:
+                J, b = J * scale[:, None], b * scale
+            As.append(J)
+            bs.append(b)
+        if len(As) == 1:  # a copy: the arrays may be the task's own buffers
+            A, b = np.array(As[0], dtype=float), np.array(bs[0], dtype=float)
+        else:
+            A, b = np.concatenate(As, axis=0), np.concatenate(bs)
+        return Rows(A, b, b)
+
+    def _plan(self, task: Any, c: np.ndarray, weighted: bool) -> _Plan:
+        """Which rows of a task are kept and how they are scaled, cached while its cost holds."""
+        key = c.tobytes()
+        plan = self._plans.get(id(task))
+        if plan is not None and plan[0] == key and plan[1] == weighted:
+            return plan
+        kept = c > 0.0
+        keep = None if kept.all() else np.flatnonzero(kept)
+        ck = c if keep is None else c[keep]
+        scale = None
+        if weighted and self.weighting == "mask":  # diag(c)·J → J
+            scale = 1.0 / ck
+        elif not weighted and self.weighting == "cost":  # J → diag(c)·J
+            scale = ck.copy()
+        if scale is not None and np.all(scale == 1.0):
+            scale = None
+        plan = self._plans[id(task)] = (key, weighted, keep, scale)
+        return plan
+
+
+_Plan = tuple[bytes, bool, np.ndarray | None, np.ndarray | None]
+
+
+class StackCache:
+    """The stacks kept by ``solve_ik_levels``: one per set of task and limit objects.
+
+    A call with the same objects (in the same levels) and settings gets the same stack, so its
+    solver is hot-started; the ``size`` most recently used stacks are kept. A stack holds its
+    objects, so their ids cannot be reused while it is cached.
+    """
+
+    def __init__(self, size: int = 16) -> None:
+        self.size = size
+        self._stacks: OrderedDict[tuple[Any, ...], LevelStack] = OrderedDict()
+
+    def get(
+        self,
+        levels: Sequence[Sequence[Any]],
+        groups: Sequence[Sequence[Any] | None],
+        settings: tuple[Any, ...],
+        make: Callable[[], LevelStack],
+    ) -> LevelStack:
+        """The kept stack of these levels, object groups (limits, ...) and settings."""
+        key = (
+            tuple(tuple(map(id, lv)) for lv in levels),
+            tuple(None if g is None else tuple(map(id, g)) for g in groups),
+            tuple(id(x) if isinstance(x, Solver) else x for x in settings),
+        )
+        stack = self._stacks.get(key)
+        if stack is None:
+            stack = self._stacks[key] = make()
+            while len(self._stacks) > self.size:
+                self._stacks.popitem(last=False)
+        else:
+            self._stacks.move_to_end(key)
+        return stack
+
+    def clear(self) -> None:
+        self._stacks.clear()
+
+
+def cost_vector(cost: Any, k: int) -> np.ndarray:
+    """A task's cost as a length-``k`` vector (None: ones; a scalar: every row)."""
+    if cost is None:
+        return np.ones(k)
+    c = np.asarray(cost, dtype=float)
+    if c.ndim == 0 or c.size == 1:
+        return np.full(k, float(c.reshape(-1)[0]))
+    if c.shape != (k,):
+        raise ValueError(f"cost of shape {c.shape} for an error of dimension {k}")
+    return c

@@ -1,0 +1,60 @@
+# Interactive, one arm: a Franka Panda (example-robot-data) whose tool follows a target you
+# drag (Viser gizmo, or PUT /api/targets/reach).
+#
+# The `interactive` preset adapted to one arm: the hard level (joint velocity, acceleration
+# and position limits), then the tool kept vertical, then the tool's target, ℓ1 regularisation
+# last. Frame `tool` of the `panda` scene = the hand's TCP `panda_hand_tcp`, between the finger
+# tips: 0.1034 m past the flange (site `flange` = `panda_link8`, 0.107 m past joint 7). The
+# fingers are welded open (no finger joints: all 7 joints are arm joints). The scene is
+# converted from example-robot-data's URDF at first use (tasks/robot/models.py,
+# `generated_model_path`).
+#
+# Limits: 50 °/s and 150 °/s² on every joint, as the iiwa presets (the Panda itself allows
+# 2.175/2.61 rad/s, where its MuJoCo actuators clamp); the Panda's asymmetric position limits
+# (joint 4 in [−3.0718, −0.0698], joint 6 in [−0.0175, 3.7525]), braking at 150 °/s².
+#
+# Start pose: Franka's "ready" pose q = (0, −π/4, 0, −3π/4, 0, π/2, π/4), inside every limit,
+# tool pointing straight down at (0.306891, 0, 0.486882) — the target's start, so the arm is
+# at rest until the target moves.
+name: interactive_panda
+joints_actuated_optimum: 5  # 3 translations + 2 rotations pinned
+description: >-
+  A Franka Panda whose tool follows a target you drag, the tool kept vertical (the interactive
+  stack on one arm).
+model: panda
+initial_state:
+  q:  # [rad]
+    panda_joint1: 0.0
+    panda_joint2: -0.7853981633974483
+    panda_joint3: 0.0
+    panda_joint4: -2.356194490192345
+    panda_joint5: 0.0
+    panda_joint6: 1.5707963267948966
+    panda_joint7: 0.7853981633974483
+stack:
+  name: interactive_panda
+  robot: panda
+  solver:
+    method: wlp-adaptive
+    regularization: l1
+    ts: 0.005  # [s]
+  levels:
+    - name: limits  # hard
+      tasks:
+        - name: velocity_limits
+          type: joint_velocity_limit
+          limit: 0.8726646259971648  # [rad/s] 50 °/s
+        - name: acceleration_limits
+          type: joint_acceleration_limit
+          limit: 2.6179938779914944  # [rad/s²] 150 °/s²
+        - name: position_limits
+          type: joint_position_limit
+          brake_acceleration: 2.618  # [rad/s²] stop before the limit
+    - name: safety
+      tasks:
+        - {name: tool_vertical, type: frame_angular_velocity, frame: tool, axes: xy,
+           reference: world, target: [0.0, 0.0]}
+    - name: target
+      tasks:
+        - {name: reach, type: frame_position, frame: tool,
+           target: [0.306890566593, 0.0, 0.486882052303], gain: 2.0}
