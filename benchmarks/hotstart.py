@@ -44,7 +44,7 @@ AMAX = np.deg2rad(150.0)  # [rad/s²]
 Q_LIM = np.array([2.967, 2.094, 2.967, 2.094, 2.967, 2.094, 3.054])  # [rad], per arm joint
 Q0 = np.array([-0.5536, 0.1867, -0.1323, -2.0676, 0.0312, 0.8890, -0.7033,
                0.3615, 0.1956, 0.3434, -2.0676, -0.0843, 0.8913, 0.7513])  # fmt: skip
-D_L = np.array([0.3, 0.44, -0.15])  # path directions B − A (experiments.md §4)
+D_L = np.array([0.3, 0.44, -0.15])  # path directions B − A (letter §V-D)
 D_R = np.array([0.3, -0.44, -0.15])
 SDOT_L, SDOT_R = 0.25, 0.5  # [1/s]
 OMEGA = 2.0 * np.pi / 2.0  # [rad/s] variation of the Jacobian-like blocks

@@ -1,4 +1,4 @@
-"""Reproduce the letter's robot results (experiments.md §4–5) in one command.
+"""Reproduce the letter's robot results (§V-A, §V-D) in one command.
 
     python -m benchmarks.reproduce [--out DIR] [--duration S] [--only dual|didactical]
 
@@ -59,7 +59,7 @@ DIDACTICAL_RUNS: tuple[tuple[str, str, str], ...] = (
 # HQP runs without its Tikhonov damping: with regularization l1/l2 (both mean damping for
 # HQP) the core's ProxSuite cascade hits MAX_ITER at the last dual-arm level on every step.
 
-# Letter Table III (joints actuated) and Fig. 4 (time per step), experiments.md §4.
+# Letter Table III (joints actuated) and Fig. 4 (time per step), §V-D.
 LETTER_JOINTS = {"WLP-ℓ1": "9.83", "WLP-ℓ2": "11.63", "HQP": "13.93"}
 LETTER_TIME = {
     "WLP-ℓ1": "55 µs (MOSEK simplex only, hot-started)",
@@ -276,7 +276,7 @@ def _plot_flange(
 
 
 def _targets(by: dict[str, Entry]) -> list[str]:
-    out = ["**Targets of issue 4:**", ""]
+    out = ["**Targets:**", ""]
     w = by.get("WLP-ℓ1")
     s = by.get("SLP-ℓ1")
     if w is not None:
@@ -414,7 +414,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"({platform.machine()}, Python {platform.python_version()}). Simulation: MuJoCo, "
         "velocity actuators, timestep 1 ms, 5 substeps per control step; controller: "
         "`tasks.stack` rows in physical units + `tasks.hlp.Solver` kept across steps (hot "
-        "start). Numbers from ../shared/reference/experiments.md §4–5.",
+        "start). The letter's numbers are those of its §V-A and §V-D (Tables II–III, Fig. 2 and 4).",
         "",
     ]
     if args.only in (None, "dual"):

@@ -8,8 +8,8 @@ LP_PRIMAL_FEASIBILITY = 1e-9  # HiGHS primal_feasibility_tolerance
 LP_DUAL_FEASIBILITY = 1e-9  # HiGHS dual_feasibility_tolerance
 LP_TIME_LIMIT = 10.0  # [s] one HiGHS solve when the caller gives no budget
 LP_ITERATION_LIMIT = 100_000  # simplex iterations of one HiGHS run
-LP_UNSCALED_RANGE = (1e-3, 1e3)  # HiGHS runs unscaled when every |coefficient| and |bound| fits
-QP_EPS_ABS = 1e-9  # ProxSuite eps_abs (1e-6 drifts to wrong priorities, see toolnotes)
+LP_UNSCALED_MAX = 1e3  # HiGHS runs unscaled when no |coefficient| or finite |bound| is larger
+QP_EPS_ABS = 1e-9  # ProxSuite eps_abs (measured: at 1e-6 it drifted to wrong priorities)
 QP_EPS_REL = 0.0  # ProxSuite eps_rel
 QP_MAX_ITER = 1000  # ProxSuite outer iterations; with the inner cap, a bound on one solve
 QP_MAX_ITER_IN = 100  # ProxSuite inner iterations per outer one (its default 1500)
@@ -87,9 +87,15 @@ QP_TIME_LIMIT = 1.0  # [s] one QP solve (either backend) when the caller gives n
 # ProxSuite has no clock: a time budget becomes an outer-iteration cap at this many seconds
 # per inner iteration until the first solves of a kept QP have measured their own rate.
 QP_PROXSUITE_S_PER_ITER = 2e-5
-# A level of a DAQP hierarchy is used without residual variables when its row norms agree to
-# this (DAQP normalises rows, which then only scales the level's objective).
-HQP_EQUAL_NORMS = 1e-9
+# HQP with DAQP (tasks/hlp/methods/hqp.py): rows of a level are padded to the level's largest
+# norm ν on a column fixed at 0 when their norm is ≥ PAD·ν (padding a shorter row cancels
+# ~(1/PAD)² of its digits); shorter rows get a residual variable instead.
+HQP_PAD = 0.1
+# DAQP keeps each level's residuals to its primal tolerance. 1e-11 matched an exact cascade to
+# ~5e-10 (1e-9: 7e-8) with no failures on the random family or the dual-arm sequence (ρ 1e-8).
+HQP_DAQP_PRIMAL_TOL = 1e-11
+HQP_DAQP_RHO = (1e-8, 1e-7, 1e-9)  # ρ tried in turn (DAQP_RHO_SOFT first) until one answer…
+HQP_HARD_RETRY = 1e-9  # …meets the hard level to this (measured misses: ~2e-8, erratic in ρ)
 
 # ℓ2 step (tasks/hlp/methods/l2.py): min ½xᵀQx over the lexicographic optimal set, by cuts.
 # A level whose optimum is ≤ SATISFIED·N_k (N_k = Σ_j ‖a_kj‖: each row met to 1e-9 in its
@@ -100,3 +106,19 @@ L2_SATISFIED = 1e-9
 L2_CUT = 1e-9
 L2_MAX_ROUNDS = 100  # QP solves of one ℓ2 step (each adds ≥ 1 new cut; typically 1–8)
 L2_HARD = 1e-7  # an ℓ2 answer must meet the hard level to this (as CERT_PRIMAL)
+# Polish of a ProxSuite answer (not exact on its active set): constraints within ACTIVE of a
+# bound are taken as active; the exact point on them is kept only if it is feasible and its
+# KKT multipliers fit with the right signs, both to FEASIBLE.
+L2_POLISH_ACTIVE = 1e-5  # ProxSuite answers sat up to ~1e-6 off their active set (measured)
+L2_POLISH_FEASIBLE = 1e-9
+
+# Duality trick (tasks/hlp/methods/dt.py). Its folded LP doubles per level: refused up front
+# (exact size from the level sizes) above these. Measured sizes (rows, non-zeros): dual-arm
+# stack 626, 2.7k; random family n=20 at 8 levels 1.8k, 27k (~0.1 s cold), 9 levels 3.5k, 53k
+# (0.3–0.9 s), 10 levels 7k, 107k (0.9–2.9 s: refused); 11 one-row levels + ℓ1 27k, 98k.
+DT_MAX_NNZ = 100_000
+DT_MAX_ROWS = 50_000
+# x bounds with |bound| ≥ DT_BOX_RELAX [x units] are left out of the folded LP (the answer is
+# checked against them, and solved with them if it misses one): as coefficients of the
+# weak-duality rows the random family's ±1e6 box made HiGHS fail (measured).
+DT_BOX_RELAX = 1e3

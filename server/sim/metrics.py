@@ -1,4 +1,4 @@
-"""Metrics of a run (issue 4's JSON) from its telemetry records.
+"""Metrics of a run (what ``taskstack run --metrics`` writes) from its telemetry records.
 
 Timing vocabulary (all per control step, medians and 99th percentiles in µs):
 

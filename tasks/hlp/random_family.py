@@ -60,3 +60,53 @@ def random_problem(
         x_lb=np.full(n, -X_BOX),
         x_ub=np.full(n, X_BOX),
     )
+
+
+def feasible_hierarchy(
+    seed: int | np.random.Generator,
+    *,
+    max_n: int = 40,
+    max_levels: int = 10,
+    max_rows: int = 12,
+    magnitude: float = 1e6,
+) -> HierarchicalProblem:
+    """A random hierarchy with a feasible hard level, of varied size and scale.
+
+    Sizes: ``n`` up to ``max_n`` variables, up to ``max_levels`` relaxable levels of 1 to
+    ``max_rows`` rows each — equalities, one- and two-sided inequalities, rank-deficient blocks
+    and duplicated rows (degenerate LPs) — and a box on x. Each level is scaled by a factor
+    ``10^U(−log m, log m)`` (``m = magnitude``), which leaves its optimal set unchanged: the
+    numbers span what a document may hold. The hard level (up to ``n`` rows and the box) holds
+    at a random point, so every such problem has an optimum.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, max_n + 1))
+    x0 = rng.uniform(-1.0, 1.0, n)
+    lg = np.log10(magnitude)
+
+    def block(m: int) -> np.ndarray:
+        r = int(rng.integers(1, min(m, n) + 1))  # rank
+        B = rng.standard_normal((r, n))
+        A = rng.standard_normal((m, r)) @ B if rng.random() < 0.5 else rng.standard_normal((m, n))
+        if rng.random() < 0.3 and m > 1:  # a duplicated row
+            A[-1] = A[0]
+        return A
+
+    mh = int(rng.integers(0, n + 1))
+    Ah = block(mh) if mh else np.zeros((0, n))
+    ax = Ah @ x0
+    hard = Rows(Ah, ax - rng.uniform(0.0, 1.0, mh), ax + rng.uniform(0.0, 1.0, mh))
+    levels = []
+    for k in range(int(rng.integers(1, max_levels + 1))):
+        m = int(rng.integers(1, max_rows + 1))
+        A = block(m)
+        kind = rng.integers(0, 3, m)  # 0 equality, 1 upper only, 2 two-sided
+        centre = A @ rng.uniform(-2.0, 2.0, n)
+        lb = np.where(kind == 0, centre, np.where(kind == 1, -np.inf, centre - 0.5))
+        ub = np.where(kind == 0, centre, np.where(kind == 1, centre, centre + 0.5))
+        s = 10.0 ** rng.uniform(-lg, lg)
+        levels.append(Level(f"L{k + 1}", Rows(s * A, s * lb, s * ub)))
+    box = float(rng.uniform(2.0, 10.0))
+    return HierarchicalProblem(
+        n=n, levels=tuple(levels), hard=hard, x_lb=np.full(n, -box), x_ub=np.full(n, box)
+    )

@@ -1,4 +1,4 @@
-# Didactical example (letter §V-A, Fig. 2), numbers from experiments.md §5.
+# Didactical example (letter §V-A, Fig. 2).
 #
 # One iiwa14 on a fixed base; all tasks are on the flange's linear velocity (vx, vy) in the base
 # (= world) frame: site `flange`, the mechanical flange 0.126 m past joint 6 (the authors' end
@@ -12,9 +12,8 @@
 #   1–2 s    S2 ≻ S1 ≻ S3
 #   2–3 s    {S1, S2} (one level, a tie) ≻ S3
 #   3–5.5 s  vy = 0 ≻ vx = 1.0   (the arm stretches toward a singularity)
-# S3 = (0, 0) while it is in the stack (0–3 s), as experiments.md says (the letter writes
-# (−0.05, −0.05)); experiments.md's "(−0.05, −0.05) after 3 s" has no effect since S3 is not
-# part of the 3–5.5 s stack.
+# S3 = (0, 0) while it is in the stack (0–3 s): the letter writes (−0.05, −0.05), a value that
+# only its 3–5.5 s segment could use — and S3 is not part of that segment's stack.
 name: didactical
 description: >-
   Conflicting flange velocity sets S1, S2, S3 with priority switches at 1, 2 and 3 s, then a

@@ -1,4 +1,4 @@
-# Dual-arm assembly — the letter's Table II stack (§V-D), numbers from experiments.md §4.
+# Dual-arm assembly — the letter's Table II stack (§V-D), the letter's numbers.
 #
 # Decision vector (17), in the model's joint order (the turntable is the root of both arms, so
 # it comes first in the MJCF/Pinocchio tree — the letter lists it last):

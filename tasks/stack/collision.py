@@ -27,7 +27,15 @@ from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
 from tasks.stack.drawing import Clearance as DrawnClearance
-from tasks.stack.task import Clearance, FrameName, Gain, Task, TaskSpec, Vec3
+from tasks.stack.task import (
+    Clearance,
+    FrameName,
+    Gain,
+    Task,
+    TaskSpec,
+    Vec3,
+    embed_joint_jacobian,
+)
 
 ZERO_DISTANCE = 1e-9  # [m] below this the two origins coincide and the fallback normal is used
 DEFAULT_ZERO_DISTANCE_NORMAL = (1.0, 0.0, 0.0)  # world x
@@ -94,10 +102,8 @@ class CollisionAvoidanceTask(Task):
     def _row(self, ctx: Context, n: np.ndarray) -> np.ndarray:
         """``−nᵀ(J_a − J_b)`` over the whole decision vector (1, n)."""
         robot = ctx.robot
-        out = np.zeros((1, self.layout.n))
-        np.subtract(n @ robot.frame_jacobian(self.fb)[:3], n @ robot.frame_jacobian(self.fa)[:3],
-                    out=out[0, : self.layout.nv])  # fmt: skip
-        return out
+        row = n @ robot.frame_jacobian(self.fb)[:3] - n @ robot.frame_jacobian(self.fa)[:3]
+        return embed_joint_jacobian(row[None, :], self.layout)
 
     def compute_jacobian(self, ctx: Context) -> np.ndarray:
         return self._row(ctx, self._dist(ctx)[1])

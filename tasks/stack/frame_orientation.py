@@ -16,7 +16,7 @@ from pydantic import AfterValidator
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import Axes, FrameName, Gain, Task, TaskSpec, axis_indices, equality_rows
+from tasks.stack.task import Axes, FrameName, FrameTask, Gain, TaskSpec, equality_rows
 
 
 def _unit_quaternion(q: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
@@ -35,10 +35,11 @@ def quaternion_to_matrix(wxyz: tuple[float, float, float, float]) -> np.ndarray:
     return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
 
 
-class FrameOrientationTask(Task):
+class FrameOrientationTask(FrameTask):
     """Drive the frame's orientation to ``target`` (rotation matrix) with gain ``K`` [1/s]."""
 
     row_units = "rad/s"
+    label = "r"
 
     def __init__(
         self,
@@ -50,14 +51,9 @@ class FrameOrientationTask(Task):
         gain: float,
         axes: tuple[str, ...] = ("x", "y", "z"),
     ) -> None:
-        super().__init__(name, len(axes))
-        self.frame = frame
-        self.fid = robot.frame_id(frame)
+        super().__init__(name, robot, layout, frame, axes)
         self.target = np.asarray(target, dtype=float)  # world ← target
         self.gain = float(gain)  # [1/s]
-        self.axes = tuple(axes)
-        self.rows_sel = axis_indices(self.axes)
-        self.layout = layout
 
     def compute_error(self, ctx: Context) -> np.ndarray:
         R = ctx.robot.frame_rotation(self.fid)
@@ -66,19 +62,10 @@ class FrameOrientationTask(Task):
     def compute_jacobian(self, ctx: Context) -> np.ndarray:
         R = ctx.robot.frame_rotation(self.fid)
         Jw = ctx.robot.frame_jacobian(self.fid)[3:]
-        J = pin.Jlog3(self.target.T @ R) @ R.T @ Jw
-        out = np.zeros((self.m, self.layout.n))
-        out[:, : self.layout.nv] = J[self.rows_sel]
-        return out
+        return self.embed(pin.Jlog3(self.target.T @ R) @ R.T @ Jw)
 
     def compute_rows(self, ctx: Context) -> Rows:
         return equality_rows(self.compute_jacobian(ctx), -self.gain * self.compute_error(ctx))
-
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
-
-    def row_labels(self) -> list[str]:
-        return [f"{self.name}[r{a}]" for a in self.axes]
 
 
 class FrameOrientationSpec(TaskSpec):

@@ -14,19 +14,10 @@ from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
 from tasks.stack.drawing import Target
-from tasks.stack.task import (
-    Axes,
-    FrameName,
-    Gain,
-    Task,
-    TaskSpec,
-    Vec3,
-    axis_indices,
-    equality_rows,
-)
+from tasks.stack.task import Axes, FrameName, FrameTask, Gain, TaskSpec, Vec3, equality_rows
 
 
-class FramePositionTask(Task):
+class FramePositionTask(FrameTask):
     """Drive the frame origin to ``target`` on the axes ``axes`` with gain ``K`` [1/s]."""
 
     row_units = "m/s"
@@ -41,31 +32,18 @@ class FramePositionTask(Task):
         gain: float,
         axes: tuple[str, ...] = ("x", "y", "z"),
     ) -> None:
-        super().__init__(name, len(axes))
-        self.frame = frame
-        self.fid = robot.frame_id(frame)
+        super().__init__(name, robot, layout, frame, axes)
         self.target = np.asarray(target, dtype=float)  # [m]
         self.gain = float(gain)  # [1/s]
-        self.axes = tuple(axes)
-        self.rows_sel = axis_indices(self.axes)
-        self.layout = layout
 
     def compute_error(self, ctx: Context) -> np.ndarray:
         return (ctx.robot.frame_position(self.fid) - self.target)[self.rows_sel]
 
     def compute_jacobian(self, ctx: Context) -> np.ndarray:
-        out = np.zeros((self.m, self.layout.n))
-        out[:, : self.layout.nv] = ctx.robot.frame_jacobian(self.fid)[self.rows_sel]
-        return out
+        return self.embed(ctx.robot.frame_jacobian(self.fid)[:3])
 
     def compute_rows(self, ctx: Context) -> Rows:
         return equality_rows(self.compute_jacobian(ctx), -self.gain * self.compute_error(ctx))
-
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
-
-    def row_labels(self) -> list[str]:
-        return [f"{self.name}[{a}]" for a in self.axes]
 
 
 class FramePositionSpec(TaskSpec):

@@ -7,57 +7,33 @@ The letter's continuity constraint on the control action. Rows (one per joint, [
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Annotated, Literal
+from typing import Literal
 
 import numpy as np
-from pydantic import Field
 
-from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.limit import JointTask, JointTaskSpec, per_joint
-
-NonNegative = Annotated[float, Field(ge=0.0)]
+from tasks.stack.context import Context
+from tasks.stack.limit import SymmetricJointLimitSpec, SymmetricJointLimitTask
 
 
-class JointAccelerationLimitTask(JointTask):
-    """``|q̇_j − q̇_prev,j| ≤ q̈_max,j·Ts`` on the selected joints."""
+class JointAccelerationLimitTask(SymmetricJointLimitTask):
+    """``|q̇_j − q̇_prev,j| ≤ q̈_max,j·Ts`` on the selected joints (``limit`` [rad/s²])."""
 
-    row_units = "rad/s"
+    def center(self, ctx: Context) -> np.ndarray:
+        return ctx.qdot_prev[self.iv]
 
-    def __init__(
-        self,
-        name: str,
-        robot: Robot,
-        layout: VariableLayout,
-        joints: Sequence[str],
-        limit: np.ndarray,
-    ) -> None:
-        super().__init__(name, robot, layout, joints)
-        self.limit = np.asarray(limit, dtype=float)  # [rad/s²]
+    def half_width(self, ctx: Context) -> np.ndarray:
+        return self.limit * ctx.ts  # [rad/s]
 
     def rate_limits(self) -> tuple[np.ndarray, np.ndarray]:
         return self.iv, self.limit
 
-    def compute_rows(self, ctx: Context) -> Rows:
-        return Rows(self._S, *self.compute_bounds(ctx))
 
-    def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
-        prev = ctx.qdot_prev[self.iv]
-        step = self.limit * ctx.ts  # [rad/s]
-        return prev - step, prev + step
-
-
-class JointAccelerationLimitSpec(JointTaskSpec):
+class JointAccelerationLimitSpec(SymmetricJointLimitSpec):
     """``type: joint_acceleration_limit``; ``limit`` [rad/s²] defaults to the robot's ``a_max``."""
 
     type: Literal["joint_acceleration_limit"]
-    limit: NonNegative | list[NonNegative] | None = None  # [rad/s²]
+    task_class = JointAccelerationLimitTask
 
-    def make(self, robot: Robot, layout: VariableLayout) -> JointAccelerationLimitTask:
-        joints = self.joint_list(robot)
-        iv = np.array([robot.joint_velocity_index(j) for j in joints], dtype=int)
-        return JointAccelerationLimitTask(
-            self.name, robot, layout, joints, per_joint(self.limit, robot.a_max, iv)
-        )
+    def robot_default(self, robot: Robot) -> np.ndarray:
+        return robot.a_max

@@ -7,11 +7,12 @@ Error and Jacobian of every joint task: ``e = S q`` [rad] (the selected joint po
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
-from pydantic import ValidationInfo, field_validator
+from pydantic import Field, ValidationInfo, field_validator
 
+from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
 from tasks.stack.task import JointName, Task, TaskSpec
@@ -79,3 +80,47 @@ def per_joint(value: float | Sequence[float] | None, default: np.ndarray, iv: np
     if arr.shape != (len(iv),):
         raise ValueError(f"expected {len(iv)} values (one per joint), got {arr.shape[0]}")
     return arr.copy()
+
+
+NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
+
+
+class SymmetricJointLimitTask(JointTask):
+    """``|q̇_j − c_j| ≤ w_j`` on the selected joints: one row ``c − w ≤ q̇_j ≤ c + w`` per joint
+    [rad/s]. Subclasses give the centre ``c`` and the half-width ``w`` of a step."""
+
+    row_units = "rad/s"
+
+    def __init__(self, name: str, robot: Robot, layout: VariableLayout, joints: Sequence[str],
+                 limit: np.ndarray) -> None:  # fmt: skip
+        super().__init__(name, robot, layout, joints)
+        self.limit = np.asarray(limit, dtype=float)
+
+    def center(self, ctx: Context) -> np.ndarray | float:
+        raise NotImplementedError
+
+    def half_width(self, ctx: Context) -> np.ndarray:
+        raise NotImplementedError
+
+    def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
+        c, w = self.center(ctx), self.half_width(ctx)
+        return c - w, c + w
+
+    def compute_rows(self, ctx: Context) -> Rows:
+        return Rows(self._S, *self.compute_bounds(ctx))
+
+
+class SymmetricJointLimitSpec(JointTaskSpec):
+    """A ``limit`` per selected joint (a number, a list, or None: the robot's default)."""
+
+    limit: NonNegative | list[NonNegative] | None = None
+    task_class: ClassVar[type[SymmetricJointLimitTask]]
+
+    def robot_default(self, robot: Robot) -> np.ndarray:
+        raise NotImplementedError
+
+    def make(self, robot: Robot, layout: VariableLayout) -> SymmetricJointLimitTask:
+        joints = self.joint_list(robot)
+        iv = np.array([robot.joint_velocity_index(j) for j in joints], dtype=int)
+        limit = per_joint(self.limit, self.robot_default(robot), iv)
+        return self.task_class(self.name, robot, layout, joints, limit)

@@ -19,10 +19,10 @@ from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
 from tasks.stack.drawing import Segment
-from tasks.stack.task import FrameName, Gain, Task, TaskSpec, Vec3
+from tasks.stack.task import FrameName, FrameTask, Gain, TaskSpec, Vec3
 
 
-class PathFollowingTask(Task):
+class PathFollowingTask(FrameTask):
     """Keep the frame origin on the segment A→B at progress ``s``, with gain ``K`` [1/s]."""
 
     row_units = "m/s"
@@ -38,15 +38,12 @@ class PathFollowingTask(Task):
         progress: str,
         gain: float,
     ) -> None:
-        super().__init__(name, 3)
-        self.frame = frame
-        self.fid = robot.frame_id(frame)
+        super().__init__(name, robot, layout, frame)
         self.start = np.asarray(start, dtype=float)  # [m]
         self.end = np.asarray(end, dtype=float)  # [m]
         self.progress = progress
         self.col = layout.index(progress)
         self.gain = float(gain)  # [1/s]
-        self.layout = layout
         self._direction = self.end - self.start  # [m] B − A
 
     def point(self, s: float) -> np.ndarray:
@@ -58,8 +55,7 @@ class PathFollowingTask(Task):
         return ctx.robot.frame_position(self.fid) - self.start - s * self._direction
 
     def compute_jacobian(self, ctx: Context) -> np.ndarray:
-        out = np.zeros((3, self.layout.n))
-        out[:, : self.layout.nv] = ctx.robot.frame_jacobian(self.fid)[:3]
+        out = self.embed(ctx.robot.frame_jacobian(self.fid)[:3])
         out[:, self.col] = -self._direction
         return out
 
@@ -67,12 +63,6 @@ class PathFollowingTask(Task):
         b = self.compute_error(ctx)
         b *= -self.gain
         return Rows(self.compute_jacobian(ctx), b, b)
-
-    def frames(self) -> tuple[str, ...]:
-        return (self.frame,)
-
-    def row_labels(self) -> list[str]:
-        return [f"{self.name}[{a}]" for a in "xyz"]
 
 
 class PathFollowingSpec(TaskSpec):

@@ -13,10 +13,11 @@ from pydantic import model_validator
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import Task, TaskSpec
+from tasks.stack.progress import ProgressTask
+from tasks.stack.task import TaskSpec
 
 
-class ProgressLimitTask(Task):
+class ProgressLimitTask(ProgressTask):
     """``lower ≤ s + ṡ·Ts ≤ upper`` for one progress variable."""
 
     row_units = "1"
@@ -24,21 +25,10 @@ class ProgressLimitTask(Task):
     def __init__(
         self, name: str, layout: VariableLayout, progress: str, lower: float, upper: float
     ) -> None:
-        super().__init__(name, 1)
-        self.progress = progress
+        super().__init__(name, layout, progress)
         self.lower = float(lower)
         self.upper = float(upper)
-        J = np.zeros((1, layout.n))
-        J[0, layout.index(progress)] = 1.0
-        J.setflags(write=False)
-        self._J = J
-        self.bound_columns = np.array([layout.index(progress)])
-
-    def compute_error(self, ctx: Context) -> np.ndarray:
-        return np.array([ctx.progress(self.progress)])
-
-    def compute_jacobian(self, ctx: Context) -> np.ndarray:
-        return self._J.copy()
+        self.bound_columns = np.array([self.col])
 
     def compute_rows(self, ctx: Context) -> Rows:
         s = ctx.progress(self.progress)

@@ -19,11 +19,12 @@ from pydantic import Field
 from tasks.hlp.problem import Rows
 from tasks.robot.robot import Robot
 from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import Task, TaskSpec, equality_rows
+from tasks.stack.progress import ProgressTask
+from tasks.stack.task import TaskSpec, equality_rows
 
 
-class ProgressRateTask(Task):
-    """``ṡ = rate`` for one progress variable."""
+class ProgressRateTask(ProgressTask):
+    """``ṡ = rate`` for one progress variable (back and forth with a ``period``)."""
 
     row_units = "1/s"
 
@@ -35,16 +36,11 @@ class ProgressRateTask(Task):
         rate: float,
         period: float | None = None,
     ) -> None:
-        super().__init__(name, 1)
-        self.progress = progress
+        super().__init__(name, layout, progress)
         self.rate = float(rate)  # [1/s]
         self.period = period  # [s] None: constant rate
-        J = np.zeros((1, layout.n))
-        J[0, layout.index(progress)] = 1.0
-        J.setflags(write=False)
-        self._J = J
-        self._rows = equality_rows(J, np.array([self.rate]))  # constant: shared, read-only
-        self._back = equality_rows(J, np.array([-self.rate]))
+        self._rows = equality_rows(self._J, np.array([self.rate]))  # constant: shared, read-only
+        self._back = equality_rows(self._J, np.array([-self.rate]))
         for a in (*self._rows, *self._back):
             a.setflags(write=False)
 
@@ -54,16 +50,8 @@ class ProgressRateTask(Task):
             return -self.rate
         return self.rate
 
-    def compute_error(self, ctx: Context) -> np.ndarray:
-        return np.array([ctx.progress(self.progress)])
-
-    def compute_jacobian(self, ctx: Context) -> np.ndarray:
-        return self._J.copy()
-
     def compute_rows(self, ctx: Context) -> Rows:
-        if self.period is not None and (ctx.t % self.period) >= 0.5 * self.period:
-            return self._back
-        return self._rows
+        return self._rows if self.rate_at(ctx.t) == self.rate else self._back
 
 
 class ProgressRateSpec(TaskSpec):

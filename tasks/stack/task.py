@@ -127,6 +127,43 @@ def embed_joint_jacobian(J: np.ndarray, layout: VariableLayout) -> np.ndarray:
     return out
 
 
+class FrameTask(Task):
+    """A task on one robot frame and a subset ``axes`` of x, y, z (``rows_sel``): the base of
+    the frame velocity, position and orientation tasks and of path following.
+
+    Attributes:
+        frame, fid: the frame's name and index.
+        label: row-label prefix of the axes (``v``, ``w``, ``r`` or none).
+    """
+
+    label: ClassVar[str] = ""
+
+    def __init__(
+        self,
+        name: str,
+        robot: Robot,
+        layout: VariableLayout,
+        frame: str,
+        axes: tuple[str, ...] = ("x", "y", "z"),
+    ) -> None:
+        super().__init__(name, len(axes))
+        self.frame = frame
+        self.fid = robot.frame_id(frame)
+        self.axes = tuple(axes)
+        self.rows_sel = axis_indices(self.axes)
+        self.layout = layout
+
+    def frames(self) -> tuple[str, ...]:
+        return (self.frame,)
+
+    def embed(self, J: np.ndarray) -> np.ndarray:
+        """The task's rows of a 3×nv (or m×nv) joint Jacobian, over the whole x."""
+        return embed_joint_jacobian(J[self.rows_sel], self.layout)
+
+    def row_labels(self) -> list[str]:
+        return [f"{self.name}[{self.label}{a}]" for a in self.axes]
+
+
 def equality_rows(A: np.ndarray, b: np.ndarray) -> Rows:
     """``A x = b``."""
     b = np.asarray(b, dtype=float)

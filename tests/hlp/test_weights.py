@@ -20,7 +20,7 @@ def test_eq9_for_unit_rows() -> None:
     for i in range(3, -1, -1):
         expected[i] = 150.0 * sum(expected[k] * m[k] for k in range(i + 1, 5))
     np.testing.assert_allclose(eps, expected)
-    assert 1e9 < eps[0] < 1e11  # experiments.md: "the weights span ~1e10"
+    assert 1e9 < eps[0] < 1e11  # the letter's dual-arm weights span ~1e10
 
 
 def test_eq8_uses_row_norms_and_the_smallest_row_of_the_level() -> None:

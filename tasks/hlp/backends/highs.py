@@ -11,8 +11,8 @@ docs/ARCHITECTURE.md "The compiled LP"):
   basis, so the next ``run`` starts from the last optimum.
 * Presolve is off: it invalidates the basis, and it has declared feasible rank-deficient steps
   infeasible. ``threads = 1``: otherwise every ``run`` re-reads the CPU topology (~20 µs).
-  Simplex scaling is chosen per model: off when every coefficient and finite bound lies within
-  ``LP_UNSCALED_RANGE`` (the control-loop LPs: unit-normalised rows, bounds of a few rad/s —
+  Simplex scaling is chosen per model: off when no coefficient and no finite bound exceeds
+  ``LP_UNSCALED_MAX`` (the control-loop LPs: unit-normalised rows, bounds of a few rad/s —
   ``taskstack bench highs`` measures it faster there), HiGHS's own otherwise (the letter's
   random family has a ±1e6 box: unscaled, HiGHS calls bounded levels "Unbounded").
 * Every ``solve`` is bounded: a time limit (the caller's budget, else ``LP_TIME_LIMIT``) and
@@ -34,7 +34,7 @@ from tasks.tolerances import (
     LP_ITERATION_LIMIT,
     LP_PRIMAL_FEASIBILITY,
     LP_TIME_LIMIT,
-    LP_UNSCALED_RANGE,
+    LP_UNSCALED_MAX,
 )
 
 _MS = highspy.HighsModelStatus
@@ -141,14 +141,10 @@ class HighsLP:
 
     def _choose_scaling(self, lp: RowwiseLP) -> None:
         """Scaling off for a well-ranged model, HiGHS's default otherwise (module docstring)."""
-        lo, hi = LP_UNSCALED_RANGE
-        v = np.abs(lp.values)
-        v = v[v > 0.0]
         bounds = np.abs(np.concatenate([lp.col_lb, lp.col_ub, lp.row_lb, lp.row_ub]))
         bounds = bounds[np.isfinite(bounds)]
-        ok = (not v.size or (v.min() >= lo and v.max() <= hi)) and (
-            not bounds.size or bounds.max() <= hi
-        )
+        big = max(float(np.abs(lp.values).max(initial=0.0)), float(bounds.max(initial=0.0)))
+        ok = big <= LP_UNSCALED_MAX
         if ok != self._unscaled:
             self._h.setOptionValue("simplex_scale_strategy", 0 if ok else 1)
             self._unscaled = ok

@@ -95,9 +95,9 @@ class AdaptiveWLP:
             if sol.status == BackendStatus.TIME_LIMIT:
                 return failed(sol, "adaptive WLP")
             if sol.status != BackendStatus.OPTIMAL:
-                if verification == Verification.CORRECTED:  # pinned LP numerically hard
-                    break
-                return failed(sol, "adaptive WLP")
+                # Weights spanning too many decades (or a pinned LP) can defeat HiGHS where
+                # the level-by-level LPs do not: SLP answers (infeasibility is its to report).
+                break
             z = sol.z
             assert z is not None
             v = el.level_values(z)
@@ -117,8 +117,8 @@ class AdaptiveWLP:
                 pinned[i] = kept_bound(better)
                 lp.set_row_bounds(el.sum_rows, np.full(el.p, -np.inf), pinned)
             lp.set_costs(el.weighted_costs(eps))
-        # Budget exhausted or pinned re-solve failed: finish exactly with SLP
-        # rather than return a doubtful x.
+        # Budget exhausted, or a weighted LP failed: finish exactly with SLP rather than
+        # return a doubtful x.
         self._fallback = self._fallback or SequentialLP()
         out = self._fallback.solve(el, tally)
         return out._replace(weights=eps, gammas=gam, verification=Verification.SLP_FALLBACK)

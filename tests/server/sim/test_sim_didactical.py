@@ -62,5 +62,5 @@ def test_limits_and_smoothness(run):
     assert max_rate(qdot, m.ts) <= RATE * (1 + 1e-6)  # smooth through the singularity too
     assert m.joint_limit_violation_max <= 1e-9
     # The core's WLP has returned HiGHS status "Not Set" on a step or two near t = 0.54 s in
-    # some runs (not every run); the safe stop covers it. Reported in issue 4.
+    # some runs (not every run); the safe stop covers it.
     assert m.failures <= 5, m.failure_statuses

@@ -7,6 +7,7 @@ import numpy as np
 from server.sim.headless import run_preset
 from server.sim.session import Session
 from tasks.stack import StackDocument
+from tasks.tolerances import LP_PRIMAL_FEASIBILITY
 from tests.server.sim.conftest import A_MAX, CLEARANCE, TOL_HARD
 
 
@@ -77,7 +78,8 @@ def test_infeasible_stack_mid_run_slows_to_rest_and_recovers(dual_arm):
     assert speed[off - 1] == 0.0  # commanded to rest
     assert np.abs(recs[off - 1].qdot_meas).max() < 5e-3  # and the plant is at rest
     qdot = np.array([r.qdot_cmd for r in recs])
-    assert np.abs(np.diff(qdot, axis=0)).max() <= A_MAX * m.ts * (1 + 1e-9)  # rate-bounded
+    # rate-bounded: the LP holds the bound to its feasibility tolerance, the safe stop exactly
+    assert np.abs(np.diff(qdot, axis=0)).max() <= A_MAX * m.ts + LP_PRIMAL_FEASIBILITY
     assert m.joint_limit_violation_max <= 1e-9
     assert m.min_distance >= CLEARANCE - 1e-3
     assert all(np.isnan(v) for v in recs[on].violations)

@@ -1,0 +1,53 @@
+"""Random feasible hierarchies of every size and scale a document may hold: methods answer.
+
+The family (``tasks.hlp.random_family.feasible_hierarchy``): up to 40 variables and 10
+levels of up to 12 rows, rank-deficient and duplicated rows, each level scaled by up to
+10^±6, a feasible hard level. Every problem has an optimum, so a status other than
+``optimal`` is a failure of the method; the issue's bounds are ≥ 99.9 % optimal for slp,
+wlp-adaptive and hqp, ≥ 99 % for dt. With 200 problems: slp, wlp-adaptive and hqp may not fail
+once, dt at most twice. A wrong x is never allowed: optimal answers of the exact methods match
+SLP level by level.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import pytest
+
+from tasks.hlp.compare import level_mismatch
+from tasks.hlp.random_family import feasible_hierarchy
+from tasks.hlp.solver import Solver, solve
+
+PROBLEMS = 200
+ALLOWED_FAILURES = {"slp": 0, "wlp-adaptive": 0, "hqp": 0, "dt": 2}
+EXACT = ("wlp-adaptive", "dt")
+
+
+@pytest.fixture(scope="module")
+def family():
+    return [feasible_hierarchy(seed) for seed in range(PROBLEMS)]
+
+
+@pytest.fixture(scope="module")
+def reference(family):
+    return [solve(p, method="slp", regularization="l1") for p in family]
+
+
+@pytest.mark.parametrize("method", list(ALLOWED_FAILURES))
+def test_statuses_on_the_family(method: str, family, reference) -> None:
+    statuses: Counter[str] = Counter()
+    wrong = []
+    for k, (p, ref) in enumerate(zip(family, reference, strict=True)):
+        got = ref if method == "slp" else Solver(method, regularization="l1").solve(p)
+        statuses[got.status.value] += 1
+        if got.ok and method in EXACT and ref.ok:
+            bad = level_mismatch(got.violations, ref.violations)
+            if bad is not None:
+                wrong.append((k, got.level_names[bad], got.violations[bad], ref.violations[bad]))
+        if not got.ok:
+            assert got.x is None, (k, got.status)
+    print(f"\n{method}: {dict(statuses)}")
+    failures = PROBLEMS - statuses["optimal"]
+    assert failures <= ALLOWED_FAILURES[method], dict(statuses)
+    assert not wrong, wrong[:3]
