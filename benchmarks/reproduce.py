@@ -414,7 +414,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"({platform.machine()}, Python {platform.python_version()}). Simulation: MuJoCo, "
         "velocity actuators, timestep 1 ms, 5 substeps per control step; controller: "
         "`tasks.stack` rows in physical units + `tasks.hlp.Solver` kept across steps (hot "
-        "start). The letter's numbers are those of its §V-A and §V-D (Tables II–III, Fig. 2 and 4).",
+        "start). The letter's numbers: its §V-A and §V-D (Tables II–III, Fig. 2 and 4).",
         "",
     ]
     if args.only in (None, "dual"):
