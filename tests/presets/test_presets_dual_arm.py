@@ -11,8 +11,8 @@ from tasks.robot import models
 from tasks.robot.robot import Robot
 from tasks.stack import StackState, compile_stack
 
-START_POSE_TOL = 1e-6  # [m] and [–] (tool z vs −z)
-PATH_STARTS = {"left_tool": (0.3, -0.24, 0.4), "right_tool": (0.3, 0.54, 0.4)}  # [m]
+START_POSE_TOL = 1e-6  # [m] and [–] (flange z vs −z)
+PATH_STARTS = {"left_flange": (0.3, -0.24, 0.4), "right_flange": (0.3, 0.54, 0.4)}  # [m]
 
 PRESET = load_preset("dual_arm_assembly")
 ROBOT = PRESET.make_robot()
@@ -67,7 +67,7 @@ def test_five_levels_twelve_equalities_and_l1_regularisation() -> None:
     assert PRESET.stack.solver.ts == 0.005
 
 
-def test_start_pose_puts_both_tools_down_at_the_path_starts() -> None:
+def test_start_pose_puts_both_flanges_down_at_the_path_starts() -> None:
     state = PRESET.initial_state_for(ROBOT)
     ROBOT.update(state.q)
     for frame, point in PATH_STARTS.items():
@@ -92,12 +92,12 @@ def elbow_angle_for(point: np.ndarray, frame_above_wrist: float) -> float:
     return float(np.pi - np.arccos((d3**2 + d5**2 - dist**2) / (2 * d3 * d5)))
 
 
-def test_why_the_task_frame_is_the_tool_tip() -> None:
-    """The flange at A (tool down) needs |q4| beyond the limit; the tool tip at A does not."""
-    a_left = np.array(PATH_STARTS["left_tool"])
+def test_why_the_task_frame_is_the_mechanical_flange() -> None:
+    """The joint-7 frame at A (tool down) needs |q4| beyond the limit; the flange at A does not."""
+    a_left = np.array(PATH_STARTS["left_flange"])
     limit = models.IIWA_JOINT_LIMITS[3]
-    assert elbow_angle_for(a_left, models.IIWA_FLANGE) > limit + 0.02
-    q4 = elbow_angle_for(a_left, models.IIWA_FLANGE + models.IIWA_TOOL)
+    assert elbow_angle_for(a_left, models.IIWA_J7) > limit + 0.02
+    q4 = elbow_angle_for(a_left, models.IIWA_FLANGE)
     assert q4 < limit
     state = PRESET.initial_state_for(ROBOT)
     assert abs(state.q[ROBOT.joint_position_index("left_joint4")]) == pytest.approx(q4, abs=1e-9)

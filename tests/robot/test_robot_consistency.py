@@ -76,15 +76,18 @@ def test_iiwa14_kinematics_at_zero() -> None:
     robot.update(np.zeros(7))
     height = models.IIWA_D1 + models.IIWA_D3 + models.IIWA_D5 + models.IIWA_FLANGE
     np.testing.assert_allclose(robot.frame_position("flange"), [0, 0, height], atol=1e-12)
-    np.testing.assert_allclose(robot.frame_position("tool"), [0, 0, height + 0.045], atol=1e-12)
+    tool = height + models.IIWA_TOOL
+    np.testing.assert_allclose(robot.frame_position("tool"), [0, 0, tool], atol=1e-12)
     np.testing.assert_allclose(robot.frame_rotation("flange"), np.eye(3), atol=1e-12)
-    assert height == pytest.approx(1.261)
+    assert height == pytest.approx(1.306)  # the mechanical flange: 0.126 past joint 6
+    flange_in_link7 = models.IIWA_FLANGE - models.IIWA_J7  # [m] past the joint-7 frame
+    assert flange_in_link7 == pytest.approx(0.045)
 
 
 def test_bases_rotate_with_the_turntable() -> None:
     """Bases at (0,0,0)/(0,0.3,0) for θ = 0; Rz(θ) moves their positions AND orientations."""
     robot = Robot.from_mjcf(models.dual_iiwa_path())
-    h = 1.261
+    h = 1.306  # [m] mechanical flange at q = 0
     robot.update(np.zeros(15))
     np.testing.assert_allclose(robot.frame_position("left_flange"), [0, 0, h], atol=1e-12)
     np.testing.assert_allclose(robot.frame_position("right_flange"), [0, 0.3, h], atol=1e-12)

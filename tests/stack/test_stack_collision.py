@@ -46,5 +46,5 @@ def test_row_pushes_apart_when_too_close() -> None:
     x = np.zeros(LAYOUT.n)
     x[ROBOT.joint_velocity_index("left_joint2")] = -1.0  # left flange towards −y
     x[ROBOT.joint_velocity_index("right_joint2")] = 1.0  # right flange towards +y
-    height = 1.261 - 0.36  # [m] lever arm of joint 2
+    height = 1.306 - 0.36  # [m] lever arm of joint 2 (J2 → mechanical flange at q = 0)
     assert (rows.A @ x)[0] == pytest.approx(-2 * height)  # ḋ = −(ḋist) < 0: separating

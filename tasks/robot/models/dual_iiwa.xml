@@ -63,9 +63,9 @@
                     <body name="left_link7" pos="0 0 0.081" gravcomp="1">
                       <inertial pos="0 0 0.02" mass="0.4" diaginertia="0.0008 0.0008 0.0006"/>
                       <joint name="left_joint7" axis="0 0 1" range="-3.054 3.054"/>
-                      <geom name="left_link7_g0" class="tool" type="cylinder" fromto="0 0 -0.012 0 0 0" size="0.045"/>
-                      <geom name="left_link7_g1" class="tool" type="cylinder" fromto="0 0 0 0 0 0.045" size="0.015"/>
-                      <site name="left_flange" pos="0 0 0" size="0.012"/>
+                      <geom name="left_link7_g0" class="tool" type="cylinder" fromto="0 0 0 0 0 0.035" size="0.045"/>
+                      <geom name="left_link7_g1" class="tool" type="cylinder" fromto="0 0 0.035 0 0 0.045" size="0.0315"/>
+                      <site name="left_flange" pos="0 0 0.045" size="0.012"/>
                       <site name="left_tool" pos="0 0 0.045" size="0.008"/>
                     </body>
                   </body>
@@ -108,9 +108,9 @@
                     <body name="right_link7" pos="0 0 0.081" gravcomp="1">
                       <inertial pos="0 0 0.02" mass="0.4" diaginertia="0.0008 0.0008 0.0006"/>
                       <joint name="right_joint7" axis="0 0 1" range="-3.054 3.054"/>
-                      <geom name="right_link7_g0" class="tool" type="cylinder" fromto="0 0 -0.012 0 0 0" size="0.045"/>
-                      <geom name="right_link7_g1" class="tool" type="cylinder" fromto="0 0 0 0 0 0.045" size="0.015"/>
-                      <site name="right_flange" pos="0 0 0" size="0.012"/>
+                      <geom name="right_link7_g0" class="tool" type="cylinder" fromto="0 0 0 0 0 0.035" size="0.045"/>
+                      <geom name="right_link7_g1" class="tool" type="cylinder" fromto="0 0 0.035 0 0 0.045" size="0.0315"/>
+                      <site name="right_flange" pos="0 0 0.045" size="0.012"/>
                       <site name="right_tool" pos="0 0 0.045" size="0.008"/>
                     </body>
                   </body>

@@ -56,9 +56,9 @@
                   <body name="link7" pos="0 0 0.081" gravcomp="1">
                     <inertial pos="0 0 0.02" mass="0.4" diaginertia="0.0008 0.0008 0.0006"/>
                     <joint name="joint7" axis="0 0 1" range="-3.054 3.054"/>
-                    <geom name="link7_g0" class="tool" type="cylinder" fromto="0 0 -0.012 0 0 0" size="0.045"/>
-                    <geom name="link7_g1" class="tool" type="cylinder" fromto="0 0 0 0 0 0.045" size="0.015"/>
-                    <site name="flange" pos="0 0 0" size="0.012"/>
+                    <geom name="link7_g0" class="tool" type="cylinder" fromto="0 0 0 0 0 0.035" size="0.045"/>
+                    <geom name="link7_g1" class="tool" type="cylinder" fromto="0 0 0.035 0 0 0.045" size="0.0315"/>
+                    <site name="flange" pos="0 0 0.045" size="0.012"/>
                     <site name="tool" pos="0 0 0.045" size="0.008"/>
                   </body>
                 </body>
