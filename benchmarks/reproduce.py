@@ -6,7 +6,7 @@ Runs, once each, headless MuJoCo sessions (:mod:`server.sim`) of
 
 * the dual-arm assembly with ``wlp``+ℓ1, ``wlp-adaptive``+ℓ1, ``wlp``+ℓ2, ``slp``+ℓ1 and
   ``hqp`` (without its Tikhonov damping, see ``DIDACTICAL_RUNS``) — joints actuated, step
-  and solve times side by side, progress of both arms and the flange distance over time;
+  and solve times side by side, progress of both arms and their distance over time;
 * the didactical example with its priority timeline, WLP-ℓ1 beside HQP (letter Fig. 2),
 
 and writes ``REPORT.md`` (tables beside the letter's numbers), PNG plots and one metrics JSON
@@ -105,17 +105,6 @@ def _pct(p) -> str:
     return f"{_fmt(p.median, '.0f')} / {_fmt(p.p99, '.0f')}"
 
 
-def _flange_distance(preset: Preset, records: Sequence[StepRecord]) -> np.ndarray:
-    """‖p_left_flange − p_right_flange‖ at each step's measured q [m]."""
-    robot = preset.make_robot()
-    fa, fb = robot.frame_id("left_flange"), robot.frame_id("right_flange")
-    out = np.empty(len(records))
-    for i, r in enumerate(records):
-        robot.update(r.q)
-        out[i] = np.linalg.norm(robot.frame_position(fa) - robot.frame_position(fb))
-    return out
-
-
 def _child(preset: Preset, method: str, reg: str, label: str, duration: float | None,
            budget: float, counter, queue) -> None:  # fmt: skip
     """Child process: one run, result through ``queue``; ``counter`` = steps started."""
@@ -191,8 +180,6 @@ def dual_arm_section(out: Path, duration: float | None, budget: float) -> list[s
     plot_progress(runs, out / "dual_arm_progress.png", "progress of both arms (s_left, s_right)")
     plot_distance(runs, out / "dual_arm_distance.png", clearance,
                   "tool-tip distance (the collision pair)")  # fmt: skip
-    flange = {e.label: _flange_distance(preset, e.records) for e in entries}
-    _plot_flange(entries, flange, clearance, out / "dual_arm_flange_distance.png")
     plot_step_times(
         {e.label: e.records for e in entries if e.method in ("wlp", "slp") and
          e.regularization == "l1"}, out / "dual_arm_step_times.png",
@@ -207,13 +194,11 @@ def dual_arm_section(out: Path, duration: float | None, budget: float) -> list[s
     lines += [
         f"Preset `dual_arm_assembly`, {entries[0].m.steps} steps of Ts = {entries[0].m.ts} s "
         f"({entries[0].m.duration_s:g} s), one run per method. The collision pair of the preset "
-        f"is the two tool tips (flange + 0.045 m; see the preset header for why); the flange "
-        f"distance is computed from the measured q as well. Clearance {clearance} m.",
+        f"is the two mechanical flanges (see the preset header); clearance {clearance} m.",
         "",
         "| run | joints actuated | letter | failures | s_left final | s_right peak → final "
-        "| min tool distance [m] | min flange distance [m] | hard viol. max | joint-limit viol. "
-        "[rad] |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| min flange distance [m] | hard viol. max | joint-limit viol. [rad] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for e in entries:
         m = e.m
@@ -222,7 +207,7 @@ def dual_arm_section(out: Path, duration: float | None, budget: float) -> list[s
             f"| {e.label} | {m.joints_actuated_mean:.2f} | {LETTER_JOINTS.get(e.label, '–')} "
             f"| {m.failures} | {_fmt(m.progress_final.get('s_left'))} "
             f"| {_fmt(float(np.nanmax(s_r)))} → {_fmt(m.progress_final.get('s_right'))} "
-            f"| {_fmt(m.min_distance, '.4f')} | {_fmt(float(flange[e.label].min()), '.4f')} "
+            f"| {_fmt(m.min_distance, '.4f')} "
             f"| {_fmt(m.hard_violation_max, '.1e')} | {_fmt(m.joint_limit_violation_max, '.1e')} |"
         )
     lines += ["", "Letter: the left arm reaches its goal at about 4 s; the right arm gets to "
@@ -247,32 +232,12 @@ def dual_arm_section(out: Path, duration: float | None, budget: float) -> list[s
     lines += _failures(entries)
     if notes:
         lines += ["**Runs cut short or missing:**", "", *notes, ""]
-    images = ["dual_arm_progress.png", "dual_arm_distance.png", "dual_arm_flange_distance.png",
+    images = ["dual_arm_progress.png", "dual_arm_distance.png",
               "dual_arm_step_times.png"] + [f"dual_arm_qdot_{e.method}_{e.regularization}.png"
                                             for e in entries]  # fmt: skip
     lines += [f"![{name[:-4]}]({name})" for name in images if (out / name).exists()]
     lines.append("")
     return lines
-
-
-def _plot_flange(
-    entries: Sequence[Entry], flange: dict[str, np.ndarray], clearance: float | None, path: Path
-) -> None:
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(8, 3.6))
-    ax = fig.add_subplot()
-    for e in entries:
-        ax.plot([r.t for r in e.records], flange[e.label], lw=1.0, label=e.label)
-    if clearance is not None:
-        ax.axhline(clearance, color="k", ls="--", lw=0.8, label=f"clearance {clearance} m")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("flange distance [m]")
-    ax.set_title("flange distance over time")
-    ax.legend(fontsize=6)
-    ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
 
 
 def _targets(by: dict[str, Entry]) -> list[str]:
