@@ -4,8 +4,9 @@
 reads the latest robot pose and step record the loop process sent (no lock on the loop, never
 a wait), runs ``mj_kinematics`` on a private ``MjData`` and sends every pose of the frame in one
 ``server.atomic()`` batch (mjviser batches the bodies' meshes). A preset switch (new
-generation) rebuilds the robot; a new stack version rebuilds the overlays. The page has the
-simulation controls: the scene shows no panel of its own.
+generation) rebuilds the robot; a new stack version rebuilds the overlays; while the ghost
+robot runs it is drawn translucent over the first (:mod:`server.scene.ghost`). The page has
+the simulation controls: the scene shows no panel of its own.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ import mujoco
 import viser
 from mjviser import ViserMujocoScene
 
-from server.live import LiveClient
+from server.live import GHOST, LiveClient
+from server.scene.ghost import Ghost
 from server.scene.overlays import Overlays
 from tasks.robot import models
 from tasks.robot.robot import Robot
@@ -49,6 +51,7 @@ class LiveScene:
         self._model: mujoco.MjModel | None = None
         self._data: mujoco.MjData | None = None
         self.overlays: Overlays | None = None
+        self.ghost: Ghost | None = None
         self._stop = threading.Event()
         self._times: deque[float] = deque(maxlen=120)
         self.frames = 0
@@ -90,13 +93,26 @@ class LiveScene:
         if qpos is not None and qpos.shape == self._data.qpos.shape:
             self._data.qpos[:] = qpos
         mujoco.mj_kinematics(self._model, self._data)
+        ghost_q = self.live.qpos(GHOST) if self.live.ghost is not None else None
+        if (ghost_q is None) != (self.ghost is None):
+            self._set_ghost(ghost_q is not None)
         with self.server.atomic():
             self._mj.update_from_mjdata(self._data)
             self.overlays.update(rec)
+            if self.ghost is not None and ghost_q is not None:
+                self.ghost.update(ghost_q)
         self.frames += 1
         self._times.append(time.perf_counter())
 
+    def _set_ghost(self, on: bool) -> None:
+        if self.ghost is not None:
+            self.ghost.remove()
+            self.ghost = None
+        if on and self._model is not None:
+            self.ghost = Ghost(self.server, self._model)
+
     def _rebuild_robot(self, model_name: str) -> None:
+        self._set_ghost(False)
         if self.overlays is not None:
             self.overlays.clear()
         if self._mj is not None:

@@ -92,3 +92,14 @@ def test_clearance_colours():
     assert clearance_color(0.1, 0.3) == HIT_COLOR
     assert clearance_color(0.4, 0.3) == WARN_COLOR
     assert clearance_color(0.5, 0.3) == OK_COLOR
+
+
+def test_the_ghost_is_drawn_while_it_runs(scene: LiveScene, live: LiveClient):
+    from server.live import GhostSettings
+
+    live.set_ghost(GhostSettings("slp", "l2"))
+    assert wait_for(lambda: scene.ghost is not None, timeout=10)
+    assert len(scene.ghost._handles) >= 14  # a translucent body per moving link
+    live.set_ghost(None)
+    assert wait_for(lambda: scene.ghost is None, timeout=10)
+    assert scene.errors == 0
