@@ -84,18 +84,20 @@ DAQP_ITER_LIMIT = 10_000  # active-set iterations of one solve (all levels of a 
 # primal_tol any ρ in 1e-10…1e-7 gave ~1e-10 against the exact cascade; below 1e-10 levels fail.
 DAQP_RHO_SOFT = 1e-8
 QP_TIME_LIMIT = 1.0  # [s] one QP solve (either backend) when the caller gives no budget
-# ProxSuite has no clock: a time budget becomes an outer-iteration cap at this many seconds
-# per inner iteration until the first solves of a kept QP have measured their own rate.
-QP_PROXSUITE_S_PER_ITER = 2e-5
+# ProxSuite has no clock: a time budget becomes an outer-iteration cap, one inner iteration
+# costing this × (columns + rows)² seconds until a kept QP has measured its own rate.
+QP_PROXSUITE_S_PER_ITER = 8e-9  # 2.5× the rate measured at 60 × 200: a prior that errs long
 # HQP with DAQP (tasks/hlp/methods/hqp.py): rows of a level are padded to the level's largest
 # norm ν on a column fixed at 0 when their norm is ≥ PAD·ν (padding a shorter row cancels
 # ~(1/PAD)² of its digits); shorter rows get a residual variable instead.
 HQP_PAD = 0.1
 # DAQP keeps each level's residuals to its primal tolerance. 1e-11 matched an exact cascade to
 # ~5e-10 (1e-9: 7e-8) with no failures on the random family or the dual-arm sequence (ρ 1e-8).
-HQP_DAQP_PRIMAL_TOL = 1e-11
-HQP_DAQP_RHO = (1e-8, 1e-7, 1e-9)  # ρ tried in turn (DAQP_RHO_SOFT first) until one answer…
-HQP_HARD_RETRY = 1e-9  # …meets the hard level to this (measured misses: ~2e-8, erratic in ρ)
+# Attempts (ρ, primal tolerance) in turn until one answer meets the hard level to HARD_RETRY;
+# the looser ones answered the degenerate stacks of the feasible family the first could not.
+HQP_DAQP_ATTEMPTS = ((1e-8, 1e-11), (1e-7, 1e-11), (1e-9, 1e-11), (1e-8, 1e-9), (1e-8, 1e-7),
+                     (1e-6, 1e-7))  # fmt: skip
+HQP_HARD_RETRY = 1e-9  # measured misses of DAQP answers: ~2e-8, erratic in ρ
 
 # ℓ2 step (tasks/hlp/methods/l2.py): min ½xᵀQx over the lexicographic optimal set, by cuts.
 # A level whose optimum is ≤ SATISFIED·N_k (N_k = Σ_j ‖a_kj‖: each row met to 1e-9 in its
@@ -111,6 +113,7 @@ L2_HARD = 1e-7  # an ℓ2 answer must meet the hard level to this (as CERT_PRIMA
 # KKT multipliers fit with the right signs, both to FEASIBLE.
 L2_POLISH_ACTIVE = 1e-5  # ProxSuite answers sat up to ~1e-6 off their active set (measured)
 L2_POLISH_FEASIBLE = 1e-9
+L2_WQP_GRADIENT = 1e-6  # weighted QP (fixed-γ WLP + ℓ2): the ℓ2 gradient at the box, after scaling
 
 # Duality trick (tasks/hlp/methods/dt.py). Its folded LP doubles per level: refused up front
 # (exact size from the level sizes) above these. Measured sizes (rows, non-zeros): dual-arm

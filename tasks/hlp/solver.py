@@ -82,17 +82,18 @@ class Solver:
         self.time_limit_s = time_limit_s
         self.plan_builds = 0  # compilations of the elastic LP (1 when the structure holds)
         self._plan: ElasticLP | None = None
+        qp = self.qp_backend.value
         if self.method == Method.WLP:
-            self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma)
+            self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma, qp_backend=qp)
         elif self.method == Method.WLP_ADAPTIVE:
             g0 = DEFAULT_ADAPTIVE_GAMMA0 if gamma is None else gamma
-            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin)
+            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin, qp_backend=qp)
         elif self.method == Method.SLP:
-            self._impl = SequentialLP()
+            self._impl = SequentialLP(qp_backend=qp)
         elif self.method == Method.DT:
             self._impl = DualityTrickLP()
         else:
-            self._impl = LexLeastSquares()
+            self._impl = LexLeastSquares(qp_backend=qp)
 
     def solve(
         self,

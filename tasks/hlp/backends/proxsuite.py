@@ -9,14 +9,17 @@ ProxSuite drifted to wrong priorities while reporting SOLVED.
 **Budget.** ProxSuite has no clock, and a solve that stalls runs to its iteration caps while
 holding the GIL (seconds at the defaults). Every solve is bounded by ``QP_MAX_ITER`` outer ×
 ``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` lowers the outer cap to
-``⌊time_limit_s / s_outer⌋`` (at least 1), where ``s_outer`` is the time of one outer
-iteration as this QP has measured it (``solve time / outer iterations`` of its last solve,
-or half the previous estimate if that is larger; restarted when the shape changes), and before any
-measurement ``QP_PROXSUITE_S_PER_ITER`` per inner iteration × the inner cap — a pessimistic
-prior. The bound is therefore approximate: a solve whose outer iterations run longer than the
-measured ones can overrun the budget by that ratio, and never more than the iteration caps
-allow. A solve stopped by a cap that the budget lowered is reported as ``TIME_LIMIT``,
-otherwise as ``ITERATION_LIMIT``.
+``⌊time_limit_s / (s_inner · QP_MAX_ITER_IN)⌋`` (at least 1): every outer iteration is
+assumed to use all its inner iterations, at ``s_inner`` seconds each — measured by this QP
+(``solve time / inner iterations`` of its last solve, or half the previous estimate if that
+is larger; restarted when the shape changes), and before any measurement
+``QP_PROXSUITE_S_PER_ITER · (columns + rows)²`` (the cost of one inner iteration grows with
+the square of the size: 217 µs at 60 columns and 200 rows, measured; the prior is 2.5× that).
+A stalling solve then stops within about the budget (measured on the random family with
+0.25 s: 0.4–0.8 s per failing cascade of several QPs, against 1.4–9 s with a cap from the
+outer-iteration rate); a converging one that needs more outer iterations than the cap allows
+is stopped too. A solve stopped by a cap the budget lowered is reported as
+``TIME_LIMIT``, otherwise as ``ITERATION_LIMIT``.
 """
 
 from __future__ import annotations
@@ -59,7 +62,7 @@ class ProxQP:
         self._dims: tuple[int, int, int] | None = None
         self._max_iter = max_iter
         self._max_iter_in = max_iter_in
-        self._s_outer: float | None = None  # [s] measured time of one outer iteration
+        self._s_inner: float | None = None  # [s] measured time of one inner iteration
 
     def solve(self, model: LinearModel, *, time_limit_s: float | None = None) -> BackendSolution:
         """Solve ``model`` (which must carry ``H``), warm-started when possible.
@@ -81,11 +84,11 @@ class ProxQP:
             sol = retry._replace(solver_time_s=sol.solver_time_s + retry.solver_time_s)
         return sol
 
-    def _outer_cap(self, budget: float) -> int:
-        per_outer = self._s_outer
-        if per_outer is None:
-            per_outer = QP_PROXSUITE_S_PER_ITER * self._max_iter_in
-        return int(min(self._max_iter, max(1.0, budget / per_outer)))
+    def _outer_cap(self, budget: float, size: int) -> int:
+        per_inner = self._s_inner
+        if per_inner is None:
+            per_inner = QP_PROXSUITE_S_PER_ITER * size * size
+        return int(min(self._max_iter, max(1.0, budget / (per_inner * self._max_iter_in))))
 
     def _solve(self, model: LinearModel, *, strict: bool, budget: float) -> BackendSolution:
         if model.H is None:
@@ -109,9 +112,9 @@ class ProxQP:
             s.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS  # nothing to warm from
             qp.init(*args)
             if dims != self._dims:
-                self._s_outer = None  # another size: its own rate
+                self._s_inner = None  # another size: its own rate
             self._qp, self._dims = qp, dims
-        cap = self._outer_cap(budget)
+        cap = self._outer_cap(budget, sum(dims))
         self._qp.settings.max_iter = cap
         self._qp.settings.eps_primal_inf = (
             QP_EPS_PRIMAL_INF if strict else PROXSUITE_DEFAULT_PRIMAL_INF
@@ -120,9 +123,8 @@ class ProxQP:
         self._qp.solve()
         elapsed = time.perf_counter() - t0
         info = self._qp.results.info
-        outer = max(int(info.iter_ext), 1)
-        rate = elapsed / outer
-        self._s_outer = rate if self._s_outer is None else max(0.5 * self._s_outer, rate)
+        rate = elapsed / max(int(info.iter), 1)
+        self._s_inner = rate if self._s_inner is None else max(0.5 * self._s_inner, rate)
         status = _STATUS.get(info.status, BackendStatus.ERROR)
         if status == BackendStatus.ITERATION_LIMIT and cap < self._max_iter:
             status = BackendStatus.TIME_LIMIT

@@ -33,13 +33,15 @@ from __future__ import annotations
 import numpy as np
 
 from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.proxsuite import ProxQP
+from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound
-from tasks.hlp.methods.slp import SequentialLP, l2_step
+from tasks.hlp.methods.l2 import l2_step
+from tasks.hlp.methods.slp import SequentialLP
 from tasks.hlp.methods.wlp import level_weights
 from tasks.hlp.model import BackendStatus
 from tasks.hlp.result import Verification
+from tasks.hlp.settings import QPBackend
 from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0
 from tasks.tolerances import (
     ADAPT_GAMMA_FACTOR,
@@ -61,6 +63,7 @@ class AdaptiveWLP:
         factor: float = ADAPT_GAMMA_FACTOR,
         max_iter: int = ADAPT_MAX_ITER,
         pin: bool = True,
+        qp_backend: str = QPBackend.DAQP,
     ) -> None:
         self.gamma0 = gamma0
         self.factor = factor
@@ -68,7 +71,8 @@ class AdaptiveWLP:
         self.pin = pin
         self.gammas: dict[str, float] = {}
         self._lp = HighsLP()
-        self._qp = ProxQP()
+        self._qp = make_qp(qp_backend)
+        self._qp_backend = qp_backend
         self._fallback: SequentialLP | None = None
 
     def reset(self) -> None:
@@ -106,7 +110,7 @@ class AdaptiveWLP:
                 out = Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
                               verification=verification)  # fmt: skip
                 if el.Q is not None:  # ℓ2: one QP over the verified optimum set
-                    l2 = l2_step(el, v, self._qp, tally)
+                    l2 = l2_step(el, v, self._qp, tally, x0=z[: el.n])
                     out = l2._replace(weights=eps, gammas=gam, verification=verification)
                 return out
             i, better = failure
@@ -119,7 +123,7 @@ class AdaptiveWLP:
             lp.set_costs(el.weighted_costs(eps))
         # Budget exhausted, or a weighted LP failed: finish exactly with SLP rather than
         # return a doubtful x.
-        self._fallback = self._fallback or SequentialLP()
+        self._fallback = self._fallback or SequentialLP(qp_backend=self._qp_backend)
         out = self._fallback.solve(el, tally)
         return out._replace(weights=eps, gammas=gam, verification=Verification.SLP_FALLBACK)
 

@@ -13,13 +13,13 @@ from __future__ import annotations
 import numpy as np
 
 from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.proxsuite import ProxQP
+from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import BasisBank, Outcome, Tally, failed, kept_bound
-from tasks.hlp.methods.wlp import default_gammas, level_weights, weighted_qp
+from tasks.hlp.methods.l2 import l2_step
 from tasks.hlp.model import BackendStatus
-from tasks.hlp.weights import DEFAULT_GAMMA
-from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL, SLP_MAX_WIDEN, WLP_MAX_WEIGHT
+from tasks.hlp.settings import QPBackend
+from tasks.tolerances import SLP_MAX_WIDEN
 
 # A level LP that is infeasible or ends in a HiGHS error with the earlier optima
 # kept exactly is retried with the keep widened (×10 each time).
@@ -29,9 +29,9 @@ _RETRY = (BackendStatus.INFEASIBLE, BackendStatus.ERROR)
 class SequentialLP:
     """Persistent SLP: one kept HiGHS model, one saved basis per level."""
 
-    def __init__(self) -> None:
+    def __init__(self, *, qp_backend: str = QPBackend.DAQP) -> None:
         self._lp = HighsLP()
-        self._qp = ProxQP()
+        self._qp = make_qp(qp_backend)
         self._bank = BasisBank()
 
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
@@ -68,39 +68,4 @@ class SequentialLP:
         assert sol is not None
         if el.Q is None:
             return Outcome(BackendStatus.OPTIMAL, sol.z[: el.n].copy())  # type: ignore[index]
-        return l2_step(el, optima, self._qp, tally)
-
-
-def l2_step(el: ElasticLP, optima: np.ndarray, qp: ProxQP, tally: Tally) -> Outcome:
-    """``min ½ xᵀQx`` over the lexicographic optimum set (each level kept at its optimum).
-
-    First the weighted QP ``Σ ε_k v_k + ½ xᵀQx`` (well conditioned, fast): if its
-    answer attains every level's optimum it *is* the minimiser over the optimum set
-    (a better point there would also have a lower weighted objective). Otherwise the
-    exact QP with the sum rows bounded: ProxSuite's residual tolerance is close to
-    the keep tolerance, so the keep is widened ×10 first, and ×10 again (up to
-    ``SLP_MAX_WIDEN``) while ProxSuite finds the set infeasible.
-    """
-    eps = level_weights(el, default_gammas(el, DEFAULT_GAMMA))
-    if eps.max(initial=1.0) <= WLP_MAX_WEIGHT:
-        sol = tally.add(qp.solve(weighted_qp(el, eps)))
-        if sol.status == BackendStatus.OPTIMAL:
-            x = sol.z[: el.n]  # type: ignore[index]
-            done = np.isfinite(optima)
-            v = el.level_values_at(x)
-            if np.all(
-                v[done] <= optima[done] + LEVEL_MATCH_ABS + LEVEL_MATCH_REL * np.abs(optima[done])
-            ):
-                return Outcome(BackendStatus.OPTIMAL, x.copy())
-    model = el.qp_model(np.zeros(el.model.shape[1]), 1.0)
-    widen = 10.0
-    while True:
-        model.row_ub[el.sum_rows] = [kept_bound(v, widen) if np.isfinite(v) else np.inf
-                                     for v in optima]  # fmt: skip
-        sol = tally.add(qp.solve(model))
-        if sol.status == BackendStatus.OPTIMAL or widen >= SLP_MAX_WIDEN:
-            break
-        widen *= 10.0
-    if sol.status != BackendStatus.OPTIMAL:
-        return failed(sol, "ℓ2 regularisation step")
-    return Outcome(BackendStatus.OPTIMAL, sol.z[: el.n].copy())  # type: ignore[index]
+        return l2_step(el, optima, self._qp, tally, x0=sol.z[: el.n])  # type: ignore[index]

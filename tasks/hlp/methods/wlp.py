@@ -1,9 +1,13 @@
 """Weighted LP (letter eq. 7) with the heuristic weights of eqs. 8–9.
 
-One LP ``min Σ_k ε_k · (level k's ℓ1 violation)`` over the elastic model; with
-ℓ2 regularisation one QP (ProxSuite) with ``½ xᵀQx`` added below the last level,
-its objective scaled by ``1/max ε`` (ProxSuite stalls on unscaled 1e9 weights).
-The HiGHS model is kept and reloaded each call with the previous basis.
+One LP ``min Σ_k ε_k · (level k's ℓ1 violation)`` over the elastic model. With ℓ2
+regularisation the letter adds ``½ xᵀQx`` below the last level and solves one QP; that QP is
+ill-posed for every solver here (weights spanning ~1e11, slacks without curvature: the ℓ2
+term sits under the solvers' tolerances and they stop anywhere on the optimal face — measured
+up to 1e-3 off in x). So the weighted LP is solved, then the minimum-norm point among those at
+least as good on every level (:func:`tasks.hlp.methods.l2.weighted_l2_step`): the weighted
+QP's answer in the limit of exact weights, computed exactly. The HiGHS model is kept and
+reloaded each call with the previous basis.
 """
 
 from __future__ import annotations
@@ -11,10 +15,12 @@ from __future__ import annotations
 import numpy as np
 
 from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.proxsuite import ProxQP
+from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import Outcome, Tally, failed
-from tasks.hlp.model import BackendStatus, LinearModel
+from tasks.hlp.methods.l2 import weighted_l2_step
+from tasks.hlp.model import BackendStatus
+from tasks.hlp.settings import QPBackend
 from tasks.hlp.weights import DEFAULT_GAMMA, heuristic_weights
 from tasks.tolerances import WLP_MAX_WEIGHT
 
@@ -32,12 +38,6 @@ def level_weights(el: ElasticLP, gammas: np.ndarray) -> np.ndarray:
     )
 
 
-def weighted_qp(el: ElasticLP, eps: np.ndarray) -> LinearModel:
-    """The weighted QP ``Σ ε_k v_k + ½ xᵀQx``, scaled by ``1/max ε`` for ProxSuite."""
-    scale = 1.0 / max(float(eps.max(initial=1.0)), 1.0)
-    return el.qp_model(el.weighted_costs(eps) * scale, scale)
-
-
 def default_gammas(el: ElasticLP, gamma: float) -> np.ndarray:
     """γ per level: the document's where given, else ``gamma``."""
     return np.array([b.gamma if b.gamma is not None else gamma for b in el.blocks], dtype=float)
@@ -46,10 +46,10 @@ def default_gammas(el: ElasticLP, gamma: float) -> np.ndarray:
 class WeightedLP:
     """Persistent fixed-γ WLP."""
 
-    def __init__(self, *, gamma: float = DEFAULT_GAMMA) -> None:
+    def __init__(self, *, gamma: float = DEFAULT_GAMMA, qp_backend: str = QPBackend.DAQP) -> None:
         self.gamma = gamma
         self._lp = HighsLP()
-        self._qp = ProxQP()
+        self._qp = make_qp(qp_backend)
 
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
         gammas = default_gammas(el, self.gamma)
@@ -59,11 +59,12 @@ class WeightedLP:
                    "them as infinite; lower γ or use wlp-adaptive")  # fmt: skip
             return Outcome(BackendStatus.ERROR, None, msg, weights=eps, gammas=gammas)
         tally.lp_size = (*el.shape, el.nnz)
-        if el.Q is None:
-            self._lp.load(el.rowwise(el.weighted_costs(eps)))
-            sol = tally.add(self._lp.solve(time_limit_s=tally.remaining()))
-        else:
-            sol = tally.add(self._qp.solve(weighted_qp(el, eps)))
+        self._lp.load(el.rowwise(el.weighted_costs(eps)))
+        sol = tally.add(self._lp.solve(time_limit_s=tally.remaining()))
         if sol.status != BackendStatus.OPTIMAL:
             return failed(sol, "WLP")
-        return Outcome(BackendStatus.OPTIMAL, sol.z[: el.n].copy(), weights=eps, gammas=gammas)  # type: ignore[index]
+        assert sol.z is not None
+        if el.Q is not None:  # ℓ2: the minimum-norm point as good as the WLP on every level
+            out = weighted_l2_step(el, sol.z, self._qp, tally)
+            return out._replace(weights=eps, gammas=gammas)
+        return Outcome(BackendStatus.OPTIMAL, sol.z[: el.n].copy(), weights=eps, gammas=gammas)
