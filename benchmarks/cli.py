@@ -11,7 +11,16 @@ import argparse
 from collections.abc import Callable
 from types import ModuleType
 
-from benchmarks import accuracy, dt_vs_slp, highs_options, hotstart, mink_levels, soak, step
+from benchmarks import (
+    accuracy,
+    dt_vs_slp,
+    highs_options,
+    hotstart,
+    mink_levels,
+    qp_backends,
+    soak,
+    step,
+)
 
 BENCHMARKS: dict[str, tuple[ModuleType, str]] = {
     "accuracy": (accuracy, "letter Table I: accuracy of WLP variants vs SLP, random family"),
@@ -19,6 +28,7 @@ BENCHMARKS: dict[str, tuple[ModuleType, str]] = {
     "hotstart": (hotstart, "hot-started control loop on a dual-arm-sized stack"),
     "step": (step, "one control step of every method on the same dual-arm sequence"),
     "highs": (highs_options, "HiGHS options for the control loop: run() time, hot-start errors"),
+    "qp": (qp_backends, "QP backends: hqp on DAQP vs ProxSuite, the exact ℓ2 step"),
     "soak": (soak, "a soak of taskstack serve: concurrent clients, limits held (exit 1 on a miss)"),
     "mink": (mink_levels, "mink.solve_ik (weighted) vs the strict mink adapter, dual iiwa"),
 }
