@@ -17,19 +17,22 @@ QP_EPS_PRIMAL_INF = 1e-12  # ProxSuite's default 1e-4 declared optimum sets of o
 ZERO_ROW_NORM = 1e-12  # a row with a smaller norm is all-zero: constant violation
 IIS_DUAL_TOL = 1e-9  # a phase-1 row dual above this belongs to the infeasibility proof
 IIS_MAX_SOLVES = 500  # LP solves of the deletion filter (past it: infeasible, maybe not minimal)
-ACTIVE_SET_TOL = 1e-9  # adaptive WLP's active-set fingerprint: a slack/bound this close is active
+ROW_TIGHT_TOL = 1e-6  # LP pattern view: a row this close to a bound is drawn tight
 
 # Sequential reference: a solved level is kept at exactly 1ᵀw ≤ v*; only when the next LP is
-# infeasible by tolerance is the keep widened to v* + w·(abs + rel·|v*|), w = 1, 10, 100, 1000
+# infeasible by tolerance is the keep widened to v* + w·(abs·Σ‖a‖ + rel·|v*|), w = 1, 10, 100,
+# 1000 (abs in normalised units: Σ‖a‖, the level's row norms, converts it)
 SLP_KEEP_ABS = 1e-9
 SLP_KEEP_REL = 1e-9
 SLP_MAX_WIDEN = 1e3
 
 # Adaptive WLP
-ADAPT_VIOLATED_ROW = 1e-6  # a row with slack above this is "violated" (its set is cached)
-# A test solve better than ABS + REL·|v| is a hierarchy failure. It must sit at the LP's own
-# tolerance: on nearly singular problems a level left 3e-7 too high lets the weighted
-# objective buy a 4e-4 gain at a lower level (measured), far outside LEVEL_MATCH.
+# A test solve better than ABS·Σ‖a‖ + REL·|v| is a hierarchy failure (a level no larger than
+# that is not checked). ABS is in normalised units, as the LP's tolerances: Σ‖a‖ (the level's
+# row norms) converts it to the document's. It must sit at the LP's own tolerance: on nearly
+# singular problems a level left 3e-7 too high lets the weighted objective buy a 4e-4 gain at
+# a lower level (measured); with levels scaled 10^±6 an absolute 1e-9 let a lower level gain
+# 0.24 (tests/hlp/test_robustness.py).
 ADAPT_IMPROVEMENT = 1e-9
 ADAPT_IMPROVEMENT_REL = 1e-9
 ADAPT_GAMMA_FACTOR = 10.0  # γ_i ← factor·γ_i on a detected failure

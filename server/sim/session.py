@@ -53,7 +53,7 @@ from tasks.robot import models
 from tasks.stack import CompiledStack, StackDocument, StackState, compile_stack
 from tasks.stack.build import TaskRow
 from tasks.stack.edits import validation_errors
-from tasks.tolerances import ACTIVE_SET_TOL, JOINT_ACTUATED
+from tasks.tolerances import JOINT_ACTUATED, ROW_TIGHT_TOL
 
 EXCEPTION_STATUS = "exception"  # a solve (or row build) raised
 DEFAULT_EXCLUDED_JOINTS = ("turntable",)  # not "arm joints" for the joints-actuated count
@@ -540,7 +540,7 @@ class Session:
             row_level[b.rows] = k
             row_level[b.sum_row] = p + k
         ax = m.A[:, :n] @ x
-        tol = ACTIVE_SET_TOL * 1e3
+        tol = ROW_TIGHT_TOL
         with np.errstate(invalid="ignore"):
             out = (ax < m.row_lb - tol) | (ax > m.row_ub + tol)
             tight = (np.abs(ax - m.row_lb) <= tol) | (np.abs(ax - m.row_ub) <= tol)

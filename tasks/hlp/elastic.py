@@ -40,7 +40,7 @@ from tasks.hlp.hard import HardInfeasible, crossing, zero_row_conflict
 from tasks.hlp.model import LinearModel, RowwiseLP
 from tasks.hlp.problem import HierarchicalProblem, Rows
 from tasks.hlp.settings import RateBounds, Regularization
-from tasks.tolerances import ACTIVE_SET_TOL, ZERO_ROW_NORM
+from tasks.tolerances import ZERO_ROW_NORM
 
 REGULARIZATION_LEVEL = "regularization"
 
@@ -449,18 +449,6 @@ class ElasticLP:
             ax = A @ x
             worst = max(worst, float((lb - ax).max()), float((ax - ub).max()))
         return max(worst, 0.0)
-
-    def active_set(self, z: np.ndarray) -> bytes:
-        """Fingerprint of the active set at ``z``: violated slacks and x at a bound."""
-        tol = ACTIVE_SET_TOL
-        x = z[: self.n]
-        parts = [x <= self.x_lb + tol, x >= self.x_ub - tol]
-        if self.n_hard_rows:
-            A, lb, ub = self.hard_rows()
-            ax = A @ x
-            parts += [ax <= lb + tol, ax >= ub - tol]
-        parts.append(z[self.n :] > tol)
-        return np.packbits(np.concatenate(parts)).tobytes()
 
     def x_box_radius(self) -> float:
         """‖x‖₂ bound implied by finite column bounds (1 where unbounded)."""

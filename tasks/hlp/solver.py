@@ -91,7 +91,7 @@ class Solver:
         elif self.method == Method.SLP:
             self._impl = SequentialLP(qp_backend=qp)
         elif self.method == Method.DT:
-            self._impl = DualityTrickLP()
+            self._impl = DualityTrickLP(qp_backend=qp)
         else:
             self._impl = LexLeastSquares(qp_backend=qp)
 

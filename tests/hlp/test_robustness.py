@@ -4,9 +4,11 @@ The family (``tasks.hlp.random_family.feasible_hierarchy``): up to 40 variables 
 levels of up to 12 rows, rank-deficient and duplicated rows, each level scaled by up to
 10^±6, a feasible hard level. Every problem has an optimum, so a status other than
 ``optimal`` is a failure of the method; the issue's bounds are ≥ 99.9 % optimal for slp,
-wlp-adaptive and hqp, ≥ 99 % for dt. With 200 problems: slp, wlp-adaptive and hqp may not fail
-once, dt at most twice. A wrong x is never allowed: optimal answers of the exact methods match
-SLP level by level.
+wlp-adaptive and hqp, ≥ 99 % for dt (or dt refuses up front: its folded LP doubles per level).
+With 200 problems: slp, wlp-adaptive and hqp may not fail once, dt at most twice besides its
+refusals. A wrong x is never allowed: optimal answers of the exact methods match SLP level by
+level, to tolerances in normalised units (each level's Σ‖a‖ converts them: the levels differ
+in size by up to 12 decades).
 """
 
 from __future__ import annotations
@@ -15,7 +17,8 @@ from collections import Counter
 
 import pytest
 
-from tasks.hlp.compare import level_mismatch
+from tasks.hlp.compare import level_mismatch, level_scales
+from tasks.hlp.methods.dt import REFUSED
 from tasks.hlp.random_family import feasible_hierarchy
 from tasks.hlp.solver import Solver, solve
 
@@ -40,14 +43,16 @@ def test_statuses_on_the_family(method: str, family, reference) -> None:
     wrong = []
     for k, (p, ref) in enumerate(zip(family, reference, strict=True)):
         got = ref if method == "slp" else Solver(method, regularization="l1").solve(p)
-        statuses[got.status.value] += 1
+        refused = got.message.startswith(REFUSED)
+        statuses["refused" if refused else got.status.value] += 1
         if got.ok and method in EXACT and ref.ok:
-            bad = level_mismatch(got.violations, ref.violations)
+            bad = level_mismatch(got.violations, ref.violations,
+                                 scales=level_scales(p, l1=True))  # fmt: skip
             if bad is not None:
                 wrong.append((k, got.level_names[bad], got.violations[bad], ref.violations[bad]))
         if not got.ok:
             assert got.x is None, (k, got.status)
     print(f"\n{method}: {dict(statuses)}")
-    failures = PROBLEMS - statuses["optimal"]
+    failures = PROBLEMS - statuses["optimal"] - statuses["refused"]
     assert failures <= ALLOWED_FAILURES[method], dict(statuses)
     assert not wrong, wrong[:3]

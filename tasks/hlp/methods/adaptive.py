@@ -35,7 +35,7 @@ import numpy as np
 from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound
+from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound, level_scales
 from tasks.hlp.methods.l2 import l2_step
 from tasks.hlp.methods.slp import SequentialLP
 from tasks.hlp.methods.wlp import level_weights
@@ -49,7 +49,6 @@ from tasks.tolerances import (
     ADAPT_IMPROVEMENT_REL,
     ADAPT_MAX_ITER,
     ADAPT_MAX_WEIGHT_SPAN,
-    ADAPT_VIOLATED_ROW,
 )
 
 
@@ -133,8 +132,11 @@ class AdaptiveWLP:
         """First level whose violation a hot-started test LP can lower, or None."""
         lp = self._lp
         weighted = el.weighted_costs(eps)
+        scales = level_scales(el)
         for i in range(el.p - 1):
-            if v[i] <= ADAPT_VIOLATED_ROW or np.isfinite(pinned[i]):
+            # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them.
+            margin = ADAPT_IMPROVEMENT * scales[i] + ADAPT_IMPROVEMENT_REL * abs(v[i])
+            if v[i] <= margin or np.isfinite(pinned[i]):
                 continue
             start = lp.basis()
             rows = el.sum_rows[:i]
@@ -143,7 +145,6 @@ class AdaptiveWLP:
             test = tally.add(lp.solve(time_limit_s=tally.remaining()))
             lp.set_row_bounds(rows, np.full(i, -np.inf), pinned[:i])
             lp.set_costs(weighted)
-            margin = ADAPT_IMPROVEMENT + ADAPT_IMPROVEMENT_REL * abs(v[i])
             if test.status == BackendStatus.OPTIMAL and test.objective < v[i] - margin:
                 return i, test.objective  # keep the test basis: feasible for the pinned LP
             lp.set_basis(start)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -66,14 +66,21 @@ class BasisBank:
         self.bases[key] = basis
 
 
-def kept_bound(optimum: float, widen: float = 0.0) -> float:
+def kept_bound(optimum: float, widen: float = 0.0, scale: float = 1.0) -> float:
     """Upper bound that keeps a solved level at its optimum (SLP eq. 3c).
 
     Exact by default: on the letter's nearly singular family a keep of only
     1e-9 lets the next level drop by ~5e-4 (measured against DT's zero gap).
-    ``widen > 0`` adds ``widen·(SLP_KEEP_ABS + SLP_KEEP_REL·|v|)`` for retries.
+    ``widen > 0`` adds ``widen·(SLP_KEEP_ABS·scale + SLP_KEEP_REL·|v|)`` for retries, where
+    ``scale`` is the level's ``Σ‖a‖`` (document units per unit of normalised violation: the
+    LP's tolerances act on normalised rows, so an absolute allowance must scale with them).
     """
-    return optimum + widen * (SLP_KEEP_ABS + SLP_KEEP_REL * abs(optimum))
+    return optimum + widen * (SLP_KEEP_ABS * scale + SLP_KEEP_REL * abs(optimum))
+
+
+def level_scales(el: Any) -> np.ndarray:
+    """Each LP level's ``Σ_j ‖a_j‖`` (≥ 1e-300): what a normalised tolerance is worth there."""
+    return np.maximum(np.array([b.norm_sum for b in el.blocks]), 1e-300)
 
 
 def failed(sol: BackendSolution, what: str) -> Outcome:

@@ -15,7 +15,14 @@ import numpy as np
 from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import BasisBank, Outcome, Tally, failed, kept_bound
+from tasks.hlp.methods.common import (
+    BasisBank,
+    Outcome,
+    Tally,
+    failed,
+    kept_bound,
+    level_scales,
+)
 from tasks.hlp.methods.l2 import l2_step
 from tasks.hlp.model import BackendStatus
 from tasks.hlp.settings import QPBackend
@@ -46,6 +53,7 @@ class SequentialLP:
             lp.set_costs(np.zeros(shape[1]))
             sol = tally.add(lp.solve(time_limit_s=tally.remaining()))
         optima = np.full(el.p, np.nan)
+        scales = level_scales(el)
         for pos, k in enumerate(active):
             lp.set_costs(el.level_costs(k))
             if pos > 0 and (saved := self._bank.get(k, shape)) is not None:
@@ -56,7 +64,7 @@ class SequentialLP:
                 # Exactly kept optima can be a hair too tight for the LP's own tolerances.
                 widen *= 10.0
                 done = active[:pos]
-                kept_ub[done] = [kept_bound(optima[j], widen) for j in done]
+                kept_ub[done] = [kept_bound(optima[j], widen, scales[j]) for j in done]
                 lp.set_row_bounds(el.sum_rows[done], np.full(len(done), -np.inf), kept_ub[done])
                 sol = tally.add(lp.solve(time_limit_s=tally.remaining()))
             if sol.status != BackendStatus.OPTIMAL:
