@@ -14,7 +14,8 @@ from importlib.metadata import entry_points
 
 from server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
 from tasks.hlp.document import DocumentError, parse_documents
-from tasks.hlp.settings import Method, Regularization
+from tasks.hlp.methods.dt import dt_refusal
+from tasks.hlp.settings import Method, QPBackend, Regularization
 from tasks.hlp.solver import Solver
 
 COMMANDS_GROUP = "taskstack.commands"  # entry points adding sub-commands (parsers → func)
@@ -33,6 +34,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="γ for levels without one (adaptive: the starting γ)")  # fmt: skip
     p.add_argument("--regularization", choices=[r.value for r in Regularization],
                    default=Regularization.NONE.value)  # fmt: skip
+    p.add_argument("--qp-backend", choices=[b.value for b in QPBackend],
+                   default=QPBackend.DAQP.value, help="QP solver of ℓ2 steps and hqp")  # fmt: skip
     p.add_argument("--indent", type=int, default=None, help="pretty-print the JSON output")
     p.add_argument("--certificate", action="store_true",
                    help="add a checkable optimality certificate to each result")  # fmt: skip
@@ -71,7 +74,17 @@ def cmd_solve(args: argparse.Namespace) -> int:
         for line in err.errors:
             print(f"  {line}", file=sys.stderr)
         return EXIT_USAGE
-    solver = Solver(args.method, regularization=args.regularization, gamma=args.gamma)
+    if args.method == Method.DT:
+        for i, d in enumerate(docs):
+            why = dt_refusal(d.to_problem(), regularization=args.regularization,
+                             rate_bounds=d.to_rate_bounds())  # fmt: skip
+            if why is not None:
+                where = f"document {i}" if batch else "the document"
+                print(f"taskstack solve: {args.file}: {where}: --method dt: {why}",
+                      file=sys.stderr)  # fmt: skip
+                return EXIT_USAGE
+    solver = Solver(args.method, regularization=args.regularization, gamma=args.gamma,
+                    qp_backend=args.qp_backend)  # fmt: skip
     results = []
     for d in docs:
         prob, rb = d.to_problem(), d.to_rate_bounds()

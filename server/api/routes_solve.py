@@ -13,6 +13,7 @@ from server.api.errors import error_response, from_document, non_finite_path
 from server.api.models import PositiveFinite, SolveResponse
 from server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
 from tasks.hlp.document import DocumentError, parse_documents
+from tasks.hlp.methods.dt import dt_refusal
 from tasks.hlp.settings import Method, QPBackend, Regularization
 from tasks.limits import MAX_BATCH, MAX_ROWS, MAX_VARIABLES
 
@@ -47,7 +48,8 @@ async def solve(
     a worker process, at most one request at a time and four waiting (429 with Retry-After
     beyond); a request has 10 s for all its documents (504 past it). ``certificate=true``
     adds to each optimal result the multipliers that prove it lexicographically optimal
-    (``taskstack verify`` checks them).
+    (``taskstack verify`` checks them). ``method=dt`` refuses (422) a document whose folded
+    LP would pass DT_MAX_ROWS rows or DT_MAX_NNZ non-zeros (it doubles per level).
     """
     try:
         data = json.loads(await request.body())
@@ -61,6 +63,14 @@ async def solve(
         docs, batch = parse_documents(data)
     except DocumentError as err:
         raise from_document(err) from None
+
+    if method == Method.DT:  # refused before a worker is busy with it
+        for i, d in enumerate(docs):
+            why = dt_refusal(d.to_problem(), regularization=regularization,
+                             rate_bounds=d.to_rate_bounds())  # fmt: skip
+            if why is not None:
+                where = f"body[{i}]" if batch else "body"
+                return error_response("invalid", [(where, f"method=dt: {why}", "too_large")])
 
     pool: SolvePool = request.app.state.solve_pool
     job = SolveJob([d.model_dump(mode="json") for d in docs], method.value,

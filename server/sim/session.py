@@ -42,6 +42,7 @@ from pydantic import ValidationError
 
 from server.sim.telemetry import StepRecord, TelemetryBuffer
 from tasks.hlp.diagnose import conflicting_set
+from tasks.hlp.methods.dt import dt_refusal
 from tasks.hlp.problem import HierarchicalProblem
 from tasks.hlp.result import SolveResult
 from tasks.hlp.rows import Block
@@ -241,7 +242,8 @@ class Session:
         (then refusing would not help the robot).
 
         Raises:
-            StackRefused: naming the level, or the hard rows in conflict (irreducible set).
+            StackRefused: naming the level, the hard rows in conflict (irreducible set), or
+                ``solver.method`` when DT would refuse the stack's folded LP.
         """
         with np.errstate(all="ignore"):  # huge numbers are reported, not warned about
             try:
@@ -259,6 +261,11 @@ class Session:
                 if big > MAX_MAGNITUDE:
                     raise StackRefused([(where, f"row entries up to {big:.3g}, at most "
                                                 f"{MAX_MAGNITUDE:g}")])  # fmt: skip
+        method, reg, _, _ = self._effective(plan.document)
+        if method == Method.DT:  # its folded LP doubles per level: refused, not run
+            why = dt_refusal(problem, regularization=reg)
+            if why is not None:
+                raise StackRefused([("solver.method", why)])
         conflict = hard_conflict(plan.stack, problem)
         if conflict and not hard_conflict(
             self._plan.stack, self._plan.stack.problem(self._state())

@@ -95,3 +95,15 @@ def test_console_script_prints_clean_json() -> None:
         capture_output=True, text=True, check=True,
     )  # fmt: skip
     assert json.loads(proc.stdout)["status"] == "optimal"
+
+
+def test_dt_refusal_is_a_usage_error(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    from tests.hlp.test_dt_plan import one_row_levels
+
+    path = tmp_path / "deep.json"
+    path.write_text(json.dumps(problem_to_document(one_row_levels(14))))
+    code, out, err = run(["solve", str(path), "--method", "dt", "--regularization", "l1"], capsys)
+    assert code == 2 and out == ""
+    assert "--method dt: DT refused" in err and "non-zeros" in err
+    code, out, _ = run(["solve", str(path), "--method", "slp", "--regularization", "l1"], capsys)
+    assert code == 0 and json.loads(out)["status"] == "optimal"

@@ -65,7 +65,7 @@ import numpy as np
 
 from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.qp import make_qp
-from tasks.hlp.elastic import ElasticLP
+from tasks.hlp.elastic import ElasticLP, HardInfeasible
 from tasks.hlp.methods.common import Outcome, Tally, failed
 from tasks.hlp.methods.l2 import l2_step
 from tasks.hlp.methods.slp import SequentialLP
@@ -386,6 +386,26 @@ def problem_folded_size(
     if not active:
         return None
     return folded_size(el, active, row_classes(el), box_classes(el, True))
+
+
+def dt_refusal(
+    problem: HierarchicalProblem,
+    *,
+    regularization: Regularization | str = Regularization.NONE,
+    rate_bounds: RateBounds | None = None,
+) -> str | None:
+    """Why DT would refuse ``problem`` (its folded LP is past ``DT_MAX_ROWS``/``DT_MAX_NNZ``),
+    or None when it would solve it. A hard level infeasible from its bounds alone is not a
+    refusal: the solve reports it."""
+    try:
+        el = ElasticLP(problem, regularization=regularization, rate_bounds=rate_bounds)
+    except HardInfeasible:
+        return None
+    active = [k for k, b in enumerate(el.blocks) if b.m > 0]
+    if not active:
+        return None
+    size = folded_size(el, active, row_classes(el), box_classes(el, True))
+    return refusal(size, len(active)) if size.over_limit else None
 
 
 class DTPlan:

@@ -7,6 +7,7 @@ import json
 from contextlib import redirect_stdout
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from server.api.errors import MAX_SOLVE_BODY_BYTES
@@ -97,6 +98,29 @@ def test_limits_are_refused_with_4xx(client):
     assert r.status_code == 422
     assert client.post("/api/solve", params={"gamma": -1}, json=DOC).status_code == 422
     assert client.post("/api/solve", params={"method": "x"}, json=DOC).status_code == 422
+
+
+def deep_document(levels: int) -> dict:
+    """``levels`` one-row levels over 7 variables: DT's folded LP doubles per level."""
+    rng = np.random.default_rng(0)
+    return {"n": 7, "bounds": {"lb": [-1.0] * 7, "ub": [1.0] * 7},
+            "levels": [{"A": [rng.standard_normal(7).tolist()], "lb": [None],
+                        "ub": [float(rng.standard_normal())]} for _ in range(levels)]}  # fmt: skip
+
+
+def test_dt_refuses_too_deep_a_fold_before_solving(client):
+    deep = deep_document(14)
+    r = client.post("/api/solve", params={"method": "dt", "regularization": "l1"}, json=deep)
+    assert r.status_code == 422, r.text
+    (err,) = r.json()["detail"]
+    assert err["field"] == "body" and "DT refused" in err["msg"] and "non-zeros" in err["msg"]
+    r = client.post("/api/solve", params={"method": "dt", "regularization": "l1"},
+                    json=[deep_document(3), deep])  # fmt: skip
+    assert r.status_code == 422 and r.json()["detail"][0]["field"] == "body[1]"
+    r = client.post("/api/solve", params={"method": "slp", "regularization": "l1"}, json=deep)
+    assert r.status_code == 200 and r.json()["status"] == "optimal"  # other methods solve it
+    r = client.post("/api/solve", params={"method": "dt"}, json=deep_document(3))
+    assert r.status_code == 200 and r.json()["status"] == "optimal"
 
 
 def test_body_not_labelled_json_is_still_checked(client):
