@@ -23,11 +23,14 @@ class Status(StrEnum):
 
 
 class Verification(StrEnum):
-    """How adaptive WLP knows its answer is lexicographically optimal."""
+    """How an answer's lexicographic optimality was established (None: by the method itself).
 
-    VERIFIED = "verified"  # every violated level re-checked this call, no better point
-    CORRECTED = "corrected"  # a failure was found, γ raised, level pinned, re-solved
-    SLP_FALLBACK = "slp_fallback"  # budget exhausted or pinned LP failed: SLP answered
+    Adaptive WLP checks every call; DT reports only its fallback.
+    """
+
+    VERIFIED = "verified"  # adaptive: every violated level re-checked this call, no better point
+    CORRECTED = "corrected"  # adaptive: a failure was found, γ raised, level pinned, re-solved
+    SLP_FALLBACK = "slp_fallback"  # adaptive's budget spent / a weighted LP or DT failed: SLP
 
 
 @dataclass(frozen=True)
