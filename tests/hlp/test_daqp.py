@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,7 @@ from tasks.hlp.backends.proxsuite import ProxQP
 from tasks.hlp.backends.qp import DEFAULT_QP_BACKEND, QP_BACKENDS, make_qp
 from tasks.hlp.model import BackendStatus, LinearModel
 from tasks.hlp.settings import QPBackend as QPBackendName
+from tasks.tolerances import QP_MIN_ITER_IN, QP_STRICT_RETRY_ITER
 
 
 def projection_qp() -> LinearModel:
@@ -129,7 +132,8 @@ def test_hierarchy_exitflag_3_is_a_failure_never_an_answer(
 
 
 def test_proxsuite_budget_caps_its_outer_iterations() -> None:
-    """A stalling-size QP under a tiny budget: one outer iteration, reported as TIME_LIMIT."""
+    """A stalling-size QP under a tiny budget: one outer iteration of QP_MIN_ITER_IN inner
+    ones, reported as TIME_LIMIT."""
     rng = np.random.default_rng(1)
     n, m = 60, 200
     H = np.zeros((n, n))
@@ -140,4 +144,17 @@ def test_proxsuite_budget_caps_its_outer_iterations() -> None:
     qp = ProxQP()
     sol = qp.solve(model, time_limit_s=1e-7)
     assert sol.status == BackendStatus.TIME_LIMIT and sol.z is None
-    assert "cap 1)" in sol.message
+    assert f"caps 1×{QP_MIN_ITER_IN})" in sol.message
+
+
+def test_proxsuite_keeps_an_infeasible_verdict_when_the_strict_test_stalls() -> None:
+    """A dual-arm ℓ2 cut QP that is empty by rounding (DAQP: infeasible): ProxSuite's default
+    test says infeasible, the strict retry runs to its QP_STRICT_RETRY_ITER cap, and the
+    answer stays INFEASIBLE — so the ℓ2 step widens its set rather than failing the step."""
+    data = np.load(Path(__file__).parent / "data" / "l2_step_empty_by_rounding.npz")
+    model = LinearModel(*(data[k] for k in ("c", "A", "row_lb", "row_ub", "col_lb", "col_ub",
+                                             "H")))  # fmt: skip
+    assert DaqpQP().solve(model).status == BackendStatus.INFEASIBLE
+    sol = ProxQP().solve(model, time_limit_s=1.0)
+    assert sol.status == BackendStatus.INFEASIBLE and sol.z is None
+    assert f"({QP_STRICT_RETRY_ITER} outer iterations" in sol.message

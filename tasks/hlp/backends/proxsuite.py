@@ -8,17 +8,18 @@ ProxSuite drifted to wrong priorities while reporting SOLVED.
 
 **Budget.** ProxSuite has no clock, and a solve that stalls runs to its iteration caps while
 holding the GIL (seconds at the defaults). Every solve is bounded by ``QP_MAX_ITER`` outer ×
-``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` lowers the outer cap to
-``⌊time_limit_s / (s_inner · QP_MAX_ITER_IN)⌋`` (at least 1): every outer iteration is
-assumed to use all its inner iterations, at ``s_inner`` seconds each — measured by this QP
-(``solve time / inner iterations`` of its last solve, or half the previous estimate if that
+``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` pays for
+``N = time_limit_s / s_inner`` inner iterations, at ``s_inner`` seconds each — measured by this
+QP (``solve time / inner iterations`` of its last solve, or half the previous estimate if that
 is larger; restarted when the shape changes), and before any measurement
 ``QP_PROXSUITE_S_PER_ITER · (columns + rows)²`` (the cost of one inner iteration grows with
 the square of the size: 217 µs at 60 columns and 200 rows, measured; the prior is 2.5× that).
-A stalling solve then stops within about the budget (measured on the random family with
-0.25 s: 0.4–0.8 s per failing cascade of several QPs, against 1.4–9 s with a cap from the
-outer-iteration rate); a converging one that needs more outer iterations than the cap allows
-is stopped too. A solve stopped by a cap the budget lowered is reported as
+The caps split ``N``: inner ``= clamp(√N / 2, QP_MIN_ITER_IN, QP_MAX_ITER_IN)``, outer
+``= N / inner``, so even a solve that uses every inner iteration of every outer one stops
+within about the budget, while a converging one (ProxSuite takes ~1 inner iteration per outer
+one on the dual arm's ℓ2 step, ~12 outer) is not cut short: with an outer cap that assumed
+all ``QP_MAX_ITER_IN`` inner iterations, every dual-arm ℓ2 step ended at a cap of 1–4 outer
+iterations in the live budget. A solve stopped by caps the budget lowered is reported as
 ``TIME_LIMIT``, otherwise as ``ITERATION_LIMIT``.
 """
 
@@ -36,7 +37,9 @@ from tasks.tolerances import (
     QP_EPS_REL,
     QP_MAX_ITER,
     QP_MAX_ITER_IN,
+    QP_MIN_ITER_IN,
     QP_PROXSUITE_S_PER_ITER,
+    QP_STRICT_RETRY_ITER,
     QP_TIME_LIMIT,
 )
 
@@ -80,17 +83,30 @@ class ProxQP:
         budget = QP_TIME_LIMIT if time_limit_s is None else float(time_limit_s)
         sol = self._solve(model, strict=False, budget=budget)
         if sol.status == BackendStatus.INFEASIBLE:
-            retry = self._solve(model, strict=True, budget=budget - sol.solver_time_s)
-            sol = retry._replace(solver_time_s=sol.solver_time_s + retry.solver_time_s)
+            # A set that is empty by rounding makes the strict test iterate to its cap: the
+            # retry gets QP_STRICT_RETRY_ITER outer iterations, and ending there keeps the
+            # first verdict (the caller may widen the set, as the ℓ2 step does).
+            retry = self._solve(model, strict=True, budget=budget - sol.solver_time_s,
+                                max_outer=QP_STRICT_RETRY_ITER)  # fmt: skip
+            spent = sol.solver_time_s + retry.solver_time_s
+            if retry.status in (BackendStatus.ITERATION_LIMIT, BackendStatus.TIME_LIMIT):
+                msg = f"{sol.message}; the strict test ended at its cap: {retry.message}"
+                return sol._replace(solver_time_s=spent, message=msg)
+            sol = retry._replace(solver_time_s=spent)
         return sol
 
-    def _outer_cap(self, budget: float, size: int) -> int:
+    def _caps(self, budget: float, size: int) -> tuple[int, int]:
+        """(outer, inner) iteration caps whose product fits ``budget`` (module docstring)."""
         per_inner = self._s_inner
         if per_inner is None:
             per_inner = QP_PROXSUITE_S_PER_ITER * size * size
-        return int(min(self._max_iter, max(1.0, budget / (per_inner * self._max_iter_in))))
+        total = max(1.0, budget / per_inner)  # inner iterations the budget pays for
+        inner = int(min(self._max_iter_in, max(QP_MIN_ITER_IN, np.sqrt(total) / 2)))
+        return int(min(self._max_iter, max(1.0, total / inner))), inner
 
-    def _solve(self, model: LinearModel, *, strict: bool, budget: float) -> BackendSolution:
+    def _solve(
+        self, model: LinearModel, *, strict: bool, budget: float, max_outer: int | None = None
+    ) -> BackendSolution:
         if model.H is None:
             raise ValueError("ProxQP needs a Hessian; use the HiGHS backend for LPs")
         eq = model.row_lb == model.row_ub
@@ -114,8 +130,11 @@ class ProxQP:
             if dims != self._dims:
                 self._s_inner = None  # another size: its own rate
             self._qp, self._dims = qp, dims
-        cap = self._outer_cap(budget, sum(dims))
-        self._qp.settings.max_iter = cap
+        cap, inner = self._caps(budget, sum(dims))
+        if max_outer is not None:
+            cap = min(cap, max_outer)
+        self._qp.settings.max_iter, self._qp.settings.max_iter_in = cap, inner
+        lowered = max_outer is None and (cap < self._max_iter or inner < self._max_iter_in)
         self._qp.settings.eps_primal_inf = (
             QP_EPS_PRIMAL_INF if strict else PROXSUITE_DEFAULT_PRIMAL_INF
         )
@@ -126,12 +145,12 @@ class ProxQP:
         rate = elapsed / max(int(info.iter), 1)
         self._s_inner = rate if self._s_inner is None else max(0.5 * self._s_inner, rate)
         status = _STATUS.get(info.status, BackendStatus.ERROR)
-        if status == BackendStatus.ITERATION_LIMIT and cap < self._max_iter:
+        if status == BackendStatus.ITERATION_LIMIT and lowered:
             status = BackendStatus.TIME_LIMIT
         if status != BackendStatus.OPTIMAL:
             # A failed solve leaves a useless iterate: restart cold next time.
             self._qp, self._dims = None, None
-            msg = f"{info.status} ({int(info.iter_ext)} outer iterations, cap {cap})"
+            msg = f"{info.status} ({int(info.iter_ext)} outer iterations, caps {cap}×{inner})"
             return BackendSolution(status, None, float("nan"), int(info.iter), elapsed, msg)
         z = np.array(self._qp.results.x)
         return BackendSolution(status, z, float(info.objValue), int(info.iter), elapsed)

@@ -57,7 +57,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.linalg import null_space
 from scipy.optimize import nnls
 
 from tasks.hlp.backends.qp import QPSolver
@@ -309,8 +308,7 @@ def _polish(model: LinearModel, z: np.ndarray) -> np.ndarray | None:
         return None if np.abs(z).max(initial=0.0) > L2_POLISH_FEASIBLE else np.zeros(ncol)
     Ga = G[act]
     ha = np.where(at_ub[act], ub[act], lb[act])
-    zp, *_ = np.linalg.lstsq(Ga, ha, rcond=None)
-    N = null_space(Ga)
+    zp, N = _face(Ga, ha)
     c = model.c
     if N.size:
         try:
@@ -336,6 +334,17 @@ def _polish(model: LinearModel, z: np.ndarray) -> np.ndarray | None:
     if res > L2_POLISH_FEASIBLE * max(1.0, float(np.linalg.norm(grad))):
         return None
     return zs
+
+
+def _face(Ga: np.ndarray, ha: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The least-squares point of ``Ga z = ha`` of least norm and an orthonormal basis of the
+    null space of ``Ga``, from one SVD (rank as ``scipy.linalg.null_space`` takes it:
+    ``σ_i > max(shape)·eps·σ_0``) — lstsq and null_space took one each."""
+    U, sv, Vt = np.linalg.svd(Ga, full_matrices=True)
+    cutoff = max(Ga.shape) * np.finfo(float).eps * (sv[0] if sv.size else 0.0)
+    r = int((sv > cutoff).sum())
+    zp = Vt[:r].T @ ((U[:, :r].T @ ha) / sv[:r])
+    return zp, Vt[r:].T
 
 
 def _accept(el: ElasticLP, pieces: _Pieces | None, bounds: np.ndarray | None,
@@ -394,5 +403,8 @@ def weighted_l2_step(
     level), without its conditioning (measured: never failed on the dual-arm steps, one QP
     solve on most).
     """
-    z = np.asarray(z, dtype=float)
-    return l2_step(el, el.level_values(z), qp, tally, time_limit_s=time_limit_s, x0=z[: el.n])
+    # The optima are the levels' violations at the LP's x put in the box: the LP's own slack
+    # sums sit up to its feasibility tolerance below them, which left the set empty by
+    # rounding (a widened second QP) on most dual-arm steps.
+    x = np.clip(np.asarray(z, dtype=float)[: el.n], el.x_lb, el.x_ub)
+    return l2_step(el, el.level_values_at(x), qp, tally, time_limit_s=time_limit_s, x0=x)
