@@ -41,6 +41,7 @@ class SolveJob:
     qp_backend: str
     certificate: bool
     time_limit: float
+    stall_s: float = 0.0  # test hook: the worker first sleeps this long (a solver past its limit)
 
 
 class PoolBusy(Exception):
@@ -58,6 +59,8 @@ def solve_job(job: SolveJob, deadline: float) -> list[dict[str, Any]]:
     from tasks.hlp.document import ProblemDocument
     from tasks.hlp.solver import Solver
 
+    if job.stall_s > 0.0:
+        time.sleep(job.stall_s)
     solver = Solver(job.method, regularization=job.regularization, gamma=job.gamma,
                     qp_backend=job.qp_backend)  # fmt: skip
     out = []
@@ -78,6 +81,8 @@ def _worker(conn: Connection) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the API process stops its workers
+    import tasks.hlp.certificate  # imported before the first job's clock starts
+    import tasks.hlp.solver  # noqa: F401
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICE)
     while True:

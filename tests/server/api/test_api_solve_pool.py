@@ -19,12 +19,13 @@ DOC = {
 }
 
 
-def job(docs, *, method="wlp-adaptive", time_limit=10.0, certificate=False) -> SolveJob:
-    return SolveJob(docs, method, "l1", None, "daqp", certificate, time_limit)
+def job(docs, *, method="wlp-adaptive", time_limit=10.0, certificate=False, stall_s=0.0
+        ) -> SolveJob:  # fmt: skip
+    return SolveJob(docs, method, "l1", None, "daqp", certificate, time_limit, stall_s)
 
 
-def big_dt_document() -> dict:
-    """A problem whose DT folding takes seconds (many one-row levels)."""
+def big_document() -> dict:
+    """A problem of 10 levels that SLP solves in ~0.07 s."""
     p = random_problem(10, seed=1, n=25, m=25, rank=15)
     return problem_to_document(p)
 
@@ -62,8 +63,9 @@ def test_over_the_time_limit_the_worker_is_replaced():
     pool = SolvePool(time_limit=0.5)
     try:
         with pytest.raises(PoolTimeout):
-            asyncio.run(pool.run(job([big_dt_document()] * 20, method="dt", time_limit=0.5)))
-        assert pool.killed in (0, 1)  # killed, or its solvers stopped themselves in time
+            # a worker busy past the limit (the hook stands for a build that ignores it)
+            asyncio.run(pool.run(job([DOC], time_limit=0.5, stall_s=5.0)))
+        assert pool.killed == 1
         out = asyncio.run(pool.run(job([DOC])))  # a fresh worker answers
         assert out[0]["status"] == "optimal"
     finally:
@@ -75,7 +77,7 @@ def test_api_certificate_and_a_batch_past_its_time_limit(client):
     assert r.status_code == 200 and r.json()["certificate"]["levels"]
     client.app.state.solve_pool = SolvePool(workers=1, queue=0, time_limit=0.2)
     try:
-        r = client.post("/api/solve", params={"method": "slp"}, json=[big_dt_document()] * 60)
+        r = client.post("/api/solve", params={"method": "slp"}, json=[big_document()] * 60)
         assert r.status_code == 200
         statuses = [res["status"] for res in r.json()]
         # the documents the budget did not reach say so; none is a guess
