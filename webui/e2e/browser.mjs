@@ -26,22 +26,26 @@ export async function launch() {
  * `at` / `from`: positions inside the target / source (default: their centres).
  */
 export async function drag(page, source, target, at, from) {
-  let a, b;
+  let a, b, x0, y0, x1, y1;
+  const hits = (loc, x, y) => loc.evaluate((el, [x, y]) => el.contains(document.elementFromPoint(x, y)), [x, y]);
   for (let attempt = 0; ; attempt++) {
     try {
-      // the panel re-renders when another edit lands: locate again then
+      // the panel re-renders when another edit lands, and the page may move between measuring
+      // and pressing: measure again until both points are on the elements
       await source.scrollIntoViewIfNeeded({ timeout: 3000 });
       a = await source.boundingBox({ timeout: 3000 });
       b = await target.boundingBox({ timeout: 3000 });
+      if (!a || !b) throw new Error("drag: source or target not visible");
+      x0 = a.x + (from?.x ?? a.width / 2), y0 = a.y + (from?.y ?? a.height / 2);
+      x1 = b.x + (at?.x ?? b.width / 2), y1 = b.y + (at?.y ?? b.height / 2);
+      if (!(await hits(source, x0, y0)) || !(await hits(target, x1, y1))) throw new Error("drag: the points are not on the source and the target");
       break;
     } catch (err) {
-      if (attempt >= 2) throw err;
+      if (attempt >= 4) throw err;
+      await new Promise((r) => setTimeout(r, 200));
     }
   }
-  if (!a || !b) throw new Error("drag: source or target not visible");
   const cdp = await page.context().newCDPSession(page);
-  const x0 = a.x + (from?.x ?? a.width / 2), y0 = a.y + (from?.y ?? a.height / 2);
-  const x1 = b.x + (at?.x ?? b.width / 2), y1 = b.y + (at?.y ?? b.height / 2);
   const send = (type, x, y, extra = {}) =>
     cdp.send("Input.dispatchMouseEvent", { type, x, y, button: "left", ...extra });
   await send("mouseMoved", x0, y0, { button: "none" });

@@ -82,3 +82,14 @@ export async function getJSON(url) {
   if (!r.ok) throw new Error(`GET ${url}: ${r.status}`);
   return r.json();
 }
+
+/** A JSON request; resolves to {status, body} (no throw on 4xx: tests look at refusals). */
+export async function send(url, method, body) {
+  const r = await fetch(url, {
+    method,
+    headers: body === undefined ? {} : { "content-type": "application/json" },
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  const text = await r.text();
+  return { status: r.status, body: text ? JSON.parse(text) : null };
+}

@@ -1,98 +1,86 @@
-/** The REST client of the page (server issue 5). Every reply that is not 2xx becomes ApiError. */
-import type { StackView } from "./stack";
+/** The REST client: fetch, typed by the types generated from openapi.json (src/generated/). A
+ *  reply that is not 2xx becomes an ApiError carrying the server's message, fields and conflict. */
+import type { components, paths } from "./generated/api";
 
-export interface Health {
-  status: string;
-  preset: string;
-  paused: boolean;
-  running: boolean;
-  t: number;
-  step: number;
-  version: number;
-  telemetry_clients: number;
-  viser_url: string | null;
-}
+type Schemas = components["schemas"];
+export type StackView = Schemas["StackResponse"];
+export type StackDocument = Schemas["StackDocument"];
+export type LevelSpec = Schemas["LevelSpec"];
+export type TaskSpec = NonNullable<LevelSpec["tasks"]>[number];
+export type TaskType = Schemas["TaskType"];
+export type SolverSettings = Schemas["SolverSettingsModel"];
+export type SolverUpdate = Schemas["SolverUpdate"];
+export type SolverOptions = Schemas["Options"];
+export type Method = Schemas["Method"];
+export type Regularization = Schemas["Regularization"];
+export type QPBackend = Schemas["QPBackend"];
+export type GhostState = Schemas["GhostState"];
+export type GhostRequest = Schemas["GhostRequest"];
+export type Health = Schemas["Health"];
+export type PresetList = Schemas["PresetList"];
+export type PresetInfo = Schemas["PresetInfo"];
+export type SimStatus = Schemas["SimStatusModel"];
+export type LPPattern = Schemas["LPPattern"];
+export type ConflictRow = Schemas["ConflictRow"];
+export type ErrorResponse = Schemas["ErrorResponse"];
+export type TelemetryRecord = Schemas["TelemetryRecord"];
+export type Robot = "main" | "ghost";
 
-export interface PresetList {
-  presets: { name: string; description: string; model: string }[];
-  current: string;
-}
+type Verb = "get" | "put" | "post" | "patch" | "delete";
+type Op<P extends keyof paths, V extends Verb> = NonNullable<paths[P][V]>;
+type Json<C> = C extends { content: { "application/json": infer J } } ? J : never;
+type ReplyOf<O> = O extends { responses: { 200: infer R } } ? Json<R> : never;
+type BodyOf<O> = O extends { requestBody: infer B } ? Json<NonNullable<B>> : never;
+type PathOf<O> = O extends { parameters: { path: infer X } } ? X : never;
+type QueryOf<O> = O extends { parameters: { query?: infer X } } ? X : never;
 
-export interface SolverSettings {
-  method: string;
-  regularization: string;
-  gamma: number | null;
-  rate_bounds: number | null;
-  Ts: number;
-  version: number;
-  active_method: string;
-  active_regularization: string;
-}
-
-export interface SimStatus {
-  preset: string;
-  paused: boolean;
-  running: boolean;
-  step: number;
-  t: number;
-  Ts: number;
-  version: number;
-  generation: number;
-  failures: number;
-  realtime_factor: number | null;
-}
-
-/** One message of WS /ws/telemetry (server/live.py LiveSession.message). */
-export interface TelemetryMessage {
-  type: string;
-  preset: string;
-  version: number;
-  generation: number;
-  paused: boolean;
-  step: number;
-  t: number;
-  failures: number;
-  realtime_factor: number | null;
-  events: string[];
-  levels?: string[];
-  violations?: (number | null)[];
-  joints_actuated?: number;
-  /** the preset's sparsest joint count (the DOF its tasks pin), drawn as a line when known */
-  joints_actuated_optimum?: number | null;
-  status?: string;
-  ok?: boolean;
-  verification?: string | null;
-  solver_time_s?: number | null;
-  control_time_s?: number | null;
-  step_time_s?: number | null;
-  hard_violation?: number | null;
-  progress?: Record<string, number | null>;
-  distances?: Record<string, number | null>;
-  q?: (number | null)[];
-  qdot_cmd?: (number | null)[];
-  qdot_meas?: (number | null)[];
+interface Init<O> {
+  params?: PathOf<O>;
+  query?: QueryOf<O>;
+  body?: BodyOf<O>;
 }
 
 export class ApiError extends Error {
   constructor(
     public status: number,
     message: string,
+    /** the offending fields, e.g. body.levels.1.gamma */
     public fields: string[] = [],
+    /** an infeasible hard level: its irreducible set of conflicting task rows */
+    public conflict: ConflictRow[] = [],
+    /** the server's own message, without the request line */
+    public reason = message,
   ) {
     super(message);
   }
 }
 
-async function request<T>(method: string, path: string, body?: unknown): Promise<T> {
+function url(path: string, params?: object, query?: object): string {
+  let out = path.replace(/\{(\w+)\}/g, (_, k: string) =>
+    encodeURIComponent(String((params as Record<string, unknown> | undefined)?.[k])),
+  );
+  const q = Object.entries(query ?? {}).filter(([, v]) => v !== undefined && v !== null);
+  if (q.length) out += "?" + new URLSearchParams(q.map(([k, v]) => [k, String(v)])).toString();
+  return out;
+}
+
+/** One request of the API: `path` is the schema's path template, `params` fill it. */
+export async function call<P extends keyof paths, V extends Verb>(
+  verb: V,
+  path: P,
+  init: Init<Op<P, V>> = {},
+): Promise<ReplyOf<Op<P, V>>> {
+  const method = verb.toUpperCase();
+  const target = url(path, init.params as object | undefined, init.query as object | undefined);
   let res: Response;
   try {
-    res = await fetch(path, {
+    res = await fetch(target, {
       method,
-      headers: body === undefined ? {} : { "content-type": "application/json" },
-      body: body === undefined ? undefined : JSON.stringify(body),
+      headers: init.body === undefined ? {} : { "content-type": "application/json" },
+      body: init.body === undefined ? undefined : JSON.stringify(init.body),
     });
   } catch {
-    throw new ApiError(0, `the server does not answer (${method} ${path})`);
+    throw new ApiError(0, `the server does not answer (${method} ${target})`);
   }
   const text = await res.text();
   let data: unknown = null;
@@ -102,29 +90,52 @@ async function request<T>(method: string, path: string, body?: unknown): Promise
     data = null;
   }
   if (!res.ok) {
-    const d = data as { message?: string; detail?: { field?: string }[] } | null;
-    const msg = d?.message || text || res.statusText || `HTTP ${res.status}`;
-    const fields = Array.isArray(d?.detail) ? d!.detail.map((e) => e.field ?? "") : [];
-    throw new ApiError(res.status, `${method} ${path} rejected (${res.status}): ${msg}`, fields);
+    const e = (data ?? {}) as Partial<ErrorResponse>;
+    const reason = e.message || text || res.statusText || `HTTP ${res.status}`;
+    throw new ApiError(
+      res.status,
+      `${method} ${target} rejected (${res.status}): ${reason}`,
+      Array.isArray(e.detail) ? e.detail.map((d) => d.field ?? "") : [],
+      Array.isArray(e.conflict) ? e.conflict : [],
+      reason,
+    );
   }
-  return data as T;
+  return data as ReplyOf<Op<P, V>>;
 }
 
 export const api = {
-  health: () => request<Health>("GET", "/api/health"),
-  presets: () => request<PresetList>("GET", "/api/presets"),
-  setPreset: (name: string) => request<SimStatus>("POST", "/api/session/preset", { name }),
-  stack: () => request<StackView>("GET", "/api/stack"),
+  health: () => call("get", "/api/health"),
+  presets: () => call("get", "/api/presets"),
+  setPreset: (name: string) => call("post", "/api/session/preset", { body: { name } }),
+  sim: (what: "reset" | "pause" | "resume" | "step") => call("post", `/api/sim/${what}`),
+  speed: (factor: number) => call("put", "/api/sim/speed", { body: { factor } }),
+
+  stack: () => call("get", "/api/stack"),
+  putStack: (document: StackDocument) => call("put", "/api/stack", { body: document }),
   moveTask: (task: string, level: number, index: number | null) =>
-    request<StackView>("POST", "/api/stack/move", index === null ? { task, level } : { task, level, index }),
-  moveLevel: (from: number, to: number) =>
-    request<StackView>("POST", "/api/stack/levels/move", { from, to }),
-  patchLevel: (k: number, gamma: number | null) =>
-    request<StackView>("PATCH", `/api/stack/levels/${k}`, { gamma }),
-  patchTask: (name: string, enabled: boolean) =>
-    request<StackView>("PATCH", `/api/stack/tasks/${encodeURIComponent(name)}`, { enabled }),
-  solver: () => request<SolverSettings>("GET", "/api/solver"),
-  putSolver: (fields: Partial<Pick<SolverSettings, "method" | "regularization" | "gamma" | "rate_bounds" | "Ts">>) =>
-    request<SolverSettings>("PUT", "/api/solver", fields),
-  sim: (what: "reset" | "pause" | "resume" | "step") => request<SimStatus>("POST", `/api/sim/${what}`),
+    call("post", "/api/stack/move", { body: index === null ? { task, level } : { task, level, index } }),
+  moveLevel: (from: number, to: number) => call("post", "/api/stack/levels/move", { body: { from, to } }),
+  addLevel: (name?: string) => call("post", "/api/stack/levels", { body: name ? { name } : {} }),
+  patchLevel: (k: number, fields: { gamma?: number | null; name?: string }) =>
+    call("patch", "/api/stack/levels/{k}", { params: { k }, body: fields }),
+  removeLevel: (k: number) => call("delete", "/api/stack/levels/{k}", { params: { k } }),
+  addTask: (level: number, task: Record<string, unknown>) =>
+    call("post", "/api/stack/tasks", { body: { level, task } }),
+  patchTask: (name: string, fields: { enabled?: boolean; parameters?: Record<string, unknown> }) =>
+    call("patch", "/api/stack/tasks/{name}", { params: { name }, body: fields }),
+  removeTask: (name: string) => call("delete", "/api/stack/tasks/{name}", { params: { name } }),
+  putTarget: (name: string, target: [number, number, number]) =>
+    call("put", "/api/targets/{name}", { params: { name }, body: { target } }),
+  taskTypes: () => call("get", "/api/task-types"),
+
+  solver: () => call("get", "/api/solver"),
+  putSolver: (fields: SolverUpdate) => call("put", "/api/solver", { body: fields }),
+  solverOptions: () => call("get", "/api/solver/options"),
+
+  ghost: () => call("get", "/api/ghost"),
+  putGhost: (settings: GhostRequest) => call("put", "/api/ghost", { body: settings }),
+  ghostOff: () => call("delete", "/api/ghost"),
+  syncGhost: () => call("post", "/api/ghost/sync"),
+
+  lp: (robot: Robot = "main") => call("get", "/api/lp", { query: { robot } }),
 };

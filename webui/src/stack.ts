@@ -1,181 +1,60 @@
 /**
- * The task-stack model of the page, mirroring the server's edit semantics (server/live.py):
+ * Reading a stack document for the view, and forming edit requests. No edit rules live here:
+ * the server applies every edit and its reply is what the page shows (while an edit is in
+ * flight the page only marks what it touches as pending).
  *
- * - `levels[0]` is the hard level; levels 1… are relaxable, highest priority first.
- * - moveTask(task, level, index): the task leaves its level, then is inserted at `index` of
- *   `level` (index counted after it left; null = at the end); `level === levels.length` makes
- *   a new lowest level; a relaxable level left empty disappears (level 0 always stays).
- * - moveLevel(from, to): reorder relaxable levels (both in 1 … levels.length − 1).
- *
- * Every function is pure: it returns a new document or throws a StackEditError naming the field,
- * like the server's 422/404. The page uses them to compute requests and to preview an edit
- * until the server's reply (the authority) arrives.
+ * Levels are numbered as in the document: 0 is the hard level, 1… relaxable, highest first.
  */
+import type { ConflictRow, StackDocument, TaskSpec } from "./api";
 
-export interface TaskSpec {
-  name: string;
-  type: string;
-  [field: string]: unknown;
-}
-
-export interface LevelSpec {
-  name: string;
-  gamma?: number | null;
-  tasks: TaskSpec[];
-}
-
-export interface StackDocument {
-  name?: string;
-  robot?: string | null;
-  variables?: string[] | null;
-  solver?: Record<string, unknown>;
-  levels: LevelSpec[];
-}
-
-/** GET /api/stack */
-export interface StackView {
-  version: number;
-  document: StackDocument;
-  disabled: string[];
-}
-
-export class StackEditError extends Error {
-  constructor(
-    public field: string,
-    message: string,
-    public status = 422,
-  ) {
-    super(`${field}: ${message}`);
-  }
-}
-
-function clone(doc: StackDocument): StackDocument {
-  return structuredClone(doc);
-}
-
-/** [level index, task index] of `name`. */
-export function findTask(doc: StackDocument, name: string): [number, number] {
+/** [level index, task index] of `name`, or null. */
+export function findTask(doc: StackDocument, name: string): [number, number] | null {
   for (let li = 0; li < doc.levels.length; li++) {
-    const ti = doc.levels[li].tasks.findIndex((t) => t.name === name);
+    const ti = (doc.levels[li].tasks ?? []).findIndex((t) => t.name === name);
     if (ti >= 0) return [li, ti];
   }
-  throw new StackEditError("name", `no task '${name}' in the stack`, 404);
+  return null;
 }
 
-/** A level name not yet used (the server names new levels `level<k>`). */
-export function newLevelName(levels: LevelSpec[]): string {
-  const names = new Set(levels.map((l) => l.name));
-  let k = levels.length;
-  while (names.has(`level${k}`)) k++;
-  return `level${k}`;
+export function taskSpec(doc: StackDocument, name: string): TaskSpec | null {
+  const at = findTask(doc, name);
+  return at ? doc.levels[at[0]].tasks![at[1]] : null;
 }
 
-export function moveTask(
-  doc: StackDocument,
-  task: string,
-  level: number,
-  index: number | null = null,
-): StackDocument {
-  const out = clone(doc);
-  const levels = out.levels;
-  const [li, ti] = findTask(out, task);
-  if (!Number.isInteger(level) || level < 0 || level > levels.length)
-    throw new StackEditError("level", `must be between 0 and ${levels.length}, got ${level}`);
-  const [spec] = levels[li].tasks.splice(ti, 1);
-  if (level === levels.length) levels.push({ name: newLevelName(levels), tasks: [] });
-  const target = levels[level].tasks;
-  const at = index === null ? target.length : index;
-  if (!Number.isInteger(at) || at < 0 || at > target.length)
-    throw new StackEditError("index", `must be between 0 and ${target.length}, got ${at}`);
-  target.splice(at, 0, spec);
-  out.levels = levels.filter((lv, k) => k === 0 || lv.tasks.length > 0);
-  return out;
+export function tasksOf(doc: StackDocument, k: number): TaskSpec[] {
+  return doc.levels[k]?.tasks ?? [];
 }
 
-export function moveLevel(doc: StackDocument, from: number, to: number): StackDocument {
-  const out = clone(doc);
-  const n = out.levels.length;
-  for (const [field, k] of [
-    ["from", from],
-    ["to", to],
-  ] as const) {
-    if (!Number.isInteger(k) || k < 1 || k >= n)
-      throw new StackEditError(field, `must be a relaxable level, 1 to ${n - 1}, got ${k}`);
-  }
-  const [lv] = out.levels.splice(from, 1);
-  out.levels.splice(to, 0, lv);
-  return out;
-}
-
-export function setGamma(doc: StackDocument, k: number, gamma: number | null): StackDocument {
-  if (!Number.isInteger(k) || k < 0 || k >= doc.levels.length)
-    throw new StackEditError("k", `no level ${k}; levels 0 to ${doc.levels.length - 1}`, 404);
-  if (k === 0 && gamma !== null)
-    throw new StackEditError("gamma", "level 0 is the hard level: it has no γ");
-  if (gamma !== null && !(Number.isFinite(gamma) && gamma > 0))
-    throw new StackEditError("gamma", `must be a finite number > 0, got ${gamma}`);
-  const out = clone(doc);
-  out.levels[k].gamma = gamma;
-  return out;
-}
-
-/** The disabled set after switching `task` on or off. */
-export function setEnabled(
-  doc: StackDocument,
-  disabled: readonly string[],
-  task: string,
-  enabled: boolean,
-): string[] {
-  findTask(doc, task);
-  const set = new Set(disabled);
-  if (enabled) set.delete(task);
-  else set.add(task);
-  return [...set].sort();
+export function allTasks(doc: StackDocument): TaskSpec[] {
+  return doc.levels.flatMap((l) => l.tasks ?? []);
 }
 
 /**
- * The `index` of POST /api/stack/move for dropping `task` before the chip `before` (null = at
- * the end) of level `level`: counted after the task has left its own level.
+ * The `index` of POST /api/stack/move for dropping `task` before the chip `before` (null: at
+ * the end) of `level`. The API counts it after the task has left its own level.
  */
-export function dropIndex(
-  doc: StackDocument,
-  task: string,
-  level: number,
-  before: string | null,
-): number | null {
-  if (before === null || before === task) {
-    if (before === task) {
-      const [li, ti] = findTask(doc, task);
-      return li === level ? ti : null;
-    }
-    return null;
+export function dropIndex(doc: StackDocument, task: string, level: number, before: string | null): number | null {
+  if (before === task) {
+    const at = findTask(doc, task);
+    return at && at[0] === level ? at[1] : null;
   }
-  if (level >= doc.levels.length) return null;
-  const names = doc.levels[level].tasks.map((t) => t.name).filter((n) => n !== task);
+  if (before === null || level >= doc.levels.length) return null;
+  const names = tasksOf(doc, level).map((t) => t.name).filter((n) => n !== task);
   const at = names.indexOf(before);
   return at < 0 ? null : at;
 }
 
-/** Keyboard alternative: the move request that takes `task` one level up (-1) or down (+1). */
-export function stepMove(
-  doc: StackDocument,
-  task: string,
-  dir: -1 | 1,
-): { task: string; level: number; index: number | null } | null {
-  const [li] = findTask(doc, task);
-  if (li === 0) return null; // the hard level is locked
-  const alone = doc.levels[li].tasks.length === 1;
-  if (dir < 0) {
-    if (li === 1) return null; // already in the highest relaxable level
-    return { task, level: li - 1, index: null };
-  }
-  const last = doc.levels.length - 1;
-  if (li === last) {
-    if (alone) return null; // a lone task in the lowest level cannot go lower
-    return { task, level: doc.levels.length, index: null }; // a new lowest level
-  }
-  // moving the lone task of level li down: li disappears, the target shifts up by one
-  return { task, level: li + 1, index: null };
+/**
+ * The target level of the ▲ (-1) / ▼ (+1) buttons: one level up or down; ▼ from the lowest
+ * level is level = number of levels, which the API reads as "a new lowest level". null: ▲ is
+ * off in level 1 (into the hard level only by a deliberate drag) and in the hard level.
+ */
+export function stepLevel(doc: StackDocument, task: string, dir: -1 | 1): number | null {
+  const at = findTask(doc, task);
+  if (!at || at[0] === 0) return null;
+  const [li] = at;
+  if (dir < 0) return li > 1 ? li - 1 : null;
+  return li + 1;
 }
 
 /** Telemetry names the relaxable levels: the violation of level k (1…) by its name. */
@@ -198,6 +77,30 @@ export function violationClass(v: number | null | undefined, tol = 1e-6, warn = 
   if (v === null || !Number.isFinite(v)) return "bad";
   if (v <= tol) return "ok";
   return v <= warn ? "warn" : "bad";
+}
+
+/** The rows of each task in a conflict, e.g. velocity_limits → [8]. */
+export function conflictByTask(rows: readonly ConflictRow[]): Map<string, number[]> {
+  const out = new Map<string, number[]>();
+  for (const r of rows) out.set(r.task, [...(out.get(r.task) ?? []), r.row]);
+  return out;
+}
+
+/** What row `row` of a task stands for, when the page can tell: joint limit tasks have one
+ *  row per joint (their `joints`, or every joint in robot order: j0, j1…, as the strip shows). */
+export function rowMeaning(spec: TaskSpec | null, row: number): string | null {
+  if (!spec || !/^joint_(velocity|acceleration|position)_limit$/.test(spec.type)) return null;
+  const joints = (spec as { joints?: string[] | null }).joints;
+  return joints ? (joints[row] ?? null) : `j${row}`;
+}
+
+/** `base`, or `base_2`, `base_3`… — the first name no task of `doc` has. */
+export function uniqueTaskName(doc: StackDocument | null, base: string): string {
+  const used = new Set(doc ? allTasks(doc).map((t) => t.name) : []);
+  if (!used.has(base)) return base;
+  let k = 2;
+  while (used.has(`${base}_${k}`)) k++;
+  return `${base}_${k}`;
 }
 
 /** Log slider position ↔ γ. */

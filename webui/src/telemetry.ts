@@ -1,34 +1,47 @@
-/** The last `window` seconds (simulated time) of the telemetry stream, as plot columns. */
-import type { TelemetryMessage } from "./api";
+/** The last `window` seconds (simulated time) of the telemetry stream as plot columns: the main
+ *  robot (A) and, sampled at the same messages, the ghost (B; null while it is off). */
+import type { StepMessage, TelemetryMessage } from "./telemetry-message";
 
-export const LOG_FLOOR = 1e-9; // log-scale plots show 0 here
+/** Violations below this are drawn on it (a log axis has no 0; numerical noise is ~1e-16). */
+export const LOG_FLOOR = 1e-8;
+
+export interface RobotColumns {
+  /** per level of `levels` */
+  violations: (number | null)[][];
+  joints: (number | null)[];
+  solveUs: (number | null)[];
+}
+
+function emptyColumns(levels: number): RobotColumns {
+  return { violations: Array.from({ length: levels }, () => []), joints: [], solveUs: [] };
+}
 
 export class TelemetryBuffer {
   t: number[] = [];
   levels: string[] = [];
-  violations: (number | null)[][] = [];
-  joints: (number | null)[] = [];
+  a: RobotColumns = emptyColumns(0);
+  b: RobotColumns = emptyColumns(0);
   optimum: (number | null)[] = [];
-  solveUs: (number | null)[] = [];
+  /** |q̇ commanded| of the main robot, per joint */
   qdot: (number | null)[][] = [];
   generation = -1;
   /** incremented when the series layout (levels, joint count) changes: plots are rebuilt */
   layout = 0;
-  received = 0;
+  /** a ghost sample is in the window */
+  ghostSeen = false;
 
   constructor(public window = 10) {}
 
   clear(): void {
     this.t = [];
-    this.joints = [];
     this.optimum = [];
-    this.solveUs = [];
-    this.violations = this.levels.map(() => []);
+    this.a = emptyColumns(this.levels.length);
+    this.b = emptyColumns(this.levels.length);
     this.qdot = this.qdot.map(() => []);
+    this.ghostSeen = false;
   }
 
   push(m: TelemetryMessage): void {
-    this.received++;
     if (m.levels === undefined) return; // no step yet
     const last = this.t.length ? this.t[this.t.length - 1] : -Infinity;
     if (m.generation !== this.generation || m.t < last) {
@@ -38,22 +51,49 @@ export class TelemetryBuffer {
       return; // paused: the same step again
     }
     const nq = m.qdot_cmd?.length ?? 0;
-    if (!sameNames(m.levels, this.levels) || nq !== this.qdot.length) {
-      this.levels = [...m.levels];
+    if (nq !== this.qdot.length) {
+      this.levels = [...m.levels]; // another robot: nothing to keep
       this.qdot = Array.from({ length: nq }, () => []);
       this.layout++;
       this.clear();
+    } else if (!sameNames(m.levels, this.levels)) {
+      this.relevel(m.levels); // a priority change: keep the history, it is the point of the plot
+      this.layout++;
     }
     this.t.push(m.t);
-    this.levels.forEach((_, i) => {
-      const v = m.violations?.[i];
-      this.violations[i].push(v === null || v === undefined ? null : Math.max(v, LOG_FLOOR));
-    });
-    this.joints.push(m.joints_actuated ?? null);
     this.optimum.push(m.joints_actuated_optimum ?? null);
-    this.solveUs.push(m.solver_time_s == null ? null : m.solver_time_s * 1e6);
-    for (let j = 0; j < nq; j++) this.qdot[j].push(m.qdot_cmd?.[j] ?? null);
+    this.pushRobot(this.a, m);
+    this.pushRobot(this.b, m.ghost);
+    if (m.ghost) this.ghostSeen = true;
+    for (let j = 0; j < nq; j++) {
+      const v = m.qdot_cmd?.[j];
+      this.qdot[j].push(v === null || v === undefined ? null : v);
+    }
     this.trim();
+  }
+
+  /** New level names or order: each level keeps its column (by name), a new one starts empty. */
+  private relevel(names: readonly string[]): void {
+    const n = this.t.length;
+    const pick = (cols: RobotColumns) =>
+      names.map((name) => {
+        const i = this.levels.indexOf(name);
+        return i >= 0 ? cols.violations[i] : Array.from({ length: n }, () => null);
+      });
+    this.a.violations = pick(this.a);
+    this.b.violations = pick(this.b);
+    this.levels = [...names];
+  }
+
+  private pushRobot(cols: RobotColumns, m: StepMessage | undefined): void {
+    this.levels.forEach((name, i) => {
+      // by name: the ghost's levels are the same stack's, but need not be in the same order
+      const k = m?.levels ? m.levels.indexOf(name) : -1;
+      const v = k >= 0 ? m?.violations?.[k] : null;
+      cols.violations[i].push(v === null || v === undefined ? null : Math.max(v, LOG_FLOOR));
+    });
+    cols.joints.push(m?.joints_actuated ?? null);
+    cols.solveUs.push(m?.solver_time_s == null ? null : m.solver_time_s * 1e6);
   }
 
   private trim(): void {
@@ -62,13 +102,17 @@ export class TelemetryBuffer {
     while (k < this.t.length && this.t[k] < tmin) k++;
     if (k === 0) return;
     this.t.splice(0, k);
-    for (const col of [this.joints, this.optimum, this.solveUs, ...this.violations, ...this.qdot])
-      col.splice(0, k);
+    for (const col of [this.optimum, ...this.qdot, ...columns(this.a), ...columns(this.b)]) col.splice(0, k);
+    this.ghostSeen = this.b.joints.some((v) => v !== null);
   }
 
   get lastT(): number | null {
     return this.t.length ? this.t[this.t.length - 1] : null;
   }
+}
+
+function columns(c: RobotColumns): (number | null)[][] {
+  return [c.joints, c.solveUs, ...c.violations];
 }
 
 function sameNames(a: readonly string[], b: readonly string[]): boolean {

@@ -1,0 +1,89 @@
+/** The joint-activity strip: one row per joint, |q̇| of robot A over the last seconds. White
+ *  is a joint at rest (q̇ = 0 exactly): the sparsity of the answer, visible. */
+import { h } from "../dom";
+import type { TelemetryBuffer } from "../telemetry";
+import { activityColor } from "./colors";
+import { maxAbsOf, niceCeil } from "./scales";
+
+export const MIN_SCALE = 0.1; // [rad/s] full colour at no less than this
+
+export class JointActivity {
+  private readonly canvas: HTMLCanvasElement;
+  private readonly scaleLabel: HTMLElement;
+
+  constructor(
+    private readonly el: HTMLElement,
+    private readonly buf: TelemetryBuffer,
+  ) {
+    this.scaleLabel = h("span", { class: "legend" });
+    this.canvas = h("canvas", { class: "strip" });
+    const body = h("div", { class: "plot-body", title: "one row per joint, |q̇| of robot A over time; white: the joint is at rest (q̇ = 0)" }, this.canvas);
+    el.replaceChildren(h("div", { class: "plot-head" }, h("span", { class: "plot-title" }, "Joint activity |q̇| (A)"), this.scaleLabel), body);
+    new ResizeObserver(() => this.draw(true)).observe(body);
+  }
+
+  private drawn = "";
+
+  /** Redraw when there is something new (or `force`: the card was resized). */
+  draw(force = false): void {
+    const b = this.buf;
+    const body = this.canvas.parentElement!;
+    const W = Math.max(100, Math.floor(body.clientWidth));
+    const H = Math.max(40, Math.floor(body.clientHeight));
+    const key = `${b.layout}:${b.t.length}:${b.lastT}:${W}x${H}`;
+    if (key === this.drawn && !force) return;
+    this.drawn = key;
+    const dpr = window.devicePixelRatio || 1;
+    if (this.canvas.width !== W * dpr || this.canvas.height !== H * dpr) {
+      this.canvas.width = W * dpr;
+      this.canvas.height = H * dpr;
+      this.canvas.style.width = `${W}px`;
+      this.canvas.style.height = `${H}px`;
+    }
+    const ctx = this.canvas.getContext("2d");
+    if (!ctx) return;
+    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+    ctx.clearRect(0, 0, W, H);
+    const nq = b.qdot.length;
+    const scale = niceCeil(Math.max(MIN_SCALE, maxAbsOf(b.qdot) ?? 0));
+    const legend = `0 ▢ … ■ ${scale} rad/s`;
+    if (this.scaleLabel.textContent !== legend) this.scaleLabel.textContent = legend;
+    const left = 30, bottom = 14;
+    const plotW = W - left - 4, plotH = H - bottom;
+    if (!nq || !b.t.length) {
+      ctx.fillStyle = "#6b7280";
+      ctx.font = "11px system-ui";
+      ctx.fillText("no steps yet", left, plotH / 2);
+      return;
+    }
+    const hi = b.lastT ?? 0;
+    const x0 = Math.max(0, hi - b.window), x1 = Math.max(hi, b.window);
+    const xOf = (t: number) => left + ((t - x0) / (x1 - x0)) * plotW;
+    const rowH = plotH / nq;
+    let moving = 0;
+    for (let j = 0; j < nq; j++) {
+      const col = b.qdot[j];
+      for (let i = 0; i < b.t.length; i++) {
+        const xa = xOf(b.t[i]);
+        const xb = i + 1 < b.t.length ? xOf(b.t[i + 1]) : xa + 2;
+        ctx.fillStyle = activityColor(col[i], scale);
+        ctx.fillRect(xa, j * rowH, Math.max(1, xb - xa + 0.5), Math.max(1, rowH - (rowH > 4 ? 1 : 0)));
+      }
+      const v = col[col.length - 1];
+      if (v !== null && Math.abs(v) > 1e-6) moving++;
+    }
+    ctx.fillStyle = "#374151";
+    ctx.font = `${Math.min(10, Math.max(7, rowH - 1))}px system-ui`;
+    ctx.textBaseline = "middle";
+    const every = rowH < 7 ? 2 : 1;
+    for (let j = 0; j < nq; j += every) ctx.fillText(`j${j}`, 2, j * rowH + rowH / 2);
+    ctx.textBaseline = "alphabetic";
+    ctx.fillStyle = "#6b7280";
+    ctx.fillText(`${x0.toFixed(0)} s`, left, H - 2);
+    ctx.fillText(`${x1.toFixed(0)} s`, W - 30, H - 2);
+    this.el.dataset.joints = String(nq);
+    this.el.dataset.moving = String(moving);
+    this.el.dataset.points = String(b.t.length);
+    this.el.dataset.lastT = b.lastT === null ? "" : b.lastT.toFixed(3);
+  }
+}

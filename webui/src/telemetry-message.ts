@@ -1,0 +1,57 @@
+/** One message of WS /ws/telemetry. The stream is not part of the OpenAPI schema; its step
+ *  fields are the schema's TelemetryRecord fields (server/api/app.py DESCRIPTION lists them). */
+import type { Method, QPBackend, Regularization, TelemetryRecord } from "./api";
+
+type StepFields = Pick<
+  TelemetryRecord,
+  | "levels"
+  | "violations"
+  | "joints_actuated"
+  | "status"
+  | "ok"
+  | "solver_time_s"
+  | "solve_wall_time_s"
+  | "control_time_s"
+  | "step_time_s"
+  | "progress"
+  | "progress_rate"
+  | "distances"
+  | "hard_violation"
+  | "q"
+  | "qdot_cmd"
+  | "qdot_meas"
+  | "solves"
+>;
+
+export interface StepMessage extends Partial<StepFields> {
+  step: number;
+  t: number;
+  verification?: string | null;
+}
+
+/** The ghost robot's step, with the solver it runs. */
+export interface GhostMessage extends StepMessage {
+  method: Method;
+  regularization: Regularization;
+  gamma: number | null;
+  qp_backend: QPBackend;
+}
+
+export interface TelemetryMessage extends StepMessage {
+  type: string;
+  loop_late?: boolean;
+  late_s?: number;
+  running?: boolean;
+  preset: string;
+  version: number;
+  generation: number;
+  paused: boolean;
+  ts?: number;
+  segment?: number;
+  events: string[];
+  failures: number;
+  realtime_factor: number | null;
+  /** the preset's sparsest joint count, drawn as a line when known */
+  joints_actuated_optimum?: number | null;
+  ghost?: GhostMessage;
+}
