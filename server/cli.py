@@ -12,8 +12,7 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import entry_points
 
-from server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
-from tasks.hlp.document import DocumentError, parse_documents
+from server.cli_args import EXIT_OK, EXIT_USAGE, documents_or_report, positive_float, read_json
 from tasks.hlp.methods.dt import dt_refusal
 from tasks.hlp.settings import Method, QPBackend, Regularization
 from tasks.hlp.solver import Solver
@@ -53,27 +52,14 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cmd_solve(args: argparse.Namespace) -> int:
-    try:
-        if args.file == "-":
-            text = sys.stdin.read()
-        else:
-            with open(args.file, encoding="utf-8") as fh:
-                text = fh.read()
-    except OSError as err:
-        print(f"taskstack solve: cannot read {args.file}: {err.strerror}", file=sys.stderr)
+    data, err = read_json(args.file, "FILE")
+    if err:
+        print(f"taskstack solve: {err}", file=sys.stderr)
         return EXIT_USAGE
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as err:
-        print(f"taskstack solve: {args.file}: invalid JSON: {err}", file=sys.stderr)
+    parsed = documents_or_report("taskstack solve", args.file, data)
+    if parsed is None:
         return EXIT_USAGE
-    try:
-        docs, batch = parse_documents(data)
-    except DocumentError as err:
-        print(f"taskstack solve: {args.file}: invalid problem document:", file=sys.stderr)
-        for line in err.errors:
-            print(f"  {line}", file=sys.stderr)
-        return EXIT_USAGE
+    docs, batch = parsed
     if args.method == Method.DT:
         for i, d in enumerate(docs):
             why = dt_refusal(d.to_problem(), regularization=args.regularization,

@@ -12,9 +12,8 @@ import json
 import sys
 from typing import Any
 
-from server.cli_args import EXIT_OK, EXIT_USAGE
+from server.cli_args import EXIT_OK, EXIT_USAGE, documents_or_report, read_json
 from tasks.hlp.certificate import CertificateError, VerifyReport, verify_result
-from tasks.hlp.document import DocumentError, parse_documents
 
 EXIT_NOT_VERIFIED = 1
 
@@ -33,35 +32,17 @@ def add_verify_parser(sub: Any) -> None:
     p.add_argument("--json", action="store_true", help="print the reports as JSON")
 
 
-def _read(path: str, what: str) -> tuple[Any, str | None]:
-    try:
-        if path == "-":
-            text = sys.stdin.read()
-        else:
-            with open(path, encoding="utf-8") as fh:
-                text = fh.read()
-    except OSError as err:
-        return None, f"cannot read {what} {path}: {err.strerror}"
-    try:
-        return json.loads(text), None
-    except json.JSONDecodeError as err:
-        return None, f"{what} {path}: invalid JSON: {err}"
-
-
 def run_verify(args: argparse.Namespace) -> int:
     """Verify every result of ``args.result`` against the problems of ``args.file``."""
-    data, err = _read(args.file, "FILE")
-    results, err2 = (None, None) if err else _read(args.result, "RESULT")
+    data, err = read_json(args.file, "FILE")
+    results, err2 = (None, None) if err else read_json(args.result, "RESULT")
     if err or err2:
         print(f"taskstack verify: {err or err2}", file=sys.stderr)
         return EXIT_USAGE
-    try:
-        docs, batch = parse_documents(data)
-    except DocumentError as e:
-        print(f"taskstack verify: {args.file}: invalid problem document:", file=sys.stderr)
-        for line in e.errors:
-            print(f"  {line}", file=sys.stderr)
+    parsed = documents_or_report("taskstack verify", args.file, data)
+    if parsed is None:
         return EXIT_USAGE
+    docs, batch = parsed
     if batch != isinstance(results, list) or (batch and len(results) != len(docs)):
         got = f"a batch of {len(results)} results" if isinstance(results, list) else "one result"
         want = f"a batch of {len(docs)} problems" if batch else "one problem"

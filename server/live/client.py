@@ -202,13 +202,7 @@ class LiveClient:
         return status
 
     def load_preset(self, name: str) -> p.SimStatus:
-        status = self.call(p.LoadPreset, name=name, timeout=PRESET_TIMEOUT)
-        self._set_view(self.call(p.GetStack))
-        with self._state_lock:
-            self._history.clear()
-            self._latest.clear()
-            self._ghost = None
-        return status
+        return self._new_session(self.call(p.LoadPreset, name=name, timeout=PRESET_TIMEOUT))
 
     def experiment(self) -> dict[str, Any]:
         """The whole experiment (scene, start state, stack, timeline) as a preset document."""
@@ -216,7 +210,10 @@ class LiveClient:
 
     def load_experiment(self, preset: dict[str, Any]) -> p.SimStatus:
         """Replace the session by one of an exported experiment."""
-        status = self.call(p.LoadExperiment, preset=preset, timeout=PRESET_TIMEOUT)
+        return self._new_session(self.call(p.LoadExperiment, preset=preset, timeout=PRESET_TIMEOUT))
+
+    def _new_session(self, status: p.SimStatus) -> p.SimStatus:
+        """After the loop replaced its session: its stack, and no history or ghost."""
         self._set_view(self.call(p.GetStack))
         with self._state_lock:
             self._history.clear()

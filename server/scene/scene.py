@@ -59,6 +59,10 @@ class LiveScene:
         # Frame the robots (≈ 1 m workspace): viser's default camera shows them tiny.
         server.initial_camera.position = CAMERA_POSITION
         server.initial_camera.look_at = CAMERA_LOOK_AT
+        # The page has the controls: Viser's own panel, logo and share button would be a
+        # second, partial set covering the scene.
+        server.gui.configure_theme(show_logo=False, show_share_button=False)
+        server.gui.main_panel.minimize()
         self._thread = threading.Thread(target=self._run, name="taskstack-scene", daemon=True)
         self._thread.start()
 

@@ -213,7 +213,11 @@ class HighsLP:
         elapsed = time.perf_counter() - t0
         model_status = h.getModelStatus()
         status = _STATUS.get(model_status, BackendStatus.ERROR)
-        iters = int(h.getInfoValue("simplex_iteration_count")[1])
+        # After a run ending in "Not Set" HiGHS's info is invalid (1e9 iterations were read).
+        info_status, iters = h.getInfoValue("simplex_iteration_count")
+        if info_status != highspy.HighsStatus.kOk or not 0 <= iters <= LP_ITERATION_LIMIT:
+            iters = 0
+        iters = int(iters)
         if run_status == highspy.HighsStatus.kError:
             status = BackendStatus.ERROR
         if status != BackendStatus.OPTIMAL:

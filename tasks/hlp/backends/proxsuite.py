@@ -1,10 +1,13 @@
-"""ProxSuite backend: a persistent dense QP with warm starts.
+"""ProxSuite backend: a persistent dense QP, started cold each solve.
 
 Rows with ``row_lb == row_ub`` become equalities, the others two-sided
 inequalities, and column bounds ProxSuite's box constraints. When the
-dimensions repeat, the kept ``QP`` is updated and warm-started from its previous
-result; otherwise it is rebuilt. ``eps_abs`` is tight (``QP_EPS_ABS``): at 1e-6
-ProxSuite drifted to wrong priorities while reporting SOLVED.
+dimensions repeat, the kept ``QP`` is updated (its memory reused), otherwise rebuilt; every
+solve starts from ProxSuite's equality-constrained guess. Warm starts from the previous result
+were measured to hurt: one kept object solving the random hqp family in turn failed 21 and 28
+of 30 problems (3 and 6 levels, 0.25 s budget) against 3 and 0 started cold, and the dual-arm
+ℓ2 QPs change their cuts every step. ``eps_abs`` is tight (``QP_EPS_ABS``): at 1e-6 ProxSuite
+drifted to wrong priorities while reporting SOLVED.
 
 **Budget.** ProxSuite has no clock, and a solve that stalls runs to its iteration caps while
 holding the GIL (seconds at the defaults). Every solve is bounded by ``QP_MAX_ITER`` outer ×
@@ -58,7 +61,7 @@ PROXSUITE_DEFAULT_PRIMAL_INF = 1e-4  # ProxSuite's own default
 
 
 class ProxQP:
-    """A kept ProxSuite dense QP (warm-started while the shape repeats; budget: module docs)."""
+    """A kept ProxSuite dense QP (reused while the shape repeats; budget: module docs)."""
 
     def __init__(self, *, max_iter: int = QP_MAX_ITER, max_iter_in: int = QP_MAX_ITER_IN) -> None:
         self._qp: proxsuite.proxqp.dense.QP | None = None
@@ -68,7 +71,7 @@ class ProxQP:
         self._s_inner: float | None = None  # [s] measured time of one inner iteration
 
     def solve(self, model: LinearModel, *, time_limit_s: float | None = None) -> BackendSolution:
-        """Solve ``model`` (which must carry ``H``), warm-started when possible.
+        """Solve ``model`` (which must carry ``H``), from ProxSuite's cold guess.
 
         ProxSuite's default infeasibility test calls optimum sets of a single
         point (a lexicographic step often has one) infeasible; such an answer is
@@ -117,7 +120,7 @@ class ProxQP:
         args = (model.H, model.c, A, b, C, lo, hi, model.col_lb, model.col_ub)
         if self._qp is not None and dims == self._dims:
             self._qp.update(*args)
-            self._qp.settings.initial_guess = _GUESS.WARM_START_WITH_PREVIOUS_RESULT
+            self._qp.settings.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS
         else:
             qp = proxsuite.proxqp.dense.QP(*dims, True)
             s = qp.settings
@@ -125,7 +128,7 @@ class ProxQP:
             # Both caps: ProxSuite's iterations are outer × inner (defaults would allow
             # 7.5 million: a 90 s solve was seen on the dual arm).
             s.max_iter_in, s.verbose = self._max_iter_in, False
-            s.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS  # nothing to warm from
+            s.initial_guess = _GUESS.EQUALITY_CONSTRAINED_INITIAL_GUESS
             qp.init(*args)
             if dims != self._dims:
                 self._s_inner = None  # another size: its own rate

@@ -45,10 +45,11 @@ levels scaled 10^±6): 185 answered at the first attempt, all 200 within six; wi
 retries 11 failed. When no attempt answers and the hard level alone is infeasible, the
 status is INFEASIBLE (the solver then names the rows).
 
-**ProxSuite** (``qp_backend="proxsuite"``): the former cascade, one warm-started QP per level;
-a solved level's residuals become equalities (slabs of ±``HQP_FIX_TOL`` on a retry). A
-separate last QP over the fixed set would be exact but is often a single point, which
-ProxSuite then calls infeasible: hence the damping folded into the last level.
+**ProxSuite** (``qp_backend="proxsuite"``): the former cascade, one kept QP per level (each
+solve started cold: see the backend); a solved level's residuals become equalities (slabs
+of ±``HQP_FIX_TOL`` on a retry). A separate last QP over the fixed set would be exact but is
+often a single point, which ProxSuite then calls infeasible: hence the damping folded into
+the last level.
 """
 
 from __future__ import annotations
@@ -80,7 +81,7 @@ class LexLeastSquares:
 
     Args:
         qp_backend: ``daqp`` (one hierarchical DAQP call) or ``proxsuite`` (a cascade of
-            warm-started ProxSuite QPs, one kept per level).
+            ProxSuite QPs, one kept per level).
     """
 
     def __init__(self, qp_backend: str = "daqp") -> None:
