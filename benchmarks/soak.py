@@ -13,8 +13,11 @@ every 5 s window; no gap > 100 ms between two steps of the running loop (``step_
 telemetry; pauses and preset switches excluded); memory (RSS of the server and its child
 processes) at the end within 10 % of its value after the first minute; Ctrl-C exits 0 within
 2 s with both ports free; the safety figures of applied answers — hard rows ≤ 1e-6, joint
-limits ≤ 1e-4 rad, tool clearance ≥ 0.299 m while the preset's safety level is in force (the
-clearance task enabled at level 1). Prints the table; ``--out`` gets ``soak.json``.
+limits ≤ 1e-4 rad, tool clearance ≥ 0.299 m while the preset's safety level holds: level 1
+is the preset's own (tools vertical, clearance enabled, no other task beside them), read per
+stack version of the telemetry, counted from the first step of such a stretch that finds the
+tools 0.299 m apart (re-enabling the clearance with the tools closer starts a recovery, not a
+breach of the invariant). Prints the table; ``--out`` gets ``soak.json``.
 """
 
 from __future__ import annotations
@@ -172,14 +175,20 @@ class Telemetry:
     hard: float = 0.0
     joint: float = 0.0
     clearance: float = float("inf")
+    safe_periods: int = 0  # stretches with the safety level in force and the tools apart
     late: int = 0
 
 
-def subscriber(api: str, end: float, tel: Telemetry, state: dict[str, Any]) -> None:
+def subscriber(api: str, end: float, tel: Telemetry) -> None:
+    """Reads the stream; the clearance counts only while the safety level is in force *and*
+    has held the tools apart since it came into force: an edit that re-enables it with the
+    tools already closer than d_min starts a recovery, not a violation of the invariant."""
     from websockets.sync.client import connect
 
+    safe: dict[int, bool] = {}  # stack version → the preset's safety level in force
+    armed = False  # safe, and the clearance reached d_min since it became safe
     url = api.replace("http://", "ws://") + "/ws/telemetry"
-    with connect(url, open_timeout=10) as ws:
+    with connect(url, open_timeout=10) as ws, httpx.Client(base_url=api, timeout=30) as http:
         while time.perf_counter() < end:
             msg = json.loads(ws.recv(timeout=10))
             tel.times.append(time.perf_counter())
@@ -187,17 +196,37 @@ def subscriber(api: str, end: float, tel: Telemetry, state: dict[str, Any]) -> N
                 tel.late += 1
             if not msg.get("paused"):
                 tel.gaps.append(msg.get("step_gap_s") or 0.0)
-            if msg.get("ok"):
-                tel.hard = max(tel.hard, msg.get("hard_violation") or 0.0)
-                tel.joint = max(tel.joint, msg.get("joint_limit_violation") or 0.0)
-                if state.get("safe") and msg.get("distances"):
-                    tel.clearance = min(tel.clearance, min(msg["distances"].values()))
+            version = msg.get("version")
+            if version is not None and version not in safe:
+                view = http.get("/api/stack").json()  # the version in force now
+                safe[view["version"]] = _safe(view["document"])
+            if not msg.get("ok"):
+                continue
+            tel.hard = max(tel.hard, msg.get("hard_violation") or 0.0)
+            tel.joint = max(tel.joint, msg.get("joint_limit_violation") or 0.0)
+            distances = msg.get("distances")
+            if not safe.get(version, False) or not distances:
+                armed = False
+                continue
+            d = min(distances.values())
+            if armed:
+                tel.clearance = min(tel.clearance, d)
+            elif d >= CLEARANCE:
+                armed = True
+                tel.safe_periods += 1
+
+
+SAFETY_TASKS = {"left_tool_vertical", "right_tool_vertical", "tool_clearance"}
 
 
 def _safe(doc: dict[str, Any]) -> bool:
-    """The preset's safety level in force: tool clearance enabled, at level 1."""
-    return len(doc["levels"]) > 1 and any(
-        t["name"] == "tool_clearance" and t.get("enabled", True) for t in doc["levels"][1]["tasks"]
+    """The preset's safety level in force: level 1 is the presets' own (tools vertical, tool
+    clearance), the clearance enabled, no other task beside them."""
+    if len(doc["levels"]) < 2:
+        return False
+    tasks = doc["levels"][1]["tasks"]
+    return {t["name"] for t in tasks} <= SAFETY_TASKS and any(
+        t["name"] == "tool_clearance" and t.get("enabled", True) for t in tasks
     )
 
 
@@ -252,18 +281,15 @@ def run(args: argparse.Namespace) -> int:
     end = t_start + 60.0 * args.minutes
     tally, tel = Tally(), Telemetry()
     state: dict[str, Any] = {"doc": httpx.get(api + "/api/stack").json()["document"]}
-    state["safe"] = _safe(state["doc"])
     doc_lock = threading.Lock()
     threads = [threading.Thread(target=client, args=(api, s, end, tally, doc_lock, state))
                for s in range(args.clients)]  # fmt: skip
-    threads.append(threading.Thread(target=subscriber, args=(api, end, tel, state)))
+    threads.append(threading.Thread(target=subscriber, args=(api, end, tel)))
     for th in threads:
         th.start()
     memory: list[tuple[float, float]] = []
     while time.perf_counter() < end:
         memory.append((time.perf_counter() - t_start, rss_mb(proc.pid)))
-        with doc_lock:
-            state["safe"] = _safe(state["doc"])
         time.sleep(5.0)
     for th in threads:
         th.join(60)
@@ -306,8 +332,8 @@ def run(args: argparse.Namespace) -> int:
         ("Ctrl-C → exit", f"{stop_s:.2f} s, rc {rc}, ports free {free}", f"≤ {STOP_LIMIT} s"),
         ("hard rows / joint limits (applied)", f"{tel.hard:.1e} / {tel.joint:.1e}",
          f"≤ {HARD_LIMIT:g} / {JOINT_LIMIT:g}"),
-        ("clearance while the safety level is in force", f"{tel.clearance:.4f} m",
-         f"≥ {CLEARANCE}"),
+        ("clearance while the safety level holds (stretches)",
+         f"{tel.clearance:.4f} m ({tel.safe_periods})", f"≥ {CLEARANCE}"),
     ]  # fmt: skip
     print(common.header(f"Soak of taskstack serve: {args.minutes:g} min, {args.clients} "
                         "clients + 1 WebSocket", []))  # fmt: skip
