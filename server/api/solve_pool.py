@@ -83,6 +83,7 @@ def _worker(conn: Connection) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the API process stops its workers
     import tasks.hlp.certificate  # imported before the first job's clock starts
     import tasks.hlp.solver  # noqa: F401
+
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICE)
     while True:
