@@ -28,6 +28,7 @@ SOLVE_QUEUE = 4  # requests waiting for a worker beyond the busy ones
 SOLVE_TIME_LIMIT = 10.0  # [s] one request, all its documents
 RECYCLE_AFTER = 200  # requests a worker serves before it is replaced
 WORKER_NICE = 10  # solves yield the CPU to the simulation loop
+WORKER_START_LIMIT = 60.0  # [s] a new worker's imports (~1 s; more on a loaded machine)
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,10 @@ def _worker(conn: Connection) -> None:
 
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICE)
+    try:
+        conn.send(("ready", None))  # a request's clock starts after the imports, not before
+    except (BrokenPipeError, OSError):
+        return
     while True:
         try:
             job: SolveJob = conn.recv()
@@ -110,6 +115,16 @@ class _Worker:
         self.proc.start()
         child.close()
         self.served = 0
+        self.ready = False
+
+    def wait_ready(self) -> None:
+        """Block until the worker has imported the solvers (its first message)."""
+        if self.ready:
+            return
+        if not self.conn.poll(WORKER_START_LIMIT):
+            raise RuntimeError("the solve worker did not start")
+        self.conn.recv()
+        self.ready = True
 
     def stop(self) -> None:
         with contextlib.suppress(OSError):
@@ -188,6 +203,7 @@ class SolvePool:
     def _run_blocking(self, job: SolveJob) -> list[dict[str, Any]]:
         w = self._take()
         try:
+            w.wait_ready()
             w.conn.send(job)
             if not w.conn.poll(job.time_limit + 1.0):  # solvers stop themselves before that
                 raise PoolTimeout
@@ -195,7 +211,7 @@ class SolvePool:
         except PoolTimeout:
             self._kill(w)
             raise
-        except (EOFError, OSError) as err:
+        except (EOFError, OSError, RuntimeError) as err:
             self._kill(w)
             raise RuntimeError("the solve worker stopped") from err
         w.served += 1

@@ -24,9 +24,10 @@ def job(docs, *, method="wlp-adaptive", time_limit=10.0, certificate=False, stal
     return SolveJob(docs, method, "l1", None, "daqp", certificate, time_limit, stall_s)
 
 
-def big_document() -> dict:
-    """A problem of 10 levels that SLP solves in ~0.07 s."""
-    p = random_problem(10, seed=1, n=25, m=25, rank=15)
+def big_document(seed: int = 1) -> dict:
+    """A problem of 10 levels that SLP solves in ~8 ms (seeds differ, so a batch of them gets
+    no hot start from its predecessor: 60 take ~0.5 s)."""
+    p = random_problem(10, seed=seed, n=25, m=25, rank=15)
     return problem_to_document(p)
 
 
@@ -75,9 +76,10 @@ def test_over_the_time_limit_the_worker_is_replaced():
 def test_api_certificate_and_a_batch_past_its_time_limit(client):
     r = client.post("/api/solve", params={"certificate": "true"}, json=DOC)
     assert r.status_code == 200 and r.json()["certificate"]["levels"]
-    client.app.state.solve_pool = SolvePool(workers=1, queue=0, time_limit=0.2)
+    client.app.state.solve_pool = SolvePool(workers=1, queue=0, time_limit=0.05)
     try:
-        r = client.post("/api/solve", params={"method": "slp"}, json=[big_document()] * 60)
+        docs = [big_document(seed) for seed in range(60)]
+        r = client.post("/api/solve", params={"method": "slp"}, json=docs)
         assert r.status_code == 200
         statuses = [res["status"] for res in r.json()]
         # the documents the budget did not reach say so; none is a guess
