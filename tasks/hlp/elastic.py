@@ -158,6 +158,7 @@ class ElasticLP:
         pos[order] = np.arange(order.size)
         e = np.cumsum([0, hr.size, sr.size, p_rows.size, q_rows.size, nslack])
         self._values = np.ones(order.size)  # the ℓ1 rows' entries and sums are constant 1
+        self._hard_A = np.zeros((nh, n))  # the kept hard rows, dense (refreshed in place)
         self._values[pos[e[3] : e[4]]] = -1.0  # q pulls a·x down to ub (p lifts it: +1)
         prob = sr < mp
         self._pos_h = pos[e[0] : e[1]]
@@ -299,7 +300,9 @@ class ElasticLP:
                 raise zero_row_conflict(int(multi[bad][0]))
         inv = np.where(zero, 0.0, 1.0 / np.where(zero, 1.0, nrm))
         r, c, lp_row = self._h_entry
-        self._values[self._pos_h] = A_h[r, c] * inv[lp_row]
+        vals = A_h[r, c] * inv[lp_row]
+        self._values[self._pos_h] = vals
+        self._hard_A[lp_row, c] = vals
         with np.errstate(invalid="ignore"):
             self._row_lb[:nh] = np.where(zero, -np.inf, lb * inv)
             self._row_ub[:nh] = np.where(zero, np.inf, ub * inv)
@@ -396,10 +399,8 @@ class ElasticLP:
         """The hard rows that stay rows, unit-normalised (x columns only)."""
         if self._hard_dense is None:
             nh = self.n_hard_rows
-            A = np.zeros((nh, self.n))
-            _, c, lp_row = self._h_entry
-            A[lp_row, c] = self._values[self._pos_h]
-            self._hard_dense = (A, self._row_lb[:nh].copy(), self._row_ub[:nh].copy())
+            self._hard_dense = (self._hard_A.copy(), self._row_lb[:nh].copy(),
+                                self._row_ub[:nh].copy())  # fmt: skip
         return Rows(*self._hard_dense)
 
     def level_costs(self, k: int) -> np.ndarray:
@@ -408,10 +409,11 @@ class ElasticLP:
         c[self.n :] = np.where(self.slack_level == k, self.slack_cost, 0.0)
         return c
 
-    def weighted_costs(self, weights: np.ndarray) -> np.ndarray:
-        """Cost vector ``Σ_k ε_k · level_costs(k)``."""
-        c = np.zeros(self.shape[1])
-        c[self.n :] = np.asarray(weights)[self.slack_level] * self.slack_cost
+    def weighted_costs(self, weights: np.ndarray, *, out: np.ndarray | None = None) -> np.ndarray:
+        """Cost vector ``Σ_k ε_k · level_costs(k)`` (written into ``out`` when given)."""
+        c = np.zeros(self.shape[1]) if out is None else out
+        c[: self.n] = 0.0
+        np.multiply(np.asarray(weights).take(self.slack_level), self.slack_cost, out=c[self.n :])
         return c
 
     def level_values(self, z: np.ndarray) -> np.ndarray:
@@ -444,10 +446,11 @@ class ElasticLP:
         """Largest violation of the hard level at ``x``: folded box (bounds, singleton rows,
         rate bounds; in units of x) and the other hard rows (unit-normalised)."""
         worst = float(np.maximum(self.x_lb - x, x - self.x_ub).max(initial=0.0))
-        if self.n_hard_rows:
-            A, lb, ub = self.hard_rows()
-            ax = A @ x
-            worst = max(worst, float((lb - ax).max()), float((ax - ub).max()))
+        nh = self.n_hard_rows
+        if nh:
+            ax = self._hard_A @ x
+            worst = max(worst, float((self._row_lb[:nh] - ax).max()),
+                        float((ax - self._row_ub[:nh]).max()))  # fmt: skip
         return max(worst, 0.0)
 
     def x_box_radius(self) -> float:

@@ -44,11 +44,13 @@ def heuristic_weights(
     Returns:
         ε per level, ``ε_p = 1`` (or ``γ_p·below_last/min`` with ℓ2 below).
     """
-    p = len(gammas)
-    eps = np.zeros(p)
-    below = below_last  # Σ_{k>i} ε_k N_k, growing upward
-    for i in range(p - 1, -1, -1):
+    # Plain floats: the control loop calls this every step for ~5 levels.
+    eps = [0.0] * len(gammas)
+    below = float(below_last)  # Σ_{k>i} ε_k N_k, growing upward
+    for i in range(len(gammas) - 1, -1, -1):
         # Nothing below (last level, or only empty levels below): weight 1.
-        eps[i] = gammas[i] * below / norm_mins[i] if below > 0.0 else 1.0
-        below += eps[i] * norm_sums[i]
-    return eps
+        nm = float(norm_mins[i])
+        e = (float(gammas[i]) * below / nm if nm > 0.0 else np.inf) if below > 0.0 else 1.0
+        eps[i] = e
+        below += e * float(norm_sums[i])
+    return np.array(eps)

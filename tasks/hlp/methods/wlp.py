@@ -30,12 +30,9 @@ def level_weights(el: ElasticLP, gammas: np.ndarray) -> np.ndarray:
     below = 0.0
     if el.Q is not None:
         below = float(np.linalg.norm(el.Q, 2)) * el.x_box_radius()
-    return heuristic_weights(
-        gammas,
-        [b.norm_sum for b in el.blocks],
-        [b.norm_min for b in el.blocks],
-        below_last=below,
-    )
+    blocks = el.blocks
+    return heuristic_weights(gammas.tolist(), [b.norm_sum for b in blocks],
+                             [b.norm_min for b in blocks], below_last=below)  # fmt: skip
 
 
 def default_gammas(el: ElasticLP, gamma: float) -> np.ndarray:
