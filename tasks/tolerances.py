@@ -37,6 +37,10 @@ SLP_MAX_WIDEN = 1e3
 # 0.24 (tests/hlp/test_robustness.py).
 ADAPT_IMPROVEMENT = 1e-9
 ADAPT_IMPROVEMENT_REL = 1e-9
+# A basis proves a level's check (tasks/hlp/methods/basis_proof.py) when every reduced cost has
+# its sign to within this, relative to the largest cost of the objective: 10× stricter than the
+# LP's own dual feasibility (LP_DUAL_FEASIBILITY), so a proof is never looser than a check LP.
+ADAPT_BASIS_DUAL_TOL = 1e-10
 ADAPT_GAMMA_FACTOR = 10.0  # γ_i ← factor·γ_i on a detected failure
 ADAPT_MAX_ITER = 30  # WLP re-solves per call, test solves excluded
 ADAPT_MAX_WEIGHT_SPAN = 1e13  # adaptive never lets max ε / min ε exceed this

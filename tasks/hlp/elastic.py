@@ -170,12 +170,16 @@ class ElasticLP:
         self._index = cols[order].astype(np.int32)
         self._entry_row = rows[order]
         self._starts = np.searchsorted(self._entry_row, np.arange(nrow)).astype(np.int32)
-        self._row_lb = np.full(nrow, -np.inf)
-        self._row_ub = np.full(nrow, np.inf)
+        # Bounds of [columns | rows] in one buffer each (views below): the basis proof
+        # (tasks/hlp/methods/basis_proof.py) reads both at once.
+        self._lb_all = np.concatenate([np.zeros(ncol), np.full(nrow, -np.inf)])
+        self._ub_all = np.full(ncol + nrow, np.inf)
+        self._row_lb = self._lb_all[ncol:]
+        self._row_ub = self._ub_all[ncol:]
         self._row_lb[nh + mp : nh + ns] = 0.0  # ℓ1 rows x = 0
         self._row_ub[nh + mp : nh + ns] = 0.0
-        self._col_lb = np.zeros(ncol)
-        self._col_ub = np.full(ncol, np.inf)
+        self._col_lb = self._lb_all[:ncol]
+        self._col_ub = self._ub_all[:ncol]
         self.x_lb, self.x_ub = self._col_lb[:n], self._col_ub[:n]  # views, folded per step
         self._no_zero_rows = np.zeros(p)
         self._keep: np.ndarray | None = None  # None: every soft row has a direction
@@ -252,6 +256,7 @@ class ElasticLP:
                 b.name, b.gamma = lv.name, lv.gamma
             self.problem = problem
         self._dense: LinearModel | None = None
+        self._matrix: np.ndarray | None = None
         self._hard_dense: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         return True
 
@@ -382,12 +387,28 @@ class ElasticLP:
         return RowwiseLP(c, self._col_lb, self._col_ub, self._row_lb, self._row_ub,
                          self._starts, self._index, self._values)  # fmt: skip
 
+    def matrix(self) -> np.ndarray:
+        """The constraint matrix, dense, of this step (built on demand, shared: do not write)."""
+        if self._matrix is None:
+            M = np.zeros(self.shape)
+            M[self._entry_row, self._index] = self._values
+            self._matrix = M
+        return self._matrix
+
+    def entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(values, row, column)`` of every stored entry (shared arrays: do not write)."""
+        return self._values, self._entry_row, self._index
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lb, ub)`` of the variables ``[columns | rows]`` of this step (a row's variable is
+        its activity; shared arrays: do not write)."""
+        return self._lb_all, self._ub_all
+
     @property
     def model(self) -> LinearModel:
         """The LP as a dense :class:`LinearModel` (zero costs; built on demand, a copy)."""
         if self._dense is None:
-            M = np.zeros(self.shape)
-            M[self._entry_row, self._index] = self._values
+            M = self.matrix().copy()
             self._dense = LinearModel(np.zeros(self.shape[1]), M, self._row_lb.copy(),
                                       self._row_ub.copy(), self._col_lb.copy(),
                                       self._col_ub.copy())  # fmt: skip

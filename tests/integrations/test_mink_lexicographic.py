@@ -246,3 +246,19 @@ def test_weighted_mink_is_not_lexicographically_optimal_here() -> None:
         assert level_mismatch(got, ref.violations) == 0, seed
         with pytest.raises(AssertionError, match="level 0"):
             check_step(problem, dq)
+
+
+@pytest.mark.parametrize(("seed", "n_levels"), [(18, 2), (1, 4), (9, 3)])
+def test_basis_proofs_with_a_violated_level_above_stay_exact(seed: int, n_levels: int) -> None:
+    """Stacks where adaptive WLP proves a level from its basis with a violated level above
+    (tasks/hlp/methods/basis_proof.py): a tolerance scaled by that level's multiplier let the
+    proof excuse a real gain (level 2 left 8e-7 above its optimum at seed 18)."""
+    cfg, levels, limits, dt = make_stack(seed, n_levels)
+    ik = StrictIK(levels, limits=limits, solver=Solver("wlp-adaptive", regularization="l1"))
+    for _ in range(STEPS):
+        problem = reference(cfg, levels, limits, dt)
+        sol = ik.solve(cfg, dt)
+        assert sol.ok and sol.dq is not None
+        assert check_step(problem, sol.dq) == "match"
+        cfg.integrate_inplace(sol.v, dt)
+    assert ik.solver._impl.basis_proofs > 0

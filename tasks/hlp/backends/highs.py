@@ -167,6 +167,18 @@ class HighsLP:
         """A copy of the current basis (to restore later with ``set_basis``)."""
         return self._h.getBasis()
 
+    def basic_variables(self) -> np.ndarray | None:
+        """The current basis as HiGHS orders it: column ``j`` as ``j``, row ``r`` as ``−1 − r``
+        (None when HiGHS has no factored basis)."""
+        status, basic = self._h.getBasicVariables()
+        return np.asarray(basic) if status == highspy.HighsStatus.kOk else None
+
+    def btran(self, rhs: np.ndarray) -> np.ndarray | None:
+        """``y = B⁻ᵀ rhs`` with the current factored basis ``B`` (``rhs`` in basis order, see
+        :meth:`basic_variables`): for the basic costs of an objective, its row duals."""
+        status, y = self._h.getBasisTransposeSolve(np.ascontiguousarray(rhs, dtype=float))
+        return np.asarray(y) if status == highspy.HighsStatus.kOk else None
+
     def set_basis(self, basis: Basis) -> None:
         if basis.valid:
             self._h.setBasis(basis)

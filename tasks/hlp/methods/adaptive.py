@@ -6,7 +6,8 @@ Each call solves the WLP once, then checks it level by level, top down. A level
     min  v_i(x)   s.t.  v_k(x) ≤ v_k(x_wlp)  for k < i        (sum rows bounded)
 
 started from the WLP's optimal basis; when the WLP answer is right this takes
-few or no pivots. Levels above ``i`` were already checked or are unviolated, so
+few or no pivots — and usually no solve at all: the WLP basis itself is tried first as the
+proof (:mod:`tasks.hlp.methods.basis_proof`, one BTRAN and a sign test of reduced costs). Levels above ``i`` were already checked or are unviolated, so
 a check that finds no better ``v_i`` proves level ``i`` optimal, and passing all
 checks proves the WLP answer lexicographically optimal (the last level needs no
 check: with every higher level at its optimum the weighted objective makes it
@@ -35,6 +36,7 @@ import numpy as np
 from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
+from tasks.hlp.methods.basis_proof import basis_proves_level
 from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound, level_scales
 from tasks.hlp.methods.l2 import l2_step
 from tasks.hlp.methods.slp import SequentialLP
@@ -73,6 +75,8 @@ class AdaptiveWLP:
         self._qp = make_qp(qp_backend)
         self._qp_backend = qp_backend
         self._fallback: SequentialLP | None = None
+        self.basis_proofs = 0  # level checks proved by the WLP's basis (no LP solved)
+        self.check_solves = 0  # level checks that solved their check LP
 
     def reset(self) -> None:
         """Forget the γ state."""
@@ -104,7 +108,7 @@ class AdaptiveWLP:
             z = sol.z
             assert z is not None
             v = el.level_values(z)
-            failure = self._check(el, v, eps, pinned, tally)
+            failure = self._check(el, z, v, eps, pinned, tally)
             if failure is None:
                 out = Outcome(sol.status, z[: el.n].copy(), weights=eps, gammas=gam,
                               verification=verification)  # fmt: skip
@@ -127,17 +131,36 @@ class AdaptiveWLP:
         return out._replace(weights=eps, gammas=gam, verification=Verification.SLP_FALLBACK)
 
     def _check(
-        self, el: ElasticLP, v: np.ndarray, eps: np.ndarray, pinned: np.ndarray, tally: Tally
+        self,
+        el: ElasticLP,
+        z: np.ndarray,
+        v: np.ndarray,
+        eps: np.ndarray,
+        pinned: np.ndarray,
+        tally: Tally,
     ) -> tuple[int, float] | None:
-        """First level whose violation a hot-started test LP can lower, or None."""
+        """First level whose violation a hot-started test LP can lower, or None.
+
+        Before a level's test LP, the WLP's own basis is tried as a proof
+        (:mod:`tasks.hlp.methods.basis_proof`); only unpinned LPs (sum rows unbounded) qualify.
+        """
         lp = self._lp
-        weighted = el.weighted_costs(eps)
-        scales = level_scales(el)
-        for i in range(el.p - 1):
-            # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them.
-            margin = ADAPT_IMPROVEMENT * scales[i] + ADAPT_IMPROVEMENT_REL * abs(v[i])
-            if v[i] <= margin or np.isfinite(pinned[i]):
+        weighted: np.ndarray | None = None
+        # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them.
+        margins = ADAPT_IMPROVEMENT * level_scales(el) + ADAPT_IMPROVEMENT_REL * np.abs(v)
+        checked = (v > margins) & ~np.isfinite(pinned)
+        checked[-1:] = False  # the last level needs no check (module docstring)
+        if not checked.any():
+            return None
+        basic = lp.basic_variables() if np.isinf(pinned).all() else None
+        for i in np.flatnonzero(checked).tolist():
+            if basic is not None and basis_proves_level(el, basic, lp.btran, z, i, v, margins):
+                self.basis_proofs += 1
                 continue
+            self.check_solves += 1
+            margin = margins[i]
+            if weighted is None:
+                weighted = el.weighted_costs(eps)
             start = lp.basis()
             rows = el.sum_rows[:i]
             lp.set_costs(el.level_costs(i))

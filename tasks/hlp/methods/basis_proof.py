@@ -1,0 +1,157 @@
+r"""A level's check proved from the weighted LP's optimal basis, without a solve.
+
+Adaptive WLP checks a violated level ``i`` of the WLP optimum ``z*`` with the LP
+
+.. math::  \min c_i^\top z \quad \text{s.t.}\quad z \in P,\;\; c_k^\top z \le v_k \;(k < i)
+
+(``P`` the elastic LP's rows and bounds, ``c_k`` level ``k``'s slack costs, ``v_k = c_k^\top z*``).
+The WLP's optimal basis ``B`` often proves that LP already. If some ``λ ≥ 0`` make the reduced
+costs of ``g = c_i + Σ_{k<i} λ_k c_k`` with respect to ``B`` dual feasible, ``z*`` minimises
+``g`` over ``P``, and every point of the check LP has
+
+.. math::  c_i^\top z \ge c_i^\top z^* + \sum_k λ_k (v_k - c_k^\top z) \ge c_i^\top z^*.
+
+Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold their slacks
+at ~0 in the check LP: their slack columns need no sign. The check LP lets those slacks reach
+``v_k`` in total, which by convexity of the LP's value in its bounds can lower ``c_i^\top z`` by at
+most ``Σ_k v_k · max_j(−d_j / c_kj)``; the proof counts only when that bound is within the
+margin too. At most one level above ``i`` may be violated (one ``λ``, an interval); with more,
+or when the basis proves nothing, :func:`basis_proves_level` returns False and the caller
+solves the check LP. It never reports a failure: only a check LP can find a better point.
+
+The reduced costs, in the LP ``min gᵀz, A z = s, l ≤ z ≤ u, L ≤ s ≤ U``: the row duals
+``y = B⁻ᵀ g_B`` come from HiGHS's own factor of the basis (one BTRAN, ``g_B`` the basic
+variables' costs, 0 for a basic row), ``d = g − Aᵀy``. A basic column needs ``d = 0`` and a
+basic row ``y = 0`` (checked: a badly conditioned basis proves nothing); a nonbasic column at
+its lower bound ``d ≥ 0``, at its upper ``d ≤ 0``, free ``d = 0``, fixed any; a nonbasic row at
+its lower bound ``y ≥ 0``, at its upper ``y ≤ 0``, an equality any. Measured on the dual-arm
+and mink stacks: the basis proves ~all checks; on the letter's random family ~half.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from tasks.hlp.elastic import ElasticLP
+from tasks.tolerances import ADAPT_BASIS_DUAL_TOL
+
+Btran = Callable[[np.ndarray], "np.ndarray | None"]
+
+
+def basis_proves_level(
+    el: ElasticLP,
+    basic: np.ndarray,
+    btran: Btran,
+    z: np.ndarray,
+    i: int,
+    v: np.ndarray,
+    margins: np.ndarray,
+) -> bool:
+    """True when the basis proves that no point of level ``i``'s check LP has a violation
+    below ``v[i] − margins[i]`` (see the module docstring).
+
+    Args:
+        el: the elastic LP, with its own bounds (no sum row bounded).
+        basic: the basic variables (column ``j`` as ``j``, row ``r`` as ``−1 − r``).
+        btran: ``rhs ↦ B⁻ᵀ rhs`` with that basis factored.
+        z: the optimal point of that basis.
+        i: the level to prove.
+        v: each LP level's slack objective at ``z``.
+        margins: each level's check margin (a level within it is quiet).
+    """
+    quiet = (v <= margins).tolist()
+    loud = [k for k in range(i) if not quiet[k]]
+    if len(loud) > 1:
+        return False
+    values, row, col = el.entries()
+    nrow, ncol = el.shape
+    # Variables as [columns | rows]: a row's variable is its activity, its dual y_r.
+    var = np.where(basic >= 0, basic, ncol - 1 - basic)
+    duals = [_duals(el, k, var, btran, values, row, col) for k in [i, *loud]]
+    if any(d is None for d in duals):
+        return False  # the factor does not reproduce the basis: no proof from it
+    lb, ub = el.bounds()
+    value = np.concatenate([z, np.bincount(row, weights=values * z.take(col), minlength=nrow)])
+    open_ = lb != ub  # nonbasic and not fixed: carries a sign condition
+    open_[var] = False
+    quiet_above = [k for k in range(i) if quiet[k]]
+    for k in quiet_above:  # held at ~0 by the check LP: no sign (the allowance is below)
+        open_[el.blocks[k].slack_cols] = False
+    # Columns sit on their bound; a row's activity is recomputed: the nearer finite bound.
+    at_lo = np.abs(value - lb) <= np.abs(value - ub)
+    at_lo &= lb > -np.inf
+    at_hi = ~at_lo & (ub < np.inf)
+    off = ~(at_lo | at_hi)  # a free nonbasic: its dual must vanish
+    ge, le = (at_lo | off) & open_, (at_hi | off) & open_
+    (d0, tol0), *rest = duals  # type: ignore[misc]
+    a = np.concatenate([d0[ge], -d0[le]]) + tol0
+    lam = 0.0
+    if rest:
+        # The tolerance stays level i's: one scaled by λ would let a large λ excuse a real
+        # improvement of c_i (seen on random mink stacks: 8e-7 at a margin of 1e-9).
+        d1 = rest[0][0]
+        found = _smallest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
+        if found is None:
+            return False
+        lam = found
+        d0 = d0 + lam * d1
+    elif a.size and a.min() < 0.0:
+        return False
+    buy = 0.0  # what the check LP's allowance v_k on quiet levels can buy (module docstring)
+    for k in quiet_above:
+        if v[k] > 0.0:
+            blk = el.blocks[k]
+            cost = blk.slack_cost
+            rate = np.divide(-d0[blk.slack_cols], cost, out=np.zeros(cost.size), where=cost > 0.0)
+            buy += float(v[k]) * max(float(rate.max(initial=0.0)), 0.0)
+    return buy <= margins[i]
+
+
+def _duals(
+    el: ElasticLP,
+    k: int,
+    var: np.ndarray,
+    btran: Btran,
+    values: np.ndarray,
+    row: np.ndarray,
+    col: np.ndarray,
+) -> tuple[np.ndarray, float] | None:
+    """Level ``k``'s objective: its duals over ``[columns | rows]`` (reduced costs, row duals)
+    at the basis ``var`` and the tolerance that goes with it; None when the factor does not
+    reproduce ``Bᵀy = g_B`` after one refinement step."""
+    nrow, ncol = el.shape
+    blk = el.blocks[k]
+    g = np.zeros(ncol + nrow)
+    g[blk.slack_cols] = blk.slack_cost
+    rhs = g.take(var)
+    tol = ADAPT_BASIS_DUAL_TOL * max(float(blk.slack_cost.max(initial=0.0)), 1e-300)
+    y = btran(rhs)
+    by = np.empty(ncol + nrow)
+    for _ in range(2):  # the solve, then one step of refinement if it is needed
+        if y is None:
+            return None
+        by[:ncol] = np.bincount(col, weights=values * y.take(row), minlength=ncol)
+        by[ncol:] = y
+        res = rhs - by.take(var)  # Bᵀy − rhs: basic reduced costs and basic row duals
+        if np.abs(res).max(initial=0.0) <= tol:
+            by[:ncol] = g[:ncol] - by[:ncol]  # d = g − Aᵀy on columns; y on rows
+            return by, tol
+        corr = btran(res)
+        y = None if corr is None else y + corr
+    return None
+
+
+def _smallest_lambda(a: np.ndarray, b: np.ndarray) -> float | None:
+    """The least ``λ ≥ 0`` with ``a + λ·b ≥ 0`` everywhere, or None if there is none."""
+    pos, neg, zero = b > 0.0, b < 0.0, b == 0.0
+    if np.any(a[zero] < 0.0):
+        return None
+    lo = max(0.0, float(np.max(-a[pos] / b[pos], initial=0.0)))
+    hi = float(np.min(a[neg] / -b[neg], initial=np.inf))
+    if lo > hi:
+        return None
+    if not np.all(a + lo * b >= 0.0):  # rounding at the interval's end
+        return None
+    return lo
