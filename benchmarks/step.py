@@ -4,11 +4,15 @@
 ``wlp-adaptive`` + ℓ1) records ``steps`` states (default 5000 = 25 s: the assembly cycles
 forward and back with a 10 s period). Every configuration then *replays* those states: one
 ``Session`` per configuration, put at the recorded state before each step
-(``Session.set_state``), so every method solves the same problems with its own kept solver
-(hot starts from its own previous step). The configurations run interleaved step by step, so
-machine noise hits all alike. Each session has the live loop's budget: the whole solve of a
-step within ``SOLVE_BUDGET × Ts`` (an overrun is the status ``time_limit`` and counts as a
-failure).
+(``Session.set_state``), so every method solves the same problems with its own kept solver (hot
+starts from its own previous step). The configurations take turns in blocks of ``--block``
+consecutive steps (default 50 = 0.25 s of control): within a block a configuration runs as a
+control loop does, its own data warm in the caches, and the turns are short enough that machine
+noise (this VM's speed drifts by up to 2× within minutes) hits all alike. ``--block 1``
+interleaves step by step: then every step starts with the caches holding the other ten
+configurations' data, which costs each ~10 % (measured in consecutive runs: wlp-ℓ1 control 891
+against 809 µs median). Each session has the live loop's budget: the whole solve of a step
+within ``SOLVE_BUDGET × Ts`` (an overrun is the status ``time_limit`` and counts as a failure).
 
 **What the timings include.** *control step*: read q from MuJoCo → kinematics → task rows →
 ``Solver.solve`` → command written (``StepRecord.control_time_s``). *solve*: the whole
@@ -45,6 +49,7 @@ from tasks.presets import load_preset
 
 PRESET = "dual_arm_assembly"
 DEFAULT_STEPS = 5000
+DEFAULT_BLOCK = 50  # steps a configuration runs in a row before the next one takes its turn
 
 
 @dataclass(frozen=True)
@@ -129,8 +134,11 @@ def record_sequence(steps: int) -> list[tuple[np.ndarray, np.ndarray, dict[str, 
     return out
 
 
-def replay(states: list, configs: tuple[Config, ...], *, progress: bool) -> list[Series]:
-    """Every configuration on every recorded state, interleaved."""
+def replay(
+    states: list, configs: tuple[Config, ...], *, block: int = DEFAULT_BLOCK, progress: bool
+) -> list[Series]:
+    """Every configuration on every recorded state: ``block`` consecutive steps per
+    configuration, the configurations in turn (``block = 1``: interleaved step by step)."""
     preset = load_preset(PRESET)
     sessions = []
     for c in configs:
@@ -138,11 +146,13 @@ def replay(states: list, configs: tuple[Config, ...], *, progress: bool) -> list
                     capacity=1, measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
         sessions.append(s)
     series = [Series(c) for c in configs]
-    for q, qdot, s, t in common.progress(states, total=len(states), desc="replay",
-                                         enabled=progress):  # fmt: skip
+    block = max(1, block)
+    chunks = [states[k : k + block] for k in range(0, len(states), block)]
+    for chunk in common.progress(chunks, total=len(chunks), desc="replay", enabled=progress):
         for session, ser in zip(sessions, series, strict=True):
-            session.set_state(q, qdot, s, t)
-            ser.add(session.step())
+            for q, qdot, s, t in chunk:
+                session.set_state(q, qdot, s, t)
+                ser.add(session.step())
     return series
 
 
@@ -233,6 +243,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=DEFAULT_STEPS, help="length of the sequence")
     p.add_argument("--phase-steps", type=int, default=1000, help="steps of the phase breakdown")
     p.add_argument("--mink-steps", type=int, default=2000, help="calls of the mink baseline")
+    p.add_argument(
+        "--block",
+        type=int,
+        default=DEFAULT_BLOCK,
+        help="steps a configuration runs in a row (1: interleaved step by step)",
+    )
     common.add_common_arguments(p)
 
 
@@ -241,13 +257,14 @@ def run(args: argparse.Namespace) -> int:
     ts = load_preset(PRESET).stack.solver.ts
     print(common.header("Control step, dual arm (taskstack bench step)", [
         f"{args.steps} recorded states of {PRESET}, every configuration replays them with the",
-        f"live budget (solve ≤ {SOLVE_BUDGET:g}·Ts = {SOLVE_BUDGET * ts * 1e3:.1f} ms); µs.",
+        f"live budget (solve ≤ {SOLVE_BUDGET:g}·Ts = {SOLVE_BUDGET * ts * 1e3:.1f} ms), "
+        f"{args.block} steps in a row per configuration, in turn; µs.",
         "control = read q → command written; solve = Solver.solve; solver = inside HiGHS/QP;",
         "step = control + telemetry + physics.",
     ]))  # fmt: skip
     t0 = time.perf_counter()
     states = record_sequence(args.steps)
-    series = replay(states, CONFIGS, progress=not args.no_progress)
+    series = replay(states, CONFIGS, block=args.block, progress=not args.no_progress)
     rows = [s.row(ts) for s in series]
     common.write_csv(out / "step.csv", rows)
     cols = ("control", "solve", "solver")
