@@ -66,7 +66,7 @@ def test_every_proof_is_confirmed_by_its_check_lp(proofs: Counter, regularizatio
     for p in problems:
         res = Solver("wlp-adaptive", regularization=regularization).solve(p)
         assert res.ok, res.message
-    assert proofs["proved"] >= 50, proofs
+    assert proofs["proved"] >= 30, proofs
     assert proofs["not proved"] >= 10, proofs
     assert proofs["proved with a violated level above"] >= 5, proofs
 

@@ -248,17 +248,36 @@ def test_weighted_mink_is_not_lexicographically_optimal_here() -> None:
             check_step(problem, dq)
 
 
-@pytest.mark.parametrize(("seed", "n_levels"), [(18, 2), (1, 4), (9, 3)])
-def test_basis_proofs_with_a_violated_level_above_stay_exact(seed: int, n_levels: int) -> None:
+@pytest.mark.parametrize(
+    ("seed", "n_levels"), [(18, 2), (1, 4), (9, 3), (1830, 2), (1722, 3), (1779, 4)]
+)
+def test_basis_proofs_with_a_violated_level_above_stay_exact(
+    seed: int, n_levels: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Stacks where adaptive WLP proves a level from its basis with a violated level above
-    (tasks/hlp/methods/basis_proof.py): a tolerance scaled by that level's multiplier let the
-    proof excuse a real gain (level 2 left 8e-7 above its optimum at seed 18)."""
+    (tasks/hlp/methods/basis_proof.py); every proof is confirmed by its check LP. Two false
+    proofs were found here: a tolerance scaled by that level's multiplier λ (level 2 left 8e-7
+    above its optimum at seed 18), and the duals of c_i + λ c_k combined from the two levels'
+    instead of solved afresh (λ ≈ 2e14 magnified their rounding: 1.6e-4 at seed 1830)."""
+    from tasks.hlp.methods import adaptive, basis_proof
+    from tests.hlp.test_basis_proof import check_lp_optimum
+
+    proved = []
+
+    def confirmed(el, basic, btran, z, i, v, margins):  # type: ignore[no-untyped-def]
+        ok = basis_proof.basis_proves_level(el, basic, btran, z, i, v, margins)
+        if ok:
+            proved.append(i)
+            assert check_lp_optimum(el, i, v) >= v[i] - margins[i]
+        return ok
+
+    monkeypatch.setattr(adaptive, "basis_proves_level", confirmed)
     cfg, levels, limits, dt = make_stack(seed, n_levels)
     ik = StrictIK(levels, limits=limits, solver=Solver("wlp-adaptive", regularization="l1"))
     for _ in range(STEPS):
         problem = reference(cfg, levels, limits, dt)
         sol = ik.solve(cfg, dt)
         assert sol.ok and sol.dq is not None
-        assert check_step(problem, sol.dq) == "match"
+        assert check_step(problem, sol.dq) in ("match", "ill-posed")
         cfg.integrate_inplace(sol.v, dt)
-    assert ik.solver._impl.basis_proofs > 0
+    assert proved

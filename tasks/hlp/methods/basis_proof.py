@@ -11,13 +11,15 @@ costs of ``g = c_i + Σ_{k<i} λ_k c_k`` with respect to ``B`` dual feasible, ``
 
 .. math::  c_i^\top z \ge c_i^\top z^* + \sum_k λ_k (v_k - c_k^\top z) \ge c_i^\top z^*.
 
-Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold their slacks
-at ~0 in the check LP: their slack columns need no sign. The check LP lets those slacks reach
-``v_k`` in total, which by convexity of the LP's value in its bounds can lower ``c_i^\top z`` by at
-most ``Σ_k v_k · max_j(−d_j / c_kj)``; the proof counts only when that bound is within the
-margin too. At most one level above ``i`` may be violated (one ``λ``, an interval); with more,
-or when the basis proves nothing, :func:`basis_proves_level` returns False and the caller
-solves the check LP. It never reports a failure: only a check LP can find a better point.
+Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold their slacks at ~0
+in the check LP: their slack columns need no sign. The check LP lets those slacks reach ``v_k`` in
+total; with a multiplier ``μ_k = max_j(−d_j / c_kj)⁺`` on that sum the same duals stay feasible, so
+by weak duality ``c_i^\top z`` can fall by at most ``Σ_k μ_k v_k``; the proof counts only when that
+is within the margin too. At most one level above ``i`` may be violated (one ``λ``: the least of an
+interval found from the two levels' reduced costs; the duals of ``c_i + λ c_k`` are then solved
+afresh and held to level ``i``'s tolerance, since a large ``λ`` magnifies rounding). With more, or
+when the basis proves nothing, :func:`basis_proves_level` returns False and the caller solves the
+check LP. It never reports a failure: only a check LP can find a better point.
 
 The reduced costs, in the LP ``min gᵀz, A z = s, l ≤ z ≤ u, L ≤ s ≤ U``: the row duals
 ``y = B⁻ᵀ g_B`` come from HiGHS's own factor of the basis (one BTRAN, ``g_B`` the basic
@@ -25,7 +27,8 @@ variables' costs, 0 for a basic row), ``d = g − Aᵀy``. A basic column needs 
 basic row ``y = 0`` (checked: a badly conditioned basis proves nothing); a nonbasic column at
 its lower bound ``d ≥ 0``, at its upper ``d ≤ 0``, free ``d = 0``, fixed any; a nonbasic row at
 its lower bound ``y ≥ 0``, at its upper ``y ≤ 0``, an equality any. Measured on the dual-arm
-and mink stacks: the basis proves ~all checks; on the letter's random family ~half.
+and mink stacks the basis proves all checks (89 % with the clearance limit); on the letter's
+random family 43 %.
 """
 
 from __future__ import annotations
@@ -69,7 +72,11 @@ def basis_proves_level(
     nrow, ncol = el.shape
     # Variables as [columns | rows]: a row's variable is its activity, its dual y_r.
     var = np.where(basic >= 0, basic, ncol - 1 - basic)
-    duals = [_duals(el, k, var, btran, values, row, col) for k in [i, *loud]]
+    objectives = [_level_objective(el, k) for k in [i, *loud]]
+    tol0 = ADAPT_BASIS_DUAL_TOL * max(float(objectives[0].max(initial=0.0)), 1e-300)
+    duals = [_duals(el, g, tol0, var, btran, values, row, col) for g in objectives[:1]]
+    duals += [_duals(el, g, ADAPT_BASIS_DUAL_TOL * max(float(g.max(initial=0.0)), 1e-300), var,
+                     btran, values, row, col) for g in objectives[1:]]  # fmt: skip
     if any(d is None for d in duals):
         return False  # the factor does not reproduce the basis: no proof from it
     lb, ub = el.bounds()
@@ -85,19 +92,24 @@ def basis_proves_level(
     at_hi = ~at_lo & (ub < np.inf)
     off = ~(at_lo | at_hi)  # a free nonbasic: its dual must vanish
     ge, le = (at_lo | off) & open_, (at_hi | off) & open_
-    (d0, tol0), *rest = duals  # type: ignore[misc]
+    d0 = duals[0]
+    assert d0 is not None
     a = np.concatenate([d0[ge], -d0[le]]) + tol0
-    lam = 0.0
-    if rest:
-        # The tolerance stays level i's: one scaled by λ would let a large λ excuse a real
-        # improvement of c_i (seen on random mink stacks: 8e-7 at a margin of 1e-9).
-        d1 = rest[0][0]
-        found = _smallest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
-        if found is None:
+    if len(duals) > 1:
+        d1 = duals[1]
+        assert d1 is not None
+        lam = _smallest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
+        if lam is None:
             return False
-        lam = found
-        d0 = d0 + lam * d1
-    elif a.size and a.min() < 0.0:
+        # The proof is for c_i + λ c_k itself: its duals solved afresh and held to level i's
+        # tolerance. Combining the two dual vectors instead let a large λ magnify their
+        # rounding into a false proof (random mink stacks: λ ≈ 2e14, level i left 1.6e-4 high;
+        # a tolerance scaled by λ excused 8e-7 the same way).
+        d0 = _duals(el, objectives[0] + lam * objectives[1], tol0, var, btran, values, row, col)
+        if d0 is None:
+            return False
+        a = np.concatenate([d0[ge], -d0[le]]) + tol0
+    if a.size and a.min() < 0.0:
         return False
     buy = 0.0  # what the check LP's allowance v_k on quiet levels can buy (module docstring)
     for k in quiet_above:
@@ -109,24 +121,30 @@ def basis_proves_level(
     return buy <= margins[i]
 
 
+def _level_objective(el: ElasticLP, k: int) -> np.ndarray:
+    """Level ``k``'s slack costs over the variables ``[columns | rows]``."""
+    nrow, ncol = el.shape
+    blk = el.blocks[k]
+    g = np.zeros(ncol + nrow)
+    g[blk.slack_cols] = blk.slack_cost
+    return g
+
+
 def _duals(
     el: ElasticLP,
-    k: int,
+    g: np.ndarray,
+    tol: float,
     var: np.ndarray,
     btran: Btran,
     values: np.ndarray,
     row: np.ndarray,
     col: np.ndarray,
-) -> tuple[np.ndarray, float] | None:
-    """Level ``k``'s objective: its duals over ``[columns | rows]`` (reduced costs, row duals)
-    at the basis ``var`` and the tolerance that goes with it; None when the factor does not
-    reproduce ``Bᵀy = g_B`` after one refinement step."""
+) -> np.ndarray | None:
+    """The duals of objective ``g`` over ``[columns | rows]`` (reduced costs, row duals) at
+    the basis ``var``; None when the factor does not reproduce ``Bᵀy = g_B`` to ``tol`` after
+    one refinement step."""
     nrow, ncol = el.shape
-    blk = el.blocks[k]
-    g = np.zeros(ncol + nrow)
-    g[blk.slack_cols] = blk.slack_cost
     rhs = g.take(var)
-    tol = ADAPT_BASIS_DUAL_TOL * max(float(blk.slack_cost.max(initial=0.0)), 1e-300)
     y = btran(rhs)
     by = np.empty(ncol + nrow)
     for _ in range(2):  # the solve, then one step of refinement if it is needed
@@ -137,7 +155,7 @@ def _duals(
         res = rhs - by.take(var)  # Bᵀy − rhs: basic reduced costs and basic row duals
         if np.abs(res).max(initial=0.0) <= tol:
             by[:ncol] = g[:ncol] - by[:ncol]  # d = g − Aᵀy on columns; y on rows
-            return by, tol
+            return by
         corr = btran(res)
         y = None if corr is None else y + corr
     return None
