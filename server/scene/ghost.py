@@ -40,7 +40,10 @@ class Ghost:
             self._handles.append((b, h))
 
     def update(self, qpos: np.ndarray) -> None:
-        """Place every body at the ghost's configuration ``qpos`` (call inside atomic())."""
+        """Place every body at the ghost's configuration ``qpos`` (call inside atomic()); a
+        ``qpos`` of another model (read just before a preset switch) is skipped."""
+        if qpos.shape != self.data.qpos.shape:
+            return
         self.data.qpos[:] = qpos
         mujoco.mj_kinematics(self.model, self.data)
         for b, h in self._handles:

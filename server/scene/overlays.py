@@ -118,8 +118,8 @@ class Overlays:
     # ----------------------------------------------------------------- per frame
     def update(self, rec: StepRecord | None) -> None:
         """Progress markers and clearances from the latest step record (inside atomic())."""
-        if rec is None:
-            return
+        if rec is None or rec.q.shape != (self.robot.model.nq,):
+            return  # none yet, or the last step of the previous robot (a preset switch races)
         updated = False
         for item in self._items:
             if isinstance(item, Segment):

@@ -103,3 +103,19 @@ def test_the_ghost_is_drawn_while_it_runs(scene: LiveScene, live: LiveClient):
     live.set_ghost(None)
     assert wait_for(lambda: scene.ghost is None, timeout=10)
     assert scene.errors == 0
+
+
+def test_a_record_of_the_previous_robot_is_not_drawn(scene: LiveScene, live: LiveClient):
+    """A preset switch races the scene: the newest record can still be the previous robot's
+    (15 joints against the new 7), which the clearance overlay must skip, not fail on."""
+    import dataclasses
+
+    import numpy as np
+
+    assert wait_for(lambda: scene.overlays is not None and live.latest() is not None
+                    and scene.overlays.version == version(live))  # fmt: skip
+    assert scene.overlays._pairs, "the preset draws a clearance (the overlay that reads q)"
+    rec = live.latest()
+    stale = dataclasses.replace(rec, q=np.zeros(rec.q.size + 8))
+    with scene.server.atomic():
+        scene.overlays.update(stale)  # raised ValueError before
