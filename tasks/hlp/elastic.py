@@ -256,7 +256,6 @@ class ElasticLP:
                 b.name, b.gamma = lv.name, lv.gamma
             self.problem = problem
         self._dense: LinearModel | None = None
-        self._matrix: np.ndarray | None = None
         self._hard_dense: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         return True
 
@@ -387,14 +386,6 @@ class ElasticLP:
         return RowwiseLP(c, self._col_lb, self._col_ub, self._row_lb, self._row_ub,
                          self._starts, self._index, self._values)  # fmt: skip
 
-    def matrix(self) -> np.ndarray:
-        """The constraint matrix, dense, of this step (built on demand, shared: do not write)."""
-        if self._matrix is None:
-            M = np.zeros(self.shape)
-            M[self._entry_row, self._index] = self._values
-            self._matrix = M
-        return self._matrix
-
     def entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(values, row, column)`` of every stored entry (shared arrays: do not write)."""
         return self._values, self._entry_row, self._index
@@ -408,7 +399,8 @@ class ElasticLP:
     def model(self) -> LinearModel:
         """The LP as a dense :class:`LinearModel` (zero costs; built on demand, a copy)."""
         if self._dense is None:
-            M = self.matrix().copy()
+            M = np.zeros(self.shape)
+            M[self._entry_row, self._index] = self._values
             self._dense = LinearModel(np.zeros(self.shape[1]), M, self._row_lb.copy(),
                                       self._row_ub.copy(), self._col_lb.copy(),
                                       self._col_ub.copy())  # fmt: skip

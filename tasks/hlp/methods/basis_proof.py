@@ -73,12 +73,10 @@ def basis_proves_level(
     # Variables as [columns | rows]: a row's variable is its activity, its dual y_r.
     var = np.where(basic >= 0, basic, ncol - 1 - basic)
     objectives = [_level_objective(el, k) for k in [i, *loud]]
-    tol0 = ADAPT_BASIS_DUAL_TOL * max(float(objectives[0].max(initial=0.0)), 1e-300)
-    duals = [_duals(el, g, tol0, var, btran, values, row, col) for g in objectives[:1]]
-    duals += [_duals(el, g, ADAPT_BASIS_DUAL_TOL * max(float(g.max(initial=0.0)), 1e-300), var,
-                     btran, values, row, col) for g in objectives[1:]]  # fmt: skip
+    duals = [_duals(el, g, _tol(g), var, btran) for g in objectives]
     if any(d is None for d in duals):
         return False  # the factor does not reproduce the basis: no proof from it
+    tol0 = _tol(objectives[0])
     lb, ub = el.bounds()
     value = np.concatenate([z, np.bincount(row, weights=values * z.take(col), minlength=nrow)])
     open_ = lb != ub  # nonbasic and not fixed: carries a sign condition
@@ -92,10 +90,10 @@ def basis_proves_level(
     at_hi = ~at_lo & (ub < np.inf)
     off = ~(at_lo | at_hi)  # a free nonbasic: its dual must vanish
     ge, le = (at_lo | off) & open_, (at_hi | off) & open_
-    d0 = duals[0]
+    d0: np.ndarray | None = duals[0]
     assert d0 is not None
     a = np.concatenate([d0[ge], -d0[le]]) + tol0
-    if len(duals) > 1:
+    if loud:
         d1 = duals[1]
         assert d1 is not None
         lam = _smallest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
@@ -105,7 +103,7 @@ def basis_proves_level(
         # tolerance. Combining the two dual vectors instead let a large λ magnify their
         # rounding into a false proof (random mink stacks: λ ≈ 2e14, level i left 1.6e-4 high;
         # a tolerance scaled by λ excused 8e-7 the same way).
-        d0 = _duals(el, objectives[0] + lam * objectives[1], tol0, var, btran, values, row, col)
+        d0 = _duals(el, objectives[0] + lam * objectives[1], tol0, var, btran)
         if d0 is None:
             return False
         a = np.concatenate([d0[ge], -d0[le]]) + tol0
@@ -130,20 +128,19 @@ def _level_objective(el: ElasticLP, k: int) -> np.ndarray:
     return g
 
 
+def _tol(g: np.ndarray) -> float:
+    """The dual tolerance of objective ``g``: ``ADAPT_BASIS_DUAL_TOL`` of its largest cost."""
+    return ADAPT_BASIS_DUAL_TOL * max(float(g.max(initial=0.0)), 1e-300)
+
+
 def _duals(
-    el: ElasticLP,
-    g: np.ndarray,
-    tol: float,
-    var: np.ndarray,
-    btran: Btran,
-    values: np.ndarray,
-    row: np.ndarray,
-    col: np.ndarray,
+    el: ElasticLP, g: np.ndarray, tol: float, var: np.ndarray, btran: Btran
 ) -> np.ndarray | None:
     """The duals of objective ``g`` over ``[columns | rows]`` (reduced costs, row duals) at
     the basis ``var``; None when the factor does not reproduce ``Bᵀy = g_B`` to ``tol`` after
     one refinement step."""
     nrow, ncol = el.shape
+    values, row, col = el.entries()
     rhs = g.take(var)
     y = btran(rhs)
     by = np.empty(ncol + nrow)

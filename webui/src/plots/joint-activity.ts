@@ -4,6 +4,7 @@ import { h } from "../dom";
 import type { TelemetryBuffer } from "../telemetry";
 import { activityColor } from "./colors";
 import { maxAbsOf, niceCeil } from "./scales";
+import { parentSize, prepare } from "./canvas";
 
 export const MIN_SCALE = 0.1; // [rad/s] full colour at no less than this
 
@@ -27,23 +28,12 @@ export class JointActivity {
   /** Redraw when there is something new (or `force`: the card was resized). */
   draw(force = false): void {
     const b = this.buf;
-    const body = this.canvas.parentElement!;
-    const W = Math.max(100, Math.floor(body.clientWidth));
-    const H = Math.max(40, Math.floor(body.clientHeight));
+    const { W, H } = parentSize(this.canvas);
     const key = `${b.layout}:${b.t.length}:${b.lastT}:${W}x${H}`;
     if (key === this.drawn && !force) return;
     this.drawn = key;
-    const dpr = window.devicePixelRatio || 1;
-    if (this.canvas.width !== W * dpr || this.canvas.height !== H * dpr) {
-      this.canvas.width = W * dpr;
-      this.canvas.height = H * dpr;
-      this.canvas.style.width = `${W}px`;
-      this.canvas.style.height = `${H}px`;
-    }
-    const ctx = this.canvas.getContext("2d");
+    const ctx = prepare(this.canvas, W, H);
     if (!ctx) return;
-    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.clearRect(0, 0, W, H);
     const nq = b.qdot.length;
     const scale = niceCeil(Math.max(MIN_SCALE, maxAbsOf(b.qdot) ?? 0));
     const legend = `0 ▢ … ■ ${scale} rad/s`;

@@ -4,6 +4,7 @@
 import { api, type LPPattern, type Robot } from "../api";
 import { h } from "../dom";
 import { HARD_COLOR, levelColorOf } from "./colors";
+import { parentSize, prepare } from "./canvas";
 
 export interface LpSummary {
   rows: number;
@@ -80,20 +81,9 @@ export class LpSparsity {
   }
 
   draw(): void {
-    const body = this.canvas.parentElement!;
-    const W = Math.max(100, Math.floor(body.clientWidth));
-    const H = Math.max(40, Math.floor(body.clientHeight));
-    const dpr = window.devicePixelRatio || 1;
-    if (this.canvas.width !== W * dpr || this.canvas.height !== H * dpr) {
-      this.canvas.width = W * dpr;
-      this.canvas.height = H * dpr;
-      this.canvas.style.width = `${W}px`;
-      this.canvas.style.height = `${H}px`;
-    }
-    const ctx = this.canvas.getContext("2d");
+    const { W, H } = parentSize(this.canvas);
+    const ctx = prepare(this.canvas, W, H);
     if (!ctx) return;
-    ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-    ctx.clearRect(0, 0, W, H);
     const lp = this.lp;
     if (!lp) {
       this.info.textContent = "";
