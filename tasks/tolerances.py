@@ -8,6 +8,9 @@ LP_PRIMAL_FEASIBILITY = 1e-9  # HiGHS primal_feasibility_tolerance
 LP_DUAL_FEASIBILITY = 1e-9  # HiGHS dual_feasibility_tolerance
 LP_TIME_LIMIT = 10.0  # [s] one HiGHS solve when the caller gives no budget
 LP_ITERATION_LIMIT = 100_000  # simplex iterations of one HiGHS run
+# The last optimal basis is checked in numpy, densely, for LPs up to this many matrix entries
+# (rows × columns): the control-loop LPs (35 × 76 for the dual arm), not DT's folded LP.
+KEPT_BASIS_MAX_ENTRIES = 20_000
 LP_UNSCALED_MAX = 1e3  # HiGHS runs unscaled when no |coefficient| or finite |bound| is larger
 QP_EPS_ABS = 1e-9  # ProxSuite eps_abs (measured: at 1e-6 it drifted to wrong priorities)
 QP_EPS_REL = 0.0  # ProxSuite eps_rel

@@ -287,6 +287,11 @@ class SolveResultModel(BaseModel):
     hard_violation: Num
     solves: int
     iterations: int
+    kept_basis_solves: int = Field(
+        default=0,
+        description="LP solves answered by the last optimal basis, checked optimal "
+        "for this LP (no HiGHS run)",
+    )
     solve_time_s: Num
     wall_time_s: Num
     weights: list[Num] | None

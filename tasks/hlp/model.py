@@ -97,5 +97,6 @@ class BackendSolution(NamedTuple):
     z: np.ndarray | None
     objective: float
     iterations: int
-    solver_time_s: float  # [s] time inside the solver's run call
+    solver_time_s: float  # [s] time inside the solver's run call (or the kept-basis check)
     message: str = ""
+    kept_basis: bool = False  # answered by the last basis, checked optimal (no HiGHS run)

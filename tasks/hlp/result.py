@@ -59,6 +59,7 @@ class SolveResult:
     infeasible_rows: tuple[RowRef, ...] = ()
     lp_size: tuple[int, int, int] | None = None  # (rows, cols, nonzeros) of the largest LP
     message: str = ""
+    kept_basis_solves: int = 0  # LP solves answered by the last basis, checked optimal
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -77,6 +78,7 @@ class SolveResult:
             "hard_violation": _num(self.hard_violation),
             "solves": self.solves,
             "iterations": self.iterations,
+            "kept_basis_solves": self.kept_basis_solves,
             "solve_time_s": self.solver_time_s,
             "wall_time_s": self.wall_time_s,
             "weights": None if self.weights is None else [float(w) for w in self.weights],

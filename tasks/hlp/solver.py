@@ -196,6 +196,7 @@ class Solver:
             infeasible_rows=tuple(rows),
             lp_size=tally.lp_size,
             message=out.message,
+            kept_basis_solves=tally.kept_basis,
         )
 
 

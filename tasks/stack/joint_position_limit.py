@@ -48,23 +48,40 @@ class JointPositionLimitTask(JointTask):
         self.lower = np.asarray(lower, dtype=float)  # [rad]
         self.upper = np.asarray(upper, dtype=float)  # [rad]
         self.brake = None if brake_acceleration is None else np.asarray(brake_acceleration, float)
+        self._brake_cache: tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
 
     def _travel(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         """How far each joint may move this step, ``(lo, hi)`` [rad]."""
-        q = ctx.q[self.iq]
-        lo, hi = self.lower - q, self.upper - q  # [rad]
-        if self.brake is not None:
-            ts, a = ctx.ts, self.brake
-            hi = np.minimum(hi, ts * a * (np.sqrt(ts**2 + 2.0 * np.maximum(hi, 0.0) / a) - ts))
-            lo = np.maximum(lo, -ts * a * (np.sqrt(ts**2 + 2.0 * np.maximum(-lo, 0.0) / a) - ts))
-        return lo, hi
+        q = ctx.q.take(self.iq)
+        if self.brake is None:
+            return self.lower - q, self.upper - q
+        # Both sides at once, as distances d = (q_max − q, q − q_min) ≥ … toward each limit:
+        # a·Ts·(√(Ts² + 2d/a) − Ts) = √((a·Ts²)² + 2a·Ts²·d) − a·Ts² (constants per Ts).
+        k = self._brake_terms(ctx.ts)
+        d = np.concatenate([self.upper - q, q - self.lower])
+        stop = np.sqrt(k[0] + k[1] * np.maximum(d, 0.0)) - k[2]
+        np.minimum(d, stop, out=d)
+        m = q.size
+        return -d[m:], d[:m]
+
+    def _brake_terms(self, ts: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``((a·Ts²)², 2a·Ts², a·Ts²)`` for both sides, kept for the last ``ts``."""
+        cached = self._brake_cache
+        if cached is None or cached[0] != ts:
+            assert self.brake is not None
+            a = np.concatenate([self.brake, self.brake])
+            at2 = a * ts**2
+            cached = (ts, (at2**2, 2.0 * at2, at2))
+            self._brake_cache = cached
+        return cached[1]
 
     def compute_rows(self, ctx: Context) -> Rows:
         return Rows(ctx.ts * self._S, *self._travel(ctx))
 
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = self._travel(ctx)
-        return lo / ctx.ts, hi / ctx.ts  # [rad/s]
+        inv = 1.0 / ctx.ts
+        return lo * inv, hi * inv  # [rad/s]
 
 
 _Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]

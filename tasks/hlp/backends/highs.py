@@ -28,8 +28,10 @@ import time
 import highspy
 import numpy as np
 
+from tasks.hlp.backends.kept_basis import CheckedBasis, KeptBasis
 from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel, RowwiseLP, to_rowwise
 from tasks.tolerances import (
+    KEPT_BASIS_MAX_ENTRIES,
     LP_DUAL_FEASIBILITY,
     LP_ITERATION_LIMIT,
     LP_PRIMAL_FEASIBILITY,
@@ -47,6 +49,9 @@ _STATUS = {
     _MS.kTimeLimit: BackendStatus.TIME_LIMIT,
 }
 _RETRYABLE = (BackendStatus.ERROR,)
+_KEPT_FORMS = 16  # numpy forms of bases remembered (HighsLP._kept_form)
+HIGHS_INFINITE = 1e20  # HiGHS's infinite_cost and infinite_bound
+HIGHS_LARGE_MATRIX = 1e15  # HiGHS's large_matrix_value: larger coefficients are rejected
 
 Basis = highspy.HighsBasis
 
@@ -84,14 +89,24 @@ _silence_banner()
 class HighsLP:
     """A kept HiGHS LP: load a model, change costs/bounds, solve hot-started.
 
+    Before HiGHS runs, the current basis is checked against the loaded numbers
+    (:mod:`tasks.hlp.backends.kept_basis`): when it is still optimal — in a control loop, most
+    steps — its point is the answer and HiGHS is neither given the model nor run. So the
+    model is passed to HiGHS lazily, on the first solve the check does not answer.
+
     Args:
         options: HiGHS options over :data:`HIGHS_OPTIONS` (benchmarks compare settings).
+        check_basis: try the kept basis before running HiGHS (False: HiGHS every solve).
     """
 
-    def __init__(self, *, options: dict[str, object] | None = None) -> None:
+    def __init__(
+        self, *, options: dict[str, object] | None = None, check_basis: bool = True
+    ) -> None:
         self._h = highspy.Highs()
         for name, value in {**HIGHS_OPTIONS, **(options or {})}.items():
             self._h.setOptionValue(name, value)
+        self.check_basis = check_basis
+        self._try_check = check_basis  # reset by every load
         self._auto_scale = options is None or "simplex_scale_strategy" not in options
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
@@ -99,16 +114,28 @@ class HighsLP:
         self._ncol = 0
         self._cols = np.zeros(0, dtype=np.int32)
         self._integrality = np.zeros(0, dtype=np.int32)
+        self._model: RowwiseLP | None = None  # the loaded LP (costs, row bounds: own copies)
+        self._synced = False  # HiGHS holds the loaded LP and the current basis
+        self._basis: Basis | None = None  # the current basis (None: HiGHS's own, if any)
+        self._kept: KeptBasis | None = None  # its numpy form, made on demand
+        self._factor: CheckedBasis | None = None  # set while the last solve was the check's
+        self._kept_forms: dict[int, tuple[Basis, KeptBasis]] = {}
+        self._A: np.ndarray | None = None  # the loaded LP's matrix, dense (for the check)
+        self._bounds = (np.zeros(0), np.zeros(0))  # (lb, ub) of [columns | rows], own copies
+        self._in_range = self._costs_in_range = False
+        self._pattern: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def shape(self) -> tuple[int, int] | None:
         return self._shape
 
     def load(self, model: RowwiseLP | LinearModel, *, basis: Basis | None = None) -> None:
-        """Pass ``model``; keep a hot start if the dimensions did not change.
+        """Take ``model``; keep a hot start if the dimensions did not change.
 
         Args:
             model: the LP in row-wise form (or a dense/sparse ``LinearModel``, ``H`` unused).
+                Its arrays are read until the next ``load`` (costs and row bounds are copied:
+                :meth:`set_costs` and :meth:`set_row_bounds` change the copies).
             basis: basis to start from; defaults to the current one when the new
                 model has the same shape as the loaded one.
 
@@ -116,10 +143,38 @@ class HighsLP:
         :meth:`solve` reports it as an ``ERROR`` status.
         """
         lp = model if isinstance(model, RowwiseLP) else to_rowwise(model)
-        nrow, ncol = lp.shape
-        same = self._shape == (nrow, ncol)
+        shape = lp.shape
+        same = self._shape == shape
         if basis is None and same:
-            basis = self._h.getBasis()
+            basis = self.basis()
+        ncol = shape[1]
+        lb = np.concatenate([lp.col_lb, lp.row_lb]).astype(float, copy=False)
+        ub = np.concatenate([lp.col_ub, lp.row_ub]).astype(float, copy=False)
+        self._model = lp._replace(c=np.array(lp.c, dtype=float), col_lb=lb[:ncol],
+                                  col_ub=ub[:ncol], row_lb=lb[ncol:], row_ub=ub[ncol:])  # fmt: skip
+        self._bounds = (lb, ub)
+        self._in_range = _finite_in_range(np.concatenate([lb, ub])) and (
+            np.abs(lp.values).max(initial=0.0) < HIGHS_LARGE_MATRIX
+        )
+        self._costs_in_range = _costs_in_range(self._model.c)
+        self._shape = shape
+        self._synced = False
+        self._rejected = False
+        self._factor = None
+        self._A = None
+        self._try_check = self.check_basis and shape[0] * shape[1] <= KEPT_BASIS_MAX_ENTRIES
+        if basis is not None and basis.valid and same:
+            if basis is not self._basis:
+                self._basis, self._kept = basis, None
+        else:
+            self._basis, self._kept = None, None
+
+    def _sync(self) -> None:
+        """Pass the loaded LP (and the current basis) to HiGHS, if it does not hold them."""
+        if self._synced or self._model is None:
+            return
+        lp = self._model
+        nrow, ncol = lp.shape
         if self._integrality.size != ncol:
             self._integrality = np.zeros(ncol, dtype=np.int32)  # mandatory, all continuous
             self._cols = np.arange(ncol, dtype=np.int32)
@@ -130,14 +185,14 @@ class HighsLP:
             lp.c, lp.col_lb, lp.col_ub, lp.row_lb, lp.row_ub,
             lp.starts, lp.index, lp.values, self._integrality,
         )  # fmt: skip
+        self._synced = True
         self._rejected = status == highspy.HighsStatus.kError
         if self._rejected:
-            self._shape = None
+            self._basis = self._kept = None
             return
-        self._shape = (nrow, ncol)
         self._ncol = ncol
-        if basis is not None and basis.valid and same:
-            self._h.setBasis(basis)
+        if self._basis is not None:
+            self._h.setBasis(self._basis)
 
     def _choose_scaling(self, lp: RowwiseLP) -> None:
         """Scaling off for a well-ranged model, HiGHS's default otherwise (module docstring)."""
@@ -151,40 +206,66 @@ class HighsLP:
 
     def set_costs(self, c: np.ndarray) -> None:
         """Replace the whole cost vector (basis kept)."""
-        self._h.changeColsCost(self._ncol, self._cols, c)
+        assert self._model is not None
+        np.copyto(self._model.c, c)
+        self._costs_in_range = _costs_in_range(self._model.c)
+        self._factor = None
+        if self._synced:
+            self._h.changeColsCost(self._ncol, self._cols, self._model.c)
 
     def set_row_bounds(self, rows: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
         """Change the bounds of ``rows`` (basis kept)."""
+        assert self._model is not None
         rows = np.asarray(rows, dtype=np.int32)
         if rows.size:
-            self._h.changeRowsBounds(rows.size, rows, np.asarray(lb, float), np.asarray(ub, float))
+            lb, ub = np.asarray(lb, float), np.asarray(ub, float)
+            self._model.row_lb[rows] = lb
+            self._model.row_ub[rows] = ub
+            self._in_range = self._in_range and _finite_in_range(np.concatenate([lb, ub]))
+            self._factor = None
+            if self._synced:
+                self._h.changeRowsBounds(rows.size, rows, lb, ub)
 
     def row_duals(self) -> np.ndarray:
         """Row duals of the last optimal solve (HiGHS's sign convention: ∂objective/∂bound)."""
+        if self._factor is not None:
+            return self._factor.y.copy()
         return np.array(self._h.getSolution().row_dual)
 
     def basis(self) -> Basis:
-        """A copy of the current basis (to restore later with ``set_basis``)."""
-        return self._h.getBasis()
+        """The current basis (to restore later with ``set_basis``; do not modify it)."""
+        if self._basis is None:
+            self._basis = self._h.getBasis()
+        return self._basis
 
     def basic_variables(self) -> np.ndarray | None:
         """The current basis as HiGHS orders it: column ``j`` as ``j``, row ``r`` as ``−1 − r``
         (None when HiGHS has no factored basis)."""
+        if self._factor is not None and self._kept is not None:
+            return self._kept.basic_variables
+        self._sync()
         status, basic = self._h.getBasicVariables()
         return np.asarray(basic) if status == highspy.HighsStatus.kOk else None
 
     def btran(self, rhs: np.ndarray) -> np.ndarray | None:
         """``y = B⁻ᵀ rhs`` with the current factored basis ``B`` (``rhs`` in basis order, see
         :meth:`basic_variables`): for the basic costs of an objective, its row duals."""
-        status, y = self._h.getBasisTransposeSolve(np.ascontiguousarray(rhs, dtype=float))
+        rhs = np.ascontiguousarray(rhs, dtype=float)
+        if self._factor is not None and self._kept is not None and self._A is not None:
+            return self._kept.btran(self._A, self._factor, rhs)
+        self._sync()
+        status, y = self._h.getBasisTransposeSolve(rhs)
         return np.asarray(y) if status == highspy.HighsStatus.kOk else None
 
     def set_basis(self, basis: Basis) -> None:
-        if basis.valid:
-            self._h.setBasis(basis)
+        if basis.valid and basis is not self._basis:
+            self._basis, self._kept, self._factor = basis, None, None
+            if self._synced:
+                self._h.setBasis(basis)
 
     def solve(self, *, time_limit_s: float | None = None) -> BackendSolution:
-        """Run the simplex from the current basis and return the solution.
+        """The optimum from the current basis: the kept basis if it is still optimal
+        (:mod:`tasks.hlp.backends.kept_basis`), else a HiGHS run from it.
 
         Args:
             time_limit_s: budget of this solve (retry included) [s]; ``LP_TIME_LIMIT`` if None.
@@ -193,12 +274,26 @@ class HighsLP:
         after hot starts from a stale basis and on badly scaled LPs) is retried once from
         scratch with the primal simplex, within what is left of the budget.
         """
+        budget = LP_TIME_LIMIT if time_limit_s is None else time_limit_s
+        if budget <= 0.0:
+            return BackendSolution(BackendStatus.TIME_LIMIT, None, float("nan"), 0, 0.0,
+                                   "time limit")  # fmt: skip
+        t0 = time.perf_counter()
+        if self._try_check and self._basis is not None:
+            checked = self._check()
+            if checked is not None:
+                self._factor = checked
+                return BackendSolution(BackendStatus.OPTIMAL, checked.z, checked.objective, 0,
+                                       time.perf_counter() - t0, kept_basis=True)  # fmt: skip
+            # The LP moved off its basis: its next solves (until the next load) are HiGHS's,
+            # whose hot start is then one pass of the model away (measured: SLP in transients).
+            self._try_check = False
+        self._sync()
+        self._factor = None
         if self._rejected:
             msg = "HiGHS rejected the model (a coefficient or bound out of its range)"
             return BackendSolution(BackendStatus.ERROR, None, float("nan"), 0, 0.0, msg)
-        budget = LP_TIME_LIMIT if time_limit_s is None else time_limit_s
-        t0 = time.perf_counter()
-        sol = self._run(budget)
+        sol = self._run(budget - (time.perf_counter() - t0))
         if sol.status in _RETRYABLE:
             left = budget - (time.perf_counter() - t0)
             if left <= 0.0:
@@ -211,7 +306,46 @@ class HighsLP:
                 iterations=sol.iterations + retry.iterations,
                 solver_time_s=sol.solver_time_s + retry.solver_time_s,
             )
+        self._basis, self._kept = None, None  # HiGHS's, read when asked for
         return sol
+
+    def _check(self) -> CheckedBasis | None:
+        """The kept basis checked against the loaded LP (None: not optimal, or not checked)."""
+        lp = self._model
+        assert lp is not None and self._basis is not None
+        if not (self._in_range and self._costs_in_range):
+            return None  # HiGHS would read such numbers as infinite, or reject them
+        if self._kept is None:
+            self._kept = self._kept_form(self._basis)
+        if not self._kept.usable:
+            return None
+        if self._A is None:
+            self._A = self._dense_matrix(lp)
+        return self._kept.check(self._A, lp.c, *self._bounds)
+
+    def _kept_form(self, basis: Basis) -> KeptBasis:
+        """The numpy form of ``basis``, remembered for the last few basis objects (SLP keeps
+        one per level and sets each again every call)."""
+        hit = self._kept_forms.get(id(basis))
+        if hit is not None and hit[0] is basis:
+            return hit[1]
+        kept = KeptBasis(np.array(basis.col_status, dtype=np.int8),
+                         np.array(basis.row_status, dtype=np.int8))  # fmt: skip
+        if len(self._kept_forms) >= _KEPT_FORMS:
+            del self._kept_forms[next(iter(self._kept_forms))]
+        self._kept_forms[id(basis)] = (basis, kept)  # the basis held: its id stays unique
+        return kept
+
+    def _dense_matrix(self, lp: RowwiseLP) -> np.ndarray:
+        """``A`` of the row-wise LP, dense (the entries' row indices kept per pattern)."""
+        pat = self._pattern
+        if pat is None or pat[0] is not lp.starts or pat[1] is not lp.index:
+            counts = np.diff(np.append(lp.starts, lp.values.size))
+            pat = (lp.starts, lp.index, np.repeat(np.arange(lp.shape[0]), counts))
+            self._pattern = pat
+        A = np.zeros(lp.shape)
+        A[pat[2], lp.index] = lp.values
+        return A
 
     def _run(self, budget: float) -> BackendSolution:
         h = self._h
@@ -237,6 +371,16 @@ class HighsLP:
             return BackendSolution(status, None, float("nan"), iters, elapsed, msg)
         z = np.array(h.getSolution().col_value)
         return BackendSolution(status, z, float(h.getObjectiveValue()), iters, elapsed)
+
+
+def _finite_in_range(b: np.ndarray) -> bool:
+    """No finite bound that HiGHS reads as infinite."""
+    a = np.abs(b)
+    return np.count_nonzero(a >= HIGHS_INFINITE) == np.count_nonzero(a == np.inf)
+
+
+def _costs_in_range(c: np.ndarray) -> bool:
+    return bool(np.abs(c).max(initial=0.0) < HIGHS_INFINITE)
 
 
 def solve_lp(model: LinearModel | RowwiseLP) -> BackendSolution:

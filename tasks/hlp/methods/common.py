@@ -23,6 +23,7 @@ class Tally:
 
     solves: int = 0
     iterations: int = 0
+    kept_basis: int = 0  # solves answered by the kept basis (no HiGHS run)
     solver_time_s: float = 0.0
     lp_size: tuple[int, int, int] | None = None
     deadline: float | None = None
@@ -34,6 +35,7 @@ class Tally:
     def add(self, sol: BackendSolution) -> BackendSolution:
         self.solves += 1
         self.iterations += max(sol.iterations, 0)
+        self.kept_basis += sol.kept_basis
         self.solver_time_s += sol.solver_time_s
         return sol
 

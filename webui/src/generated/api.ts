@@ -1357,6 +1357,12 @@ export interface components {
             infeasible_rows: string[];
             /** Iterations */
             iterations: number;
+            /**
+             * Kept Basis Solves
+             * @description LP solves answered by the last optimal basis, checked optimal for this LP (no HiGHS run)
+             * @default 0
+             */
+            kept_basis_solves: number;
             /** Levels */
             levels: string[];
             /** Lp Size */

@@ -1,0 +1,145 @@
+r"""The last optimal basis, checked against a changed LP before HiGHS is run.
+
+A control loop changes its LP a little every step and the last optimal basis usually stays
+optimal: hot-started, HiGHS then runs 0 simplex iterations, yet a ``passModel`` and a ``run``
+cost ~100–300 µs of fixed work (model pass, scaling, factorisation, its own checks). This
+module does what that run does, on the LP's dense form, for LPs up to ``KEPT_BASIS_MAX_ENTRIES``
+matrix entries. In the LP
+
+.. math::  \min c^\top z \quad\text{s.t.}\quad s = A z,\;\; l \le z \le u,\;\; L \le s \le U
+
+a basis names ``m`` basic variables among the columns ``z`` and the row activities ``s``.
+The nonbasic ones sit on the bound their status names; the basic columns solve
+``A[N_r, B_c] z_B = s_{N_r} − A[N_r, N_c] z_N`` over the nonbasic rows (as many as there are
+basic columns); the row duals solve ``A[N_r, B_c]^\top y_{N_r} = c_{B_c}`` (``y = 0`` on basic
+rows), the reduced costs are ``d = c − A^\top y``. The basis is **accepted** only when
+
+* the nonbasic rows' activities land on their bounds and the basic columns' reduced costs
+  vanish, to the tolerances below (else the factor is too ill-conditioned to trust);
+* the point is primal feasible: every column and every row activity within its bounds
+  ± ``LP_PRIMAL_FEASIBILITY``;
+* it is dual feasible: a column at its lower bound has ``d ≥ −LP_DUAL_FEASIBILITY``, at its
+  upper ``d ≤ +tol``, a free nonbasic ``|d| ≤ tol``, a fixed one any sign; a row at its lower
+  bound ``y ≥ −tol``, at its upper ``y ≤ tol`` (HiGHS's sign convention), an equality any.
+
+Those are HiGHS's own optimality conditions with HiGHS's own tolerances (the two constants are
+the options HiGHS gets), checked on the unscaled LP: an accepted basis is an optimal basis of
+the LP, and its point is what HiGHS returns from it after 0 iterations. A rejected one is
+handed to HiGHS as the hot start (:class:`tasks.hlp.backends.highs.HighsLP`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from scipy.linalg import lapack
+
+from tasks.tolerances import KEPT_BASIS_MAX_ENTRIES, LP_DUAL_FEASIBILITY, LP_PRIMAL_FEASIBILITY
+
+# HiGHS's basis statuses (highspy.HighsBasisStatus).
+LOWER, BASIC, UPPER, ZERO = 0, 1, 2, 3
+
+
+class CheckedBasis(NamedTuple):
+    """An accepted basis: the LP's optimal point, its row duals and the basis factor."""
+
+    z: np.ndarray  # (ncol,) column values
+    y: np.ndarray  # (nrow,) row duals, HiGHS's sign convention
+    objective: float
+    lu: np.ndarray  # LU factor of A[N_r, B_c] (LAPACK getrf), for :meth:`KeptBasis.btran`
+    piv: np.ndarray
+
+
+class KeptBasis:
+    """A basis (HiGHS statuses) with the index sets its check needs.
+
+    Variables are ``[columns | rows]`` (a row's variable is its activity), as in the
+    bounds ``lb``, ``ub`` that :meth:`check` takes.
+
+    Args:
+        col_status: status of each column (``LOWER``, ``BASIC``, ``UPPER``, ``ZERO``).
+        row_status: status of each row.
+    """
+
+    def __init__(self, col_status: np.ndarray, row_status: np.ndarray) -> None:
+        ncol, nrow = col_status.size, row_status.size
+        status = np.concatenate([col_status, row_status]).astype(np.int8, copy=False)
+        nvar = status.size
+        self.shape = (nrow, ncol)
+        basic = status == BASIC
+        idx = np.flatnonzero(basic)
+        split = int(np.searchsorted(idx, ncol))
+        self.basic_cols, self.basic_rows = idx[:split], idx[split:] - ncol
+        self.rows = np.flatnonzero(~basic[ncol:])  # the nonbasic rows N_r
+        self._row_vars = ncol + self.rows
+        k = split
+        known = nvar and status[status.argmin()] >= LOWER and status[status.argmax()] <= ZERO
+        self.usable = (bool(known) and k == self.rows.size and k > 0
+                       and nrow * ncol <= KEPT_BASIS_MAX_ENTRIES)  # fmt: skip
+        lower, upper = status == LOWER, status == UPPER
+        # Where a variable's value comes from in [lb | ub | 0]: its bound, or 0 (basic, free).
+        at = np.arange(nvar)
+        self._src = np.where(lower, at, np.where(upper, at + nvar, 2 * nvar))
+        self._sign = lower - upper.astype(np.float64)  # d·sign ≥ 0 wanted (0: basic, free)
+        self._free = np.flatnonzero(status == ZERO)  # nonbasic at 0: d = 0 wanted
+        self._square = (self.rows[:, None] * ncol + self.basic_cols).ravel()
+        # The basis in HiGHS's order for a BTRAN: columns as j, rows as −1 − r.
+        self.basic_variables = np.concatenate([self.basic_cols, -1 - self.basic_rows])
+
+    def check(
+        self, A: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray
+    ) -> CheckedBasis | None:
+        """The optimum of ``min cᵀz, lb ≤ [z | A z] ≤ ub`` from this basis, or None when the
+        basis is not optimal for it (or singular, or its solves do not reproduce the bounds
+        the nonbasic rows sit on)."""
+        if not self.usable or A.shape != self.shape:
+            return None
+        nrow, ncol = self.shape
+        ptol, dtol = LP_PRIMAL_FEASIBILITY, LP_DUAL_FEASIBILITY
+        rows, bc, k = self.rows, self.basic_cols, self.basic_cols.size
+        u = np.concatenate([lb, ub, _ZERO]).take(self._src)  # nonbasic values, basic 0
+        if not math.isfinite(float(u @ u)):
+            return None  # a bound a nonbasic variable sits on turned infinite
+        z = u[:ncol]
+        target = u.take(self._row_vars)  # the bounds the nonbasic rows sit on
+        M = A.reshape(-1).take(self._square).reshape(k, k)
+        lu, piv, info = lapack.dgetrf(M)
+        if info != 0:
+            return None
+        zb, _ = lapack.dgetrs(lu, piv, target - (A @ z).take(rows))
+        z[bc] = zb
+        np.dot(A, z, out=u[ncol:])
+        if not math.isfinite(float(u @ u)):
+            return None  # the solve overflowed
+        out = np.maximum(lb - u, u - ub)  # primal infeasibility of every variable
+        res = np.abs(u.take(self._row_vars) - target)  # nonbasic rows off their bound
+        if out[out.argmax()] > ptol or res[res.argmax()] > ptol:
+            return None
+        y = np.zeros(nrow)
+        y[rows], _ = lapack.dgetrs(lu, piv, c.take(bc), trans=1)
+        g = np.concatenate([c - A.T @ y, y])  # reduced costs of columns; a row's is its dual
+        w = self._sign * g
+        w[lb == ub] = 0.0  # a fixed variable (or an equality row) takes either sign
+        gb = np.abs(g.take(bc))  # basic reduced costs: 0 up to the solve's residual
+        if w[w.argmin()] < -dtol or gb[gb.argmax()] > dtol:
+            return None
+        if self._free.size and np.abs(g.take(self._free)).max() > dtol:
+            return None
+        return CheckedBasis(z, y, float(c @ z), lu, piv)
+
+    def btran(self, A: np.ndarray, factor: CheckedBasis, rhs: np.ndarray) -> np.ndarray:
+        """``y`` with ``Bᵀy = rhs`` for ``B = [A[:, B_c] | I[:, B_r]]`` (``rhs`` in the order
+        of :attr:`basic_variables`): the row duals of an objective with these basic costs."""
+        k = self.basic_cols.size
+        rc, rr = rhs[:k], rhs[k:]
+        y = np.zeros(self.shape[0])
+        y[self.basic_rows] = rr
+        # A[N_r, B_c]ᵀ y_N + A[B_r, B_c]ᵀ y_B = rhs_c
+        b = rc - A[self.basic_rows][:, self.basic_cols].T @ rr
+        y[self.rows], _ = lapack.dgetrs(factor.lu, factor.piv, b, trans=1)
+        return y
+
+
+_ZERO = np.zeros(1)
