@@ -45,6 +45,7 @@ from benchmarks import common
 from server.sim.headless import run_preset
 from server.sim.session import SOLVE_BUDGET, Session, SolverConfig
 from server.sim.telemetry import StepRecord
+from tasks.hlp.solver import Solver
 from tasks.presets import load_preset
 
 PRESET = "dual_arm_assembly"
@@ -59,17 +60,21 @@ class Config:
     method: str
     regularization: str
     qp_backend: str | None = None
+    kept_basis: bool = True  # False: HiGHS runs for every LP solve (Solver(kept_basis=False))
 
     @property
     def label(self) -> str:
         qp = f" ({self.qp_backend})" if self.qp_backend else ""
-        return f"{self.method}-{self.regularization}{qp}"
+        every = "" if self.kept_basis else " (HiGHS every solve)"
+        return f"{self.method}-{self.regularization}{qp}{every}"
 
 
 CONFIGS = (
     Config("wlp", "l1"),
+    Config("wlp", "l1", kept_basis=False),
     Config("wlp-adaptive", "l1"),
     Config("slp", "l1"),
+    Config("slp", "l1", kept_basis=False),
     Config("dt", "l1"),
     Config("wlp", "l2", "daqp"),
     Config("wlp", "l2", "proxsuite"),
@@ -144,6 +149,11 @@ def replay(
     for c in configs:
         s = Session(preset, solver=SolverConfig(c.method, c.regularization, None, c.qp_backend),
                     capacity=1, measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
+        if not c.kept_basis:  # the same solver, HiGHS for every LP
+            budget = s.solver.time_limit_s
+            s.solver = Solver(c.method, regularization=c.regularization, kept_basis=False)
+            s.solver.time_limit_s = budget
+            s.solver.solve(s.compiled.fill(s._state()), time_limit_s=budget)  # primed, as s was
         sessions.append(s)
     series = [Series(c) for c in configs]
     block = max(1, block)
@@ -181,8 +191,9 @@ class _Timers:
         self._calls.clear()
 
 
-def phases(states: list, steps: int) -> dict[str, float]:
-    """Median time of each phase of a wlp-ℓ1 step [µs] over the first ``steps`` states."""
+def phases(states: list, steps: int) -> dict[str, tuple[float, int]]:
+    """Median time of each phase of a wlp-ℓ1 step [µs] over the first ``steps`` states, and
+    in how many steps it ran (HiGHS only when the kept-basis check fails)."""
     import mujoco
 
     preset = load_preset(PRESET)
@@ -195,8 +206,10 @@ def phases(states: list, steps: int) -> dict[str, float]:
     timers.wrap(stack.robot, "update", "kinematics")
     timers.wrap(stack, "fill", "kinematics + task rows")
     timers.wrap(solver, "_refresh", "LP refresh (compiled plan)")
-    timers.wrap(lp, "load", "backend load (passModel + basis)")
-    timers.wrap(lp, "_run", "HiGHS run() + solution")
+    timers.wrap(lp, "load", "HighsLP.load (copies, range checks)")
+    timers.wrap(lp, "_check", "kept-basis check")
+    timers.wrap(lp, "_sync", "HiGHS passModel + setBasis (check failed)")
+    timers.wrap(lp, "_run", "HiGHS run() + solution (check failed)")
     timers.wrap(solver, "solve", "Solver.solve (whole)")
     timers.wrap(session, "_record", "telemetry record")
     step_fn = mujoco.mj_step
@@ -217,13 +230,15 @@ def phases(states: list, steps: int) -> dict[str, float]:
             timers.end_step()
     finally:
         mujoco.mj_step = step_fn
-    med = {k: common.median(v) * 1e6 for k, v in timers.samples.items()}
-    med["task rows"] = med["kinematics + task rows"] - med["kinematics"]
-    solve = med["Solver.solve (whole)"]
-    parts = ("LP refresh (compiled plan)", "backend load (passModel + basis)",
-             "HiGHS run() + solution")  # fmt: skip
-    med["solve: weights, extraction, result"] = solve - sum(med[k] for k in parts)
-    med["control step (read q → command)"] = common.median(control) * 1e6
+    n = len(control)
+    med = {k: (common.median(v) * 1e6, len(v)) for k, v in timers.samples.items()}
+    med["task rows"] = (med["kinematics + task rows"][0] - med["kinematics"][0], n)
+    solve = med["Solver.solve (whole)"][0]
+    parts = ("LP refresh (compiled plan)", "HighsLP.load (copies, range checks)",
+             "kept-basis check")  # fmt: skip
+    rest = solve - sum(med[k][0] for k in parts if k in med)
+    med["solve: weights, extraction, result (check answered)"] = (rest, n)
+    med["control step (read q → command)"] = (common.median(control) * 1e6, n)
     return med
 
 
@@ -276,9 +291,12 @@ def run(args: argparse.Namespace) -> int:
     by = {r["config"]: r for r in rows}
     _ratios(by)
     ph = phases(states, min(args.phase_steps, len(states)))
-    common.write_csv(out / "step_phases.csv", [{"phase": k, "median_us": v} for k, v in ph.items()])
-    print("\nPhases of a wlp-ℓ1 step (medians, µs; a phase's median is not additive exactly):")
-    print(common.format_table(["phase", "median µs"], [[k, v] for k, v in ph.items()]))
+    phase_rows = [{"phase": k, "median_us": v, "steps": c} for k, (v, c) in ph.items()]
+    common.write_csv(out / "step_phases.csv", phase_rows)
+    print("\nPhases of a wlp-ℓ1 step (medians over the steps a phase ran, µs; not additive "
+          "exactly):")  # fmt: skip
+    print(common.format_table(["phase", "median µs", "steps"],
+                              [[k, v, c] for k, (v, c) in ph.items()]))  # fmt: skip
     rtf, wall = headless_rtf()
     print(f"\nHeadless 5 s dual-arm wlp-ℓ1 run (physics, exact metrics, telemetry): {wall:.3f} s "
           f"wall, real-time factor {rtf:.1f}× (best of 3)")  # fmt: skip
@@ -295,6 +313,17 @@ def _ratios(by: dict[str, dict[str, Any]]) -> None:
         print(f"\nSLP / WLP (ℓ1, same build, same states): per call "
               f"{slp['solve_median_us'] / wlp['solve_median_us']:.2f}×, inside HiGHS "
               f"{slp['solver_median_us'] / wlp['solver_median_us']:.2f}× (medians)")  # fmt: skip
+    wlp_h, slp_h = by.get("wlp-l1 (HiGHS every solve)"), by.get("slp-l1 (HiGHS every solve)")
+    if wlp_h and slp_h:
+        print(f"SLP / WLP, both with HiGHS for every solve: per call "
+              f"{slp_h['solve_median_us'] / wlp_h['solve_median_us']:.2f}×, inside HiGHS "
+              f"{slp_h['solver_median_us'] / wlp_h['solver_median_us']:.2f}×")  # fmt: skip
+    for kept, every in ((wlp, wlp_h), (slp, slp_h)):
+        if kept and every:
+            print(f"{kept['config']}: the kept-basis check takes Solver.solve from "
+                  f"{every['solve_median_us']:.0f} to {kept['solve_median_us']:.0f} µs median "
+                  f"({every['solve_median_us'] / kept['solve_median_us']:.2f}×), failures "
+                  f"{every['failures']} → {kept['failures']}")  # fmt: skip
     if wlp and ad:
         print(f"wlp-adaptive / wlp per call: {ad['solve_median_us'] / wlp['solve_median_us']:.2f}×")
     dq, pq = by.get("hqp-l2 (daqp)"), by.get("hqp-l2 (proxsuite)")

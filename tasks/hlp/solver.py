@@ -62,6 +62,9 @@ class Solver:
         time_limit_s: default budget of one call [s] (None: each solve's own limit).
         adaptive_pin: adaptive WLP pins verified levels after a failure (exact);
             False is the letter's plain γ-raising loop.
+        kept_basis: check the last optimal basis before running HiGHS
+            (:mod:`tasks.hlp.backends.kept_basis`); False runs HiGHS for every LP solve
+            (benchmarks compare the two; the answers are the same LP optima).
     """
 
     def __init__(
@@ -74,6 +77,7 @@ class Solver:
         qp_backend: QPBackend | str = QPBackend.DAQP,
         time_limit_s: float | None = None,
         adaptive_pin: bool = True,
+        kept_basis: bool = True,
     ) -> None:
         self.method = Method(method)
         self.regularization = Regularization(regularization)
@@ -84,12 +88,14 @@ class Solver:
         self._plan: ElasticLP | None = None
         qp = self.qp_backend.value
         if self.method == Method.WLP:
-            self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma, qp_backend=qp)
+            self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma, qp_backend=qp,
+                                    kept_basis=kept_basis)  # fmt: skip
         elif self.method == Method.WLP_ADAPTIVE:
             g0 = DEFAULT_ADAPTIVE_GAMMA0 if gamma is None else gamma
-            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin, qp_backend=qp)
+            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin, qp_backend=qp,
+                                     kept_basis=kept_basis)  # fmt: skip
         elif self.method == Method.SLP:
-            self._impl = SequentialLP(qp_backend=qp)
+            self._impl = SequentialLP(qp_backend=qp, kept_basis=kept_basis)
         elif self.method == Method.DT:
             self._impl = DualityTrickLP(qp_backend=qp)
         else:

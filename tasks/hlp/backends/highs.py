@@ -50,7 +50,7 @@ _STATUS = {
 }
 _RETRYABLE = (BackendStatus.ERROR,)
 _KEPT_FORMS = 16  # numpy forms of bases remembered (HighsLP._kept_form)
-HIGHS_INFINITE = 1e20  # HiGHS's infinite_cost and infinite_bound
+
 HIGHS_LARGE_MATRIX = 1e15  # HiGHS's large_matrix_value: larger coefficients are rejected
 
 Basis = highspy.HighsBasis
@@ -122,7 +122,7 @@ class HighsLP:
         self._kept_forms: dict[int, tuple[Basis, KeptBasis]] = {}
         self._A: np.ndarray | None = None  # the loaded LP's matrix, dense (for the check)
         self._bounds = (np.zeros(0), np.zeros(0))  # (lb, ub) of [columns | rows], own copies
-        self._in_range = self._costs_in_range = False
+        self._in_range = False
         self._pattern: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
@@ -153,10 +153,9 @@ class HighsLP:
         self._model = lp._replace(c=np.array(lp.c, dtype=float), col_lb=lb[:ncol],
                                   col_ub=ub[:ncol], row_lb=lb[ncol:], row_ub=ub[ncol:])  # fmt: skip
         self._bounds = (lb, ub)
-        self._in_range = _finite_in_range(np.concatenate([lb, ub])) and (
-            np.abs(lp.values).max(initial=0.0) < HIGHS_LARGE_MATRIX
-        )
-        self._costs_in_range = _costs_in_range(self._model.c)
+        # No coefficient HiGHS rejects (≥ 1e15; costs and bounds it reads as infinite, the
+        # check itself refuses). One dot product: a NaN fails it too.
+        self._in_range = bool(lp.values @ lp.values < HIGHS_LARGE_MATRIX**2)
         self._shape = shape
         self._synced = False
         self._rejected = False
@@ -208,7 +207,6 @@ class HighsLP:
         """Replace the whole cost vector (basis kept)."""
         assert self._model is not None
         np.copyto(self._model.c, c)
-        self._costs_in_range = _costs_in_range(self._model.c)
         self._factor = None
         if self._synced:
             self._h.changeColsCost(self._ncol, self._cols, self._model.c)
@@ -221,7 +219,6 @@ class HighsLP:
             lb, ub = np.asarray(lb, float), np.asarray(ub, float)
             self._model.row_lb[rows] = lb
             self._model.row_ub[rows] = ub
-            self._in_range = self._in_range and _finite_in_range(np.concatenate([lb, ub]))
             self._factor = None
             if self._synced:
                 self._h.changeRowsBounds(rows.size, rows, lb, ub)
@@ -313,8 +310,8 @@ class HighsLP:
         """The kept basis checked against the loaded LP (None: not optimal, or not checked)."""
         lp = self._model
         assert lp is not None and self._basis is not None
-        if not (self._in_range and self._costs_in_range):
-            return None  # HiGHS would read such numbers as infinite, or reject them
+        if not self._in_range:
+            return None  # HiGHS rejects the model
         if self._kept is None:
             self._kept = self._kept_form(self._basis)
         if not self._kept.usable:
@@ -371,16 +368,6 @@ class HighsLP:
             return BackendSolution(status, None, float("nan"), iters, elapsed, msg)
         z = np.array(h.getSolution().col_value)
         return BackendSolution(status, z, float(h.getObjectiveValue()), iters, elapsed)
-
-
-def _finite_in_range(b: np.ndarray) -> bool:
-    """No finite bound that HiGHS reads as infinite."""
-    a = np.abs(b)
-    return np.count_nonzero(a >= HIGHS_INFINITE) == np.count_nonzero(a == np.inf)
-
-
-def _costs_in_range(c: np.ndarray) -> bool:
-    return bool(np.abs(c).max(initial=0.0) < HIGHS_INFINITE)
 
 
 def solve_lp(model: LinearModel | RowwiseLP) -> BackendSolution:

@@ -30,7 +30,6 @@ handed to HiGHS as the hot start (:class:`tasks.hlp.backends.highs.HighsLP`).
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -100,8 +99,8 @@ class KeptBasis:
         ptol, dtol = LP_PRIMAL_FEASIBILITY, LP_DUAL_FEASIBILITY
         rows, bc, k = self.rows, self.basic_cols, self.basic_cols.size
         u = np.concatenate([lb, ub, _ZERO]).take(self._src)  # nonbasic values, basic 0
-        if not math.isfinite(float(u @ u)):
-            return None  # a bound a nonbasic variable sits on turned infinite
+        if not u @ u < _HUGE**2:
+            return None  # a bound a nonbasic variable sits on is infinite (HiGHS: ≥ 1e20)
         z = u[:ncol]
         target = u.take(self._row_vars)  # the bounds the nonbasic rows sit on
         M = A.reshape(-1).take(self._square).reshape(k, k)
@@ -111,12 +110,14 @@ class KeptBasis:
         zb, _ = lapack.dgetrs(lu, piv, target - (A @ z).take(rows))
         z[bc] = zb
         np.dot(A, z, out=u[ncol:])
-        if not math.isfinite(float(u @ u)):
-            return None  # the solve overflowed
+        if not u @ u < _HUGE**2:
+            return None  # a basic value is beyond what HiGHS counts as finite
         out = np.maximum(lb - u, u - ub)  # primal infeasibility of every variable
         res = np.abs(u.take(self._row_vars) - target)  # nonbasic rows off their bound
         if out[out.argmax()] > ptol or res[res.argmax()] > ptol:
             return None
+        if not c @ c < _HUGE**2:
+            return None  # HiGHS reads a cost ≥ 1e20 as infinite
         y = np.zeros(nrow)
         y[rows], _ = lapack.dgetrs(lu, piv, c.take(bc), trans=1)
         g = np.concatenate([c - A.T @ y, y])  # reduced costs of columns; a row's is its dual
@@ -143,3 +144,4 @@ class KeptBasis:
 
 
 _ZERO = np.zeros(1)
+_HUGE = 1e20  # HiGHS's infinite bound and cost: larger numbers are not checked here

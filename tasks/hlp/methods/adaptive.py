@@ -63,15 +63,17 @@ class AdaptiveWLP:
         max_iter: int = ADAPT_MAX_ITER,
         pin: bool = True,
         qp_backend: str = QPBackend.DAQP,
+        kept_basis: bool = True,
     ) -> None:
         self.gamma0 = gamma0
         self.factor = factor
         self.max_iter = max_iter
         self.pin = pin
         self.gammas: dict[str, float] = {}
-        self._lp = HighsLP()
+        self._lp = HighsLP(check_basis=kept_basis)
         self._qp = make_qp(qp_backend)
         self._qp_backend = qp_backend
+        self._kept_basis = kept_basis
         self._fallback: SequentialLP | None = None
         self.basis_proofs = 0  # level checks proved by the WLP's basis (no LP solved)
         self.check_solves = 0  # level checks that solved their check LP
@@ -124,7 +126,9 @@ class AdaptiveWLP:
             lp.set_costs(el.weighted_costs(eps))
         # Budget exhausted, or a weighted LP failed: finish exactly with SLP rather than
         # return a doubtful x.
-        self._fallback = self._fallback or SequentialLP(qp_backend=self._qp_backend)
+        self._fallback = self._fallback or SequentialLP(
+            qp_backend=self._qp_backend, kept_basis=self._kept_basis
+        )
         out = self._fallback.solve(el, tally)
         return out._replace(weights=eps, gammas=gam, verification=Verification.SLP_FALLBACK)
 

@@ -36,8 +36,8 @@ _RETRY = (BackendStatus.INFEASIBLE, BackendStatus.ERROR)
 class SequentialLP:
     """Persistent SLP: one kept HiGHS model, one saved basis per level."""
 
-    def __init__(self, *, qp_backend: str = QPBackend.DAQP) -> None:
-        self._lp = HighsLP()
+    def __init__(self, *, qp_backend: str = QPBackend.DAQP, kept_basis: bool = True) -> None:
+        self._lp = HighsLP(check_basis=kept_basis)
         self._qp = make_qp(qp_backend)
         self._bank = BasisBank()
 

@@ -43,9 +43,12 @@ def default_gammas(el: ElasticLP, gamma: float) -> np.ndarray:
 class WeightedLP:
     """Persistent fixed-γ WLP."""
 
-    def __init__(self, *, gamma: float = DEFAULT_GAMMA, qp_backend: str = QPBackend.DAQP) -> None:
+    def __init__(
+        self, *, gamma: float = DEFAULT_GAMMA, qp_backend: str = QPBackend.DAQP,
+        kept_basis: bool = True,
+    ) -> None:  # fmt: skip
         self.gamma = gamma
-        self._lp = HighsLP()
+        self._lp = HighsLP(check_basis=kept_basis)
         self._qp = make_qp(qp_backend)
 
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
