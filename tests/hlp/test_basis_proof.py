@@ -45,8 +45,10 @@ def proofs(monkeypatch: pytest.MonkeyPatch) -> Counter:
     """Every proof adaptive WLP takes, confirmed by its check LP (counts by kind)."""
     seen: Counter = Counter()
 
-    def confirmed(el, basic, btran, z, i, v, margins):  # type: ignore[no-untyped-def]
-        ok = basis_proves_level(el, basic, btran, z, i, v, margins)
+    def confirmed(el, basic, btran, z, i, v, margins, kept=None):  # type: ignore[no-untyped-def]
+        ok = basis_proves_level(el, basic, btran, z, i, v, margins, kept=kept)
+        if ok:
+            seen["proved from the kept basis" if kept is not None else "proved by HiGHS"] += 1
         loud = bool((v[:i] > margins[:i]).any())
         seen["proved" if ok else "not proved"] += 1
         if ok:
@@ -69,6 +71,33 @@ def test_every_proof_is_confirmed_by_its_check_lp(proofs: Counter, regularizatio
     assert proofs["proved"] >= 30, proofs
     assert proofs["not proved"] >= 10, proofs
     assert proofs["proved with a violated level above"] >= 5, proofs
+
+
+def nudged(p: HierarchicalProblem, rng: np.random.Generator, size: float) -> HierarchicalProblem:
+    """``p`` with its level rows' entries and bounds moved by ``size`` (same pattern): the
+    next step of a slowly changing task stack."""
+
+    def rows(r: Rows) -> Rows:
+        A = r.A + size * rng.normal(size=r.A.shape) * (r.A != 0)
+        shift = size * rng.normal(size=r.m)
+        return Rows(A, r.lb + shift, r.ub + shift)
+
+    levels = tuple(Level(lv.name, rows(lv.rows), lv.gamma) for lv in p.levels)
+    return HierarchicalProblem(p.n, levels, p.hard, x_lb=p.x_lb, x_ub=p.x_ub)
+
+
+@pytest.mark.parametrize("regularization", ["none", "l1"])
+def test_proofs_from_the_kept_basis_are_confirmed(proofs: Counter, regularization: str) -> None:
+    """A kept Solver on slowly changing problems: the kept-basis check answers the WLP, and
+    the proof reads that check's statuses and LU; each proof confirmed by its check LP."""
+    rng = np.random.default_rng(7)
+    for s in range(24):
+        base = random_problem(4, seed=700 + s)
+        solver = Solver("wlp-adaptive", regularization=regularization)
+        for k in range(6):
+            res = solver.solve(nudged(base, rng, 1e-5 * k))
+            assert res.ok, res.message
+    assert proofs["proved from the kept basis"] >= 20, proofs
 
 
 def two_levels(gamma: float) -> tuple[ElasticLP, HighsLP, np.ndarray, np.ndarray]:

@@ -28,7 +28,7 @@ import time
 import highspy
 import numpy as np
 
-from tasks.hlp.backends.kept_basis import CheckedBasis, KeptBasis
+from tasks.hlp.backends.kept_basis import CheckedBasis, KeptBasis, KeptDuals
 from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel, RowwiseLP, to_rowwise
 from tasks.tolerances import (
     KEPT_BASIS_MAX_ENTRIES,
@@ -253,6 +253,15 @@ class HighsLP:
         self._sync()
         status, y = self._h.getBasisTransposeSolve(rhs)
         return np.asarray(y) if status == highspy.HighsStatus.kOk else None
+
+    def kept_duals(self) -> KeptDuals | None:
+        """The basis of the last solve in the kept-basis check's form (its statuses and its
+        factor's reduced costs), or None when HiGHS answered that solve."""
+        if self._factor is None or self._kept is None or self._A is None:
+            return None
+        kept, A, factor = self._kept, self._A, self._factor
+        return KeptDuals(kept.at_lower, kept.at_upper,
+                         lambda g, tol: kept.duals(A, factor, g, tol))  # fmt: skip
 
     def set_basis(self, basis: Basis) -> None:
         if basis.valid and basis is not self._basis:

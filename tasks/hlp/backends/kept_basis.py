@@ -30,6 +30,7 @@ handed to HiGHS as the hot start (:class:`tasks.hlp.backends.highs.HighsLP`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -49,6 +50,14 @@ class CheckedBasis(NamedTuple):
     objective: float
     lu: np.ndarray  # LU factor of A[N_r, B_c] (LAPACK getrf), for :meth:`KeptBasis.btran`
     piv: np.ndarray
+
+
+class KeptDuals(NamedTuple):
+    """A checked basis as the basis proof reads it (:meth:`HighsLP.kept_duals`)."""
+
+    at_lower: np.ndarray  # (ncol + nrow,) bool: nonbasic variables that want d ≥ 0
+    at_upper: np.ndarray  # ... that want d ≤ 0 (a free nonbasic is in both)
+    duals: Callable[[np.ndarray, float], np.ndarray | None]  # g, tol ↦ reduced costs
 
 
 class KeptBasis:
@@ -83,6 +92,8 @@ class KeptBasis:
         self._src = np.where(lower, at, np.where(upper, at + nvar, 2 * nvar))
         self._sign = lower - upper.astype(np.float64)  # d·sign ≥ 0 wanted (0: basic, free)
         self._free = np.flatnonzero(status == ZERO)  # nonbasic at 0: d = 0 wanted
+        self.at_lower = lower | (status == ZERO)  # a nonbasic with d ≥ 0 wanted (free: both)
+        self.at_upper = upper | (status == ZERO)  # ... with d ≤ 0 wanted
         self._square = (self.rows[:, None] * ncol + self.basic_cols).ravel()
         # The basis in HiGHS's order for a BTRAN: columns as j, rows as −1 − r.
         self.basic_variables = np.concatenate([self.basic_cols, -1 - self.basic_rows])
@@ -129,6 +140,20 @@ class KeptBasis:
         if self._free.size and np.abs(g.take(self._free)).max() > dtol:
             return None
         return CheckedBasis(z, y, float(c @ z), lu, piv)
+
+    def duals(
+        self, A: np.ndarray, factor: CheckedBasis, g: np.ndarray, tol: float
+    ) -> np.ndarray | None:
+        """Reduced costs of the objective ``g`` (over ``[columns | rows]``, the rows' part
+        zero) at this basis, over ``[columns | rows]`` (a row's: its dual); None when the
+        basic columns' do not vanish to ``tol`` (the factor is too ill-conditioned)."""
+        nrow, ncol = self.shape
+        gc = g[:ncol]
+        y = np.zeros(nrow)
+        y[self.rows], _ = lapack.dgetrs(factor.lu, factor.piv, gc.take(self.basic_cols), trans=1)
+        d = np.concatenate([gc - y @ A, y])
+        gb = np.abs(d.take(self.basic_cols))
+        return d if gb[gb.argmax()] <= tol else None
 
     def btran(self, A: np.ndarray, factor: CheckedBasis, rhs: np.ndarray) -> np.ndarray:
         """``y`` with ``Bᵀy = rhs`` for ``B = [A[:, B_c] | I[:, B_r]]`` (``rhs`` in the order

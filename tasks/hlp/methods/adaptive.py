@@ -155,8 +155,10 @@ class AdaptiveWLP:
         if not checked.any():
             return None
         basic = lp.basic_variables() if np.isinf(pinned).all() else None
+        kept = lp.kept_duals()
         for i in np.flatnonzero(checked).tolist():
-            if basic is not None and basis_proves_level(el, basic, lp.btran, z, i, v, margins):
+            if basic is not None and basis_proves_level(el, basic, lp.btran, z, i, v, margins,
+                                                        kept=kept):  # fmt: skip
                 self.basis_proofs += 1
                 continue
             self.check_solves += 1

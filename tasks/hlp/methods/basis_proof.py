@@ -37,6 +37,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from tasks.hlp.backends.kept_basis import KeptDuals
 from tasks.hlp.elastic import ElasticLP
 from tasks.tolerances import ADAPT_BASIS_DUAL_TOL
 
@@ -51,6 +52,7 @@ def basis_proves_level(
     i: int,
     v: np.ndarray,
     margins: np.ndarray,
+    kept: KeptDuals | None = None,
 ) -> bool:
     """True when the basis proves that no point of level ``i``'s check LP has a violation
     below ``v[i] − margins[i]`` (see the module docstring).
@@ -63,33 +65,45 @@ def basis_proves_level(
         i: the level to prove.
         v: each LP level's slack objective at ``z``.
         margins: each level's check margin (a level within it is quiet).
+        kept: the same basis as the kept-basis check holds it (its statuses and LU): then
+            the signs come from the statuses and the duals from that LU (fewer operations,
+            the same conditions).
     """
     quiet = (v <= margins).tolist()
     loud = [k for k in range(i) if not quiet[k]]
     if len(loud) > 1:
         return False
-    values, row, col = el.entries()
     nrow, ncol = el.shape
     # Variables as [columns | rows]: a row's variable is its activity, its dual y_r.
     var = np.where(basic >= 0, basic, ncol - 1 - basic)
+
+    def generic(g: np.ndarray, tol: float) -> np.ndarray | None:
+        return _duals(el, g, tol, var, btran)
+
+    duals_of = generic if kept is None else kept.duals
     objectives = [_level_objective(el, k) for k in [i, *loud]]
-    duals = [_duals(el, g, _tol(g), var, btran) for g in objectives]
+    duals = [duals_of(g, _tol(g)) for g in objectives]
     if any(d is None for d in duals):
         return False  # the factor does not reproduce the basis: no proof from it
     tol0 = _tol(objectives[0])
     lb, ub = el.bounds()
-    value = np.concatenate([z, np.bincount(row, weights=values * z.take(col), minlength=nrow)])
     open_ = lb != ub  # nonbasic and not fixed: carries a sign condition
     open_[var] = False
     quiet_above = [k for k in range(i) if quiet[k]]
     for k in quiet_above:  # held at ~0 by the check LP: no sign (the allowance is below)
         open_[el.blocks[k].slack_cols] = False
-    # Columns sit on their bound; a row's activity is recomputed: the nearer finite bound.
-    at_lo = np.abs(value - lb) <= np.abs(value - ub)
-    at_lo &= lb > -np.inf
-    at_hi = ~at_lo & (ub < np.inf)
-    off = ~(at_lo | at_hi)  # a free nonbasic: its dual must vanish
-    ge, le = (at_lo | off) & open_, (at_hi | off) & open_
+    if kept is None:
+        # Columns sit on their bound; a row's activity is recomputed: the nearer finite bound.
+        values, row, col = el.entries()
+        act = np.bincount(row, weights=values * z.take(col), minlength=nrow)
+        value = np.concatenate([z, act])
+        at_lo = np.abs(value - lb) <= np.abs(value - ub)
+        at_lo &= lb > -np.inf
+        at_hi = ~at_lo & (ub < np.inf)
+        off = ~(at_lo | at_hi)  # a free nonbasic: its dual must vanish
+        ge, le = (at_lo | off) & open_, (at_hi | off) & open_
+    else:  # the statuses say where each nonbasic sits (a free one in both)
+        ge, le = kept.at_lower & open_, kept.at_upper & open_
     d0: np.ndarray | None = duals[0]
     assert d0 is not None
     a = np.concatenate([d0[ge], -d0[le]]) + tol0
@@ -103,7 +117,7 @@ def basis_proves_level(
         # tolerance. Combining the two dual vectors instead let a large λ magnify their
         # rounding into a false proof (random mink stacks: λ ≈ 2e14, level i left 1.6e-4 high;
         # a tolerance scaled by λ excused 8e-7 the same way).
-        d0 = _duals(el, objectives[0] + lam * objectives[1], tol0, var, btran)
+        d0 = duals_of(objectives[0] + lam * objectives[1], tol0)
         if d0 is None:
             return False
         a = np.concatenate([d0[ge], -d0[le]]) + tol0
