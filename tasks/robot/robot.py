@@ -144,6 +144,7 @@ class Robot:
             f.name for f in model.frames if f.type == pin.FrameType.OP_FRAME
         ]  # MJCF sites (and URDF operational frames): the usual task frames
         self._jac_cache: dict[int, np.ndarray] = {}
+        self._pos_cache: dict[int, np.ndarray] = {}
         self.q: np.ndarray = pin.neutral(model)
         self.update(self.q)
 
@@ -254,11 +255,18 @@ class Robot:
         pin.computeJointJacobians(self.model, self.data, self.q)  # includes forward kinematics
         pin.updateFramePlacements(self.model, self.data)
         self._jac_cache.clear()
+        self._pos_cache.clear()
 
     def frame_position(self, name: str | int) -> np.ndarray:
-        """Origin of a frame in world coordinates [m] (a copy), at the last :meth:`update`."""
+        """Origin of a frame in world coordinates [m], at the last :meth:`update` (read-only,
+        cached per update: tasks read the same tool frames several times a step)."""
         fid = name if isinstance(name, int) else self.frame_id(name)
-        return self.data.oMf[fid].translation.copy()
+        p = self._pos_cache.get(fid)
+        if p is None:
+            p = self.data.oMf[fid].translation.copy()
+            p.setflags(write=False)
+            self._pos_cache[fid] = p
+        return p
 
     def frame_rotation(self, name: str | int) -> np.ndarray:
         """Rotation world ← frame (3×3), at the last :meth:`update`."""

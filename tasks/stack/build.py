@@ -78,12 +78,13 @@ class _Buffer:
         self.rows = Rows(np.zeros((m, n)), np.zeros(m), np.zeros(m))
         self.slices = _slices(tasks)
         self.tasks = tasks
+        self._writes = [
+            (t.write_rows, *self.view(sl)) for t, sl in zip(tasks, self.slices, strict=True)
+        ]
 
     def fill(self, ctx: Context) -> None:
-        A, lb, ub = self.rows
-        for task, sl in zip(self.tasks, self.slices, strict=True):
-            r = task.compute_rows(ctx)
-            A[sl], lb[sl], ub[sl] = r.A, r.lb, r.ub
+        for write, A, lb, ub in self._writes:
+            write(ctx, A, lb, ub)
 
     def view(self, sl: slice) -> Rows:
         A, lb, ub = self.rows

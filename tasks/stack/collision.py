@@ -112,6 +112,15 @@ class CollisionAvoidanceTask(Task):
         dist, n = self._dist(ctx)
         return Rows(self._row(ctx, n), self._lb, np.array([-self.gain * (self.d_min - dist)]))
 
+    def write_rows(self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
+        dist, n = self._dist(ctx)
+        robot, nv = ctx.robot, self.layout.nv
+        jb, ja = robot.frame_jacobian(self.fb)[:3], robot.frame_jacobian(self.fa)[:3]
+        np.subtract(n @ jb, n @ ja, out=A[0, :nv])  # as compute_rows, to the last bit
+        A[0, nv:] = 0.0
+        lb[0] = -np.inf
+        ub[0] = -self.gain * (self.d_min - dist)
+
 
 def _nonzero(v: Vec3) -> Vec3:
     if float(np.linalg.norm(v)) < 1e-9:

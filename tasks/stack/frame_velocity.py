@@ -36,6 +36,7 @@ class FrameVelocityTask(FrameTask):
         super().__init__(name, robot, layout, frame, axes)
         self.target = np.asarray(target, dtype=float)  # [row_units]
         self.reference = reference
+        self._jrows = self.block.start + self.rows_sel  # the task's rows of the 6×nv Jacobian
 
     def compute_jacobian(self, ctx: Context) -> np.ndarray:
         J = ctx.robot.frame_jacobian(self.fid)[self.block]
@@ -45,3 +46,13 @@ class FrameVelocityTask(FrameTask):
 
     def compute_rows(self, ctx: Context) -> Rows:
         return equality_rows(self.compute_jacobian(ctx), self.target)
+
+    def write_rows(self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
+        if self.reference == "local":
+            super().write_rows(ctx, A, lb, ub)
+            return
+        nv = self.layout.nv
+        ctx.robot.frame_jacobian(self.fid).take(self._jrows, axis=0, out=A[:, :nv])
+        A[:, nv:] = 0.0
+        lb[:] = self.target
+        ub[:] = self.target

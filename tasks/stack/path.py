@@ -64,6 +64,14 @@ class PathFollowingTask(FrameTask):
         b *= -self.gain
         return Rows(self.compute_jacobian(ctx), b, b)
 
+    def write_rows(self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
+        nv = self.layout.nv
+        A[:, :nv] = ctx.robot.frame_jacobian(self.fid)[:3]
+        A[:, nv:] = 0.0
+        A[:, self.col] = -self._direction
+        np.multiply(self.compute_error(ctx), -self.gain, out=lb)
+        ub[:] = lb
+
 
 class PathFollowingSpec(TaskSpec):
     """``type: path_following`` — ``start``/``end`` [m], ``progress`` variable, ``gain`` [1/s]."""

@@ -87,6 +87,15 @@ class Task(abc.ABC):
         of a failed step brakes no harder than this."""
         return None
 
+    def write_rows(self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> None:
+        """Write :meth:`compute_rows` into ``A`` (m, n), ``lb``, ``ub`` (m,): views of the
+        stack's row buffers, the same every step. Every entry is written. Task types on the
+        control loop's path override it to write straight into them (no temporaries)."""
+        rows = self.compute_rows(ctx)
+        A[...] = rows.A
+        lb[...] = rows.lb
+        ub[...] = rows.ub
+
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         """The rows as bounds ``lo ≤ x[bound_columns] ≤ hi`` [units of x].
 

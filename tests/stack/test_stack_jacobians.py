@@ -228,3 +228,23 @@ def test_progress_limit_keeps_s_in_the_unit_interval() -> None:
     assert (rows.A @ x)[0] == pytest.approx(rows.ub[0])
     x[col] = -0.99 / DT
     assert (rows.A @ x)[0] == pytest.approx(rows.lb[0])
+
+
+@pytest.mark.parametrize(
+    ("type_", "overrides"), CASES, ids=[f"{t}-{'local' if o else 'default'}" for t, o in CASES]
+)
+def test_rows_written_into_the_buffers_are_the_rows(type_: str, overrides: dict | None) -> None:
+    """``write_rows`` (what ``CompiledStack.fill`` calls) writes exactly ``compute_rows``,
+    every entry of its views (the buffers hold NaN before)."""
+    task = make_task(type_, overrides)
+    rng = np.random.default_rng(zlib.crc32(type_.encode()) + 1)
+    for _ in range(N_STATES):
+        ctx = context_at(random_state(rng))
+        A = np.full((task.m + 2, LAYOUT.n), np.nan)
+        lb, ub = np.full(task.m + 2, np.nan), np.full(task.m + 2, np.nan)
+        task.write_rows(ctx, A[1:-1], lb[1:-1], ub[1:-1])
+        want = task.compute_rows(ctx)
+        np.testing.assert_array_equal(A[1:-1], want.A)
+        np.testing.assert_array_equal(lb[1:-1], want.lb)
+        np.testing.assert_array_equal(ub[1:-1], want.ub)
+        assert np.isnan(A[[0, -1]]).all() and np.isnan(lb[[0, -1]]).all()  # nothing outside
