@@ -97,16 +97,38 @@ class HighsLP:
     Args:
         options: HiGHS options over :data:`HIGHS_OPTIONS` (benchmarks compare settings).
         check_basis: try the kept basis before running HiGHS (False: HiGHS every solve).
+        pause_on_any_miss: every solve of a call counts for the pause (SLP: one LP per level,
+            all of the same kind); by default only the first does (adaptive WLP's later
+            solves are check LPs, off the WLP's basis by design).
+
+    The pause: a call whose (counted) check fails makes the next calls run HiGHS directly
+    until a call's counted HiGHS runs all take 0 iterations. Measured on the dual-arm
+    sequence under the live budget (2000 steps, one process, the variants alternating every
+    50 steps): SLP overran 0.4·Ts on 88 steps without the pause, 45 with it (every level
+    counted; 99 with only the first), 32 with HiGHS every solve, at a median call of 824, 817
+    and 1307 µs; WLP overran on none either way (median 326, 328, 546 µs).
     """
 
     def __init__(
-        self, *, options: dict[str, object] | None = None, check_basis: bool = True
+        self,
+        *,
+        options: dict[str, object] | None = None,
+        check_basis: bool = True,
+        pause_on_any_miss: bool = False,
     ) -> None:
         self._h = highspy.Highs()
         for name, value in {**HIGHS_OPTIONS, **(options or {})}.items():
             self._h.setOptionValue(name, value)
         self.check_basis = check_basis
         self._try_check = check_basis  # reset by every load
+        # After a call moved off its kept basis, the next calls run HiGHS until one starts at
+        # an optimal basis again (0 iterations): in a transient the checks mostly fail, and
+        # HiGHS, run every call, stays in the caches (measured on SLP below).
+        self.pause_on_any_miss = pause_on_any_miss
+        self._paused = False
+        self._first = True  # the next solve is the first of this load
+        self._missed = False  # a check that counts (see pause_on_any_miss) failed this load
+        self._runs = self._pivots = 0  # HiGHS runs that count, and their iterations
         self._auto_scale = options is None or "simplex_scale_strategy" not in options
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
@@ -161,7 +183,14 @@ class HighsLP:
         self._rejected = False
         self._factor = None
         self._A = None
-        self._try_check = self.check_basis and shape[0] * shape[1] <= KEPT_BASIS_MAX_ENTRIES
+        if self._paused:  # the previous call decides
+            self._paused = not (self._runs and self._pivots == 0)
+        else:
+            self._paused = self._missed
+        self._missed, self._runs, self._pivots = False, 0, 0
+        self._try_check = (self.check_basis and not self._paused
+                           and shape[0] * shape[1] <= KEPT_BASIS_MAX_ENTRIES)  # fmt: skip
+        self._first = True
         if basis is not None and basis.valid and same:
             if basis is not self._basis:
                 self._basis, self._kept = basis, None
@@ -285,6 +314,8 @@ class HighsLP:
             return BackendSolution(BackendStatus.TIME_LIMIT, None, float("nan"), 0, 0.0,
                                    "time limit")  # fmt: skip
         t0 = time.perf_counter()
+        counts = self._first or self.pause_on_any_miss
+        self._first = False
         if self._try_check and self._basis is not None:
             checked = self._check()
             if checked is not None:
@@ -294,6 +325,7 @@ class HighsLP:
             # The LP moved off its basis: its next solves (until the next load) are HiGHS's,
             # whose hot start is then one pass of the model away (measured: SLP in transients).
             self._try_check = False
+            self._missed = self._missed or counts
         self._sync()
         self._factor = None
         if self._rejected:
@@ -313,6 +345,9 @@ class HighsLP:
                 solver_time_s=sol.solver_time_s + retry.solver_time_s,
             )
         self._basis, self._kept = None, None  # HiGHS's, read when asked for
+        if counts:
+            self._runs += 1
+            self._pivots += sol.iterations if sol.status == BackendStatus.OPTIMAL else 1
         return sol
 
     def _check(self) -> CheckedBasis | None:

@@ -37,7 +37,7 @@ class SequentialLP:
     """Persistent SLP: one kept HiGHS model, one saved basis per level."""
 
     def __init__(self, *, qp_backend: str = QPBackend.DAQP, kept_basis: bool = True) -> None:
-        self._lp = HighsLP(check_basis=kept_basis)
+        self._lp = HighsLP(check_basis=kept_basis, pause_on_any_miss=True)
         self._qp = make_qp(qp_backend)
         self._bank = BasisBank()
 
