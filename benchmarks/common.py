@@ -6,7 +6,8 @@ Timing vocabulary used by every benchmark header:
   model build, every LP/QP solve of the call including verification and
   fallback solves, result extraction). Constructing the ``Solver`` is not in it.
 * **solver** — ``SolveResult.solver_time_s``: time inside the HiGHS ``run`` /
-  ProxSuite ``solve`` calls only, summed over the call's solves.
+  QP ``solve`` calls, or in the kept-basis check that answered an LP solve instead of a
+  run, summed over the call's solves.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ DEFAULT_OUT = Path("benchmarks/out")
 TIMING_NOTE = (
     "wall = SolveResult.wall_time_s: the whole Solver.solve call (elastic-model build, every "
     "LP/QP solve incl. verification/fallback solves, extraction; Solver construction excluded). "
-    "solver = SolveResult.solver_time_s: time inside HiGHS run / ProxSuite solve calls only."
+    "solver = SolveResult.solver_time_s: time inside HiGHS run / QP solve calls, or in the "
+    "kept-basis check that answered an LP solve instead of a run."
 )
 
 

@@ -9,7 +9,7 @@ starts from its own previous step). The configurations take turns in blocks of `
 consecutive steps (default 50 = 0.25 s of control): within a block a configuration runs as a
 control loop does, its own data warm in the caches, and the turns are short enough that machine
 noise (this VM's speed drifts by up to 2× within minutes) hits all alike. ``--block 1``
-interleaves step by step: then every step starts with the caches holding the other ten
+interleaves step by step: then every step starts with the caches holding the other
 configurations' data, which costs each ~10 % (measured in consecutive runs: wlp-ℓ1 control 891
 against 809 µs median). Each session has the live loop's budget: the whole solve of a step
 within ``SOLVE_BUDGET × Ts`` (an overrun is the status ``time_limit`` and counts as a failure).
@@ -17,9 +17,11 @@ within ``SOLVE_BUDGET × Ts`` (an overrun is the status ``time_limit`` and count
 **What the timings include.** *control step*: read q from MuJoCo → kinematics → task rows →
 ``Solver.solve`` → command written (``StepRecord.control_time_s``). *solve*: the whole
 ``Solver.solve`` call (LP refresh, every LP/QP solve of the step, extraction, the result).
-*solver*: time inside the HiGHS ``run`` / QP ``solve`` calls only. *step*: the control step
-plus telemetry and the physics (``mj_step`` × Ts/timestep); the live loop computes derived
-telemetry only for what it publishes, so it is not in *step*.
+*solver*: time inside the HiGHS ``run`` / QP ``solve`` calls, or in the kept-basis check
+that answered an LP solve instead. *step*: the control step plus telemetry and the physics
+(``mj_step`` × Ts/timestep); the live loop computes derived telemetry only for what it
+publishes, so it is not in *step*. The rows *(HiGHS every solve)* are the same solvers with
+``Solver(kept_basis=False)``: what the kept-basis check buys, in the same run.
 
 **Also in the same run:** the phase breakdown of a wlp-ℓ1 step (timers around each phase:
 ~0.3 µs of overhead each), WLP against SLP per call and inside HiGHS (same build, same

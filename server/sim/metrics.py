@@ -7,7 +7,8 @@ Timing vocabulary (all per control step, medians and 99th percentiles in µs):
 * ``control_time_us`` — the controller only: read q → command written (no physics);
 * ``solve_wall_time_us`` — the whole ``Solver.solve`` call (elastic model build, every LP/QP
   solve of the step incl. verification/test solves, extraction);
-* ``solve_time_us`` — time inside the HiGHS ``run`` / ProxSuite ``solve`` calls only.
+* ``solve_time_us`` — time inside the HiGHS ``run`` / QP ``solve`` calls, or in the
+  kept-basis check that answered an LP solve instead of a run.
 """
 
 from __future__ import annotations

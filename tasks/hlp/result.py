@@ -51,7 +51,7 @@ class SolveResult:
     hard_violation: float  # max violation of the hard level at x (box in x units, rows unit-normed)
     solves: int  # LP/QP solves, verification solves included
     iterations: int  # simplex / QP iterations, all solves
-    solver_time_s: float  # [s] inside the solver's run calls
+    solver_time_s: float  # [s] inside the solver's run calls (or the kept-basis check)
     wall_time_s: float  # [s] whole call: build, solves, extraction
     weights: tuple[float, ...] | None = None
     gammas: tuple[float, ...] | None = None
