@@ -50,6 +50,7 @@ _STATUS = {
 }
 _RETRYABLE = (BackendStatus.ERROR,)
 _KEPT_FORMS = 16  # numpy forms of bases remembered (HighsLP._kept_form)
+KEPT_BASIS_RESUME_AFTER = 3  # calls in a row that start at an optimal basis end a pause
 
 HIGHS_LARGE_MATRIX = 1e15  # HiGHS's large_matrix_value: larger coefficients are rejected
 
@@ -102,11 +103,13 @@ class HighsLP:
             solves are check LPs, off the WLP's basis by design).
 
     The pause: a call whose (counted) check fails makes the next calls run HiGHS directly
-    until a call's counted HiGHS runs all take 0 iterations. Measured on the dual-arm
-    sequence under the live budget (2000 steps, one process, the variants alternating every
-    50 steps): SLP overran 0.4·Ts on 88 steps without the pause, 45 with it (every level
-    counted; 99 with only the first), 32 with HiGHS every solve, at a median call of 824, 817
-    and 1307 µs; WLP overran on none either way (median 326, 328, 546 µs).
+    until ``KEPT_BASIS_RESUME_AFTER`` calls in a row had their counted HiGHS runs take 0
+    iterations. Measured on the dual-arm sequence under the live budget, one process, the
+    variants alternating every 50 steps: SLP overran 0.4·Ts on 88 of 2000 steps without the
+    pause, 45 with it (one calm call ending it; 99 counting only the first level), 32 with
+    HiGHS every solve (median 824, 817, 1307 µs); in a slower phase, on 3000 steps, 229 with
+    one calm call, 156 with three, 155 with eight, 130 with HiGHS every solve (median 926,
+    931, 949, 1475 µs). WLP: 3, 0, 1 and 2 overruns (median 354, 350, 355, 588 µs).
     """
 
     def __init__(
@@ -121,14 +124,16 @@ class HighsLP:
             self._h.setOptionValue(name, value)
         self.check_basis = check_basis
         self._try_check = check_basis  # reset by every load
-        # After a call moved off its kept basis, the next calls run HiGHS until one starts at
-        # an optimal basis again (0 iterations): in a transient the checks mostly fail, and
-        # HiGHS, run every call, stays in the caches (measured on SLP below).
+        # After a call moved off its kept basis, the next calls run HiGHS until three in a
+        # row start at an optimal basis again (0 iterations): in a transient the checks mostly
+        # fail, and HiGHS, run every call, stays in the caches (measured on SLP below).
         self.pause_on_any_miss = pause_on_any_miss
         self._paused = False
         self._first = True  # the next solve is the first of this load
         self._missed = False  # a check that counts (see pause_on_any_miss) failed this load
         self._runs = self._pivots = 0  # HiGHS runs that count, and their iterations
+        self.resume_after = KEPT_BASIS_RESUME_AFTER
+        self._calm = 0
         self._auto_scale = options is None or "simplex_scale_strategy" not in options
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
@@ -183,8 +188,10 @@ class HighsLP:
         self._rejected = False
         self._factor = None
         self._A = None
-        if self._paused:  # the previous call decides
-            self._paused = not (self._runs and self._pivots == 0)
+        if self._paused:  # the previous calls decide
+            calm = bool(self._runs) and self._pivots == 0
+            self._calm = self._calm + 1 if calm else 0
+            self._paused = self._calm < self.resume_after
         else:
             self._paused = self._missed
         self._missed, self._runs, self._pivots = False, 0, 0
