@@ -125,7 +125,8 @@ describe("the playground comes alive", { timeout: 240000 }, () => {
 
     await page.locator(tid("remove-task-probe")).click();
     await waitFor("probe removed", async () => !levels(await srv.stack()).flat().includes("probe"));
-    assert.equal(await page.locator(tid("task-probe")).count(), 0);
+    // the page hears of the new stack a moment after the API (its next telemetry batch)
+    await waitFor("the page drops probe", async () => (await page.locator(tid("task-probe")).count()) === 0);
 
     // undo, edit by edit: remove level, rename, add level, remove task, gain, add task
     const undo = page.locator(tid("undo"));
