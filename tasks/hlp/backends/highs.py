@@ -87,6 +87,44 @@ def _silence_banner() -> None:
 _silence_banner()
 
 
+class CheckPause:
+    """When :class:`HighsLP` skips its kept-basis check (see its docstring): after a call whose
+    counted check failed, until ``resume_after`` calls in a row had their counted HiGHS runs
+    take 0 iterations. A solve counts when it is the first of its call, or always with
+    ``any_solve``."""
+
+    def __init__(self, *, any_solve: bool = False) -> None:
+        self.any_solve = any_solve
+        self.resume_after = KEPT_BASIS_RESUME_AFTER
+        self.paused = False
+        self._first = True  # the next solve is the first of this call
+        self._missed = False  # a counted check failed this call
+        self._runs = self._pivots = 0  # counted HiGHS runs of this call, their iterations
+        self._calm = 0  # calls in a row at an optimal basis, while paused
+
+    def new_call(self) -> bool:
+        """Start a call (a load); True when its solves skip the check."""
+        if self.paused:  # the previous calls decide
+            self._calm = self._calm + 1 if self._runs and not self._pivots else 0
+            self.paused = self._calm < self.resume_after
+        else:
+            self.paused = self._missed
+        self._first, self._missed, self._runs, self._pivots = True, False, 0, 0
+        return self.paused
+
+    def counts(self) -> bool:
+        """Start a solve; True when it counts."""
+        counts, self._first = self._first or self.any_solve, False
+        return counts
+
+    def missed(self, counts: bool) -> None:
+        self._missed = self._missed or counts
+
+    def ran(self, iterations: int) -> None:
+        self._runs += 1
+        self._pivots += iterations
+
+
 class HighsLP:
     """A kept HiGHS LP: load a model, change costs/bounds, solve hot-started.
 
@@ -124,16 +162,7 @@ class HighsLP:
             self._h.setOptionValue(name, value)
         self.check_basis = check_basis
         self._try_check = check_basis  # reset by every load
-        # After a call moved off its kept basis, the next calls run HiGHS until three in a
-        # row start at an optimal basis again (0 iterations): in a transient the checks mostly
-        # fail, and HiGHS, run every call, stays in the caches (measured on SLP below).
-        self.pause_on_any_miss = pause_on_any_miss
-        self._paused = False
-        self._first = True  # the next solve is the first of this load
-        self._missed = False  # a check that counts (see pause_on_any_miss) failed this load
-        self._runs = self._pivots = 0  # HiGHS runs that count, and their iterations
-        self.resume_after = KEPT_BASIS_RESUME_AFTER
-        self._calm = 0
+        self.pause = CheckPause(any_solve=pause_on_any_miss)
         self._auto_scale = options is None or "simplex_scale_strategy" not in options
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
@@ -188,16 +217,9 @@ class HighsLP:
         self._rejected = False
         self._factor = None
         self._A = None
-        if self._paused:  # the previous calls decide
-            calm = bool(self._runs) and self._pivots == 0
-            self._calm = self._calm + 1 if calm else 0
-            self._paused = self._calm < self.resume_after
-        else:
-            self._paused = self._missed
-        self._missed, self._runs, self._pivots = False, 0, 0
-        self._try_check = (self.check_basis and not self._paused
+        paused = self.pause.new_call()
+        self._try_check = (self.check_basis and not paused
                            and shape[0] * shape[1] <= KEPT_BASIS_MAX_ENTRIES)  # fmt: skip
-        self._first = True
         if basis is not None and basis.valid and same:
             if basis is not self._basis:
                 self._basis, self._kept = basis, None
@@ -321,8 +343,7 @@ class HighsLP:
             return BackendSolution(BackendStatus.TIME_LIMIT, None, float("nan"), 0, 0.0,
                                    "time limit")  # fmt: skip
         t0 = time.perf_counter()
-        counts = self._first or self.pause_on_any_miss
-        self._first = False
+        counts = self.pause.counts()
         if self._try_check and self._basis is not None:
             checked = self._check()
             if checked is not None:
@@ -332,7 +353,7 @@ class HighsLP:
             # The LP moved off its basis: its next solves (until the next load) are HiGHS's,
             # whose hot start is then one pass of the model away (measured: SLP in transients).
             self._try_check = False
-            self._missed = self._missed or counts
+            self.pause.missed(counts)
         self._sync()
         self._factor = None
         if self._rejected:
@@ -353,8 +374,7 @@ class HighsLP:
             )
         self._basis, self._kept = None, None  # HiGHS's, read when asked for
         if counts:
-            self._runs += 1
-            self._pivots += sol.iterations if sol.status == BackendStatus.OPTIMAL else 1
+            self.pause.ran(sol.iterations if sol.status == BackendStatus.OPTIMAL else 1)
         return sol
 
     def _check(self) -> CheckedBasis | None:
