@@ -95,6 +95,8 @@ class ElasticLP:
         self.Q: np.ndarray | None = None
         if self.regularization == Regularization.L2:
             self.Q = np.eye(self.n) if l2_Q is None else np.asarray(l2_Q, dtype=float)
+        # ‖Q‖₂ (an SVD): the ℓ2 term's gradient bound per unit of x, fixed with the plan.
+        self.Q_norm = 0.0 if self.Q is None else float(np.linalg.norm(self.Q, 2))
         self._compile(problem, grow_from)
         if not self.refresh(problem, rate_bounds):  # pragma: no cover - compiled from it
             raise AssertionError("a problem does not fit the structure compiled from it")
@@ -295,7 +297,7 @@ class ElasticLP:
             return
         multi = self.hard_row_index
         Am = A_h[multi]
-        nrm = np.sqrt(np.einsum("ij,ij->i", Am, Am))
+        nrm = np.sqrt(np.vecdot(Am, Am))
         lb, ub = lb_h[multi], ub_h[multi]
         zero = nrm < ZERO_ROW_NORM
         if zero.any():
@@ -315,7 +317,7 @@ class ElasticLP:
         """The problem's soft rows (the ℓ1 rows, constant, were written when compiled)."""
         nh, n, mp = self.n_hard_rows, self.n, self._mp
         As, lbs, ubs = soft
-        nrm = np.sqrt(np.einsum("ij,ij->i", As, As))
+        nrm = np.sqrt(np.vecdot(As, As))
         seg, start = self._seg, self._seg_start
         mins = np.minimum.reduceat(nrm, start).tolist()
         keep_all = min(mins) >= ZERO_ROW_NORM

@@ -124,7 +124,7 @@ def row_violation(rows: Rows, x: np.ndarray) -> np.ndarray:
 
 def row_norms(A: np.ndarray) -> np.ndarray:
     """Euclidean row norms, with all-zero rows reported as exactly 0."""
-    norms = np.sqrt(np.einsum("ij,ij->i", A, A))
+    norms = np.sqrt(np.vecdot(A, A))
     norms[norms < ZERO_ROW_NORM] = 0.0
     return norms
 

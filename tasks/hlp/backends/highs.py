@@ -171,6 +171,7 @@ class HighsLP:
         self._cols = np.zeros(0, dtype=np.int32)
         self._integrality = np.zeros(0, dtype=np.int32)
         self._model: RowwiseLP | None = None  # the loaded LP (costs, row bounds: own copies)
+        self._own: RowwiseLP | None = None  # those copies' buffers, kept while the shape holds
         self._synced = False  # HiGHS holds the loaded LP and the current basis
         self._basis: Basis | None = None  # the current basis (None: HiGHS's own, if any)
         self._kept: KeptBasis | None = None  # its numpy form, made on demand
@@ -204,11 +205,20 @@ class HighsLP:
         if basis is None and same:
             basis = self.basis()
         ncol = shape[1]
-        lb = np.concatenate([lp.col_lb, lp.row_lb]).astype(float, copy=False)
-        ub = np.concatenate([lp.col_ub, lp.row_ub]).astype(float, copy=False)
-        self._model = lp._replace(c=np.array(lp.c, dtype=float), col_lb=lb[:ncol],
-                                  col_ub=ub[:ncol], row_lb=lb[ncol:], row_ub=ub[ncol:])  # fmt: skip
-        self._bounds = (lb, ub)
+        own = self._own
+        if own is None or own.c.size != ncol or own.row_lb.size != shape[0]:
+            lb, ub = np.zeros(sum(shape)), np.zeros(sum(shape))
+            own = RowwiseLP(np.zeros(ncol), lb[:ncol], ub[:ncol], lb[ncol:], ub[ncol:],
+                            lp.starts, lp.index, lp.values)  # fmt: skip
+            self._bounds = (lb, ub)
+        lb, ub = self._bounds
+        # Own copies, refilled in place: set_costs / set_row_bounds change them.
+        np.copyto(own.c, lp.c)
+        np.concatenate([lp.col_lb, lp.row_lb], out=lb)
+        np.concatenate([lp.col_ub, lp.row_ub], out=ub)
+        if own.starts is not lp.starts or own.index is not lp.index or own.values is not lp.values:
+            own = own._replace(starts=lp.starts, index=lp.index, values=lp.values)
+        self._own = self._model = own
         # No coefficient HiGHS rejects (≥ 1e15; costs and bounds it reads as infinite, the
         # check itself refuses). One dot product: a NaN fails it too.
         self._in_range = bool(lp.values @ lp.values < HIGHS_LARGE_MATRIX**2)
@@ -335,8 +345,9 @@ class HighsLP:
             time_limit_s: budget of this solve (retry included) [s]; ``LP_TIME_LIMIT`` if None.
 
         A run that ends in an error status (HiGHS "Not Set", "Unknown", "Solve error": seen
-        after hot starts from a stale basis and on badly scaled LPs) is retried once from
-        scratch with the primal simplex, within what is left of the budget.
+        after hot starts from a stale basis and on badly scaled LPs), or "unbounded" for an
+        objective the column bounds bound below, is retried once from scratch with the
+        primal simplex, within what is left of the budget.
         """
         budget = LP_TIME_LIMIT if time_limit_s is None else time_limit_s
         if budget <= 0.0:
@@ -360,7 +371,8 @@ class HighsLP:
             msg = "HiGHS rejected the model (a coefficient or bound out of its range)"
             return BackendSolution(BackendStatus.ERROR, None, float("nan"), 0, 0.0, msg)
         sol = self._run(budget - (time.perf_counter() - t0))
-        if sol.status in _RETRYABLE:
+        if sol.status in _RETRYABLE or (sol.status == BackendStatus.UNBOUNDED
+                                        and self._bounded_below()):  # fmt: skip
             left = budget - (time.perf_counter() - t0)
             if left <= 0.0:
                 return sol._replace(status=BackendStatus.TIME_LIMIT, message="time limit")
@@ -376,6 +388,16 @@ class HighsLP:
         if counts:
             self.pause.ran(sol.iterations if sol.status == BackendStatus.OPTIMAL else 1)
         return sol
+
+    def _bounded_below(self) -> bool:
+        """The loaded objective is bounded below by the column bounds alone (every positive
+        cost on a column bounded below, every negative one on a column bounded above): then
+        "unbounded" is a numerical failure (seen once in 200 random SLP levels), not an
+        answer."""
+        lp = self._model
+        assert lp is not None
+        c, lo, hi = lp.c, lp.col_lb, lp.col_ub
+        return not (((c > 0.0) & (lo == -np.inf)) | ((c < 0.0) & (hi == np.inf))).any()
 
     def _check(self) -> CheckedBasis | None:
         """The kept basis checked against the loaded LP (None: not optimal, or not checked)."""

@@ -29,7 +29,7 @@ def level_weights(el: ElasticLP, gammas: np.ndarray) -> np.ndarray:
     """Heuristic ε for the levels of ``el`` (ℓ2 term below the last, if any)."""
     below = 0.0
     if el.Q is not None:
-        below = float(np.linalg.norm(el.Q, 2)) * el.x_box_radius()
+        below = el.Q_norm * el.x_box_radius()
     blocks = el.blocks
     return heuristic_weights(gammas.tolist(), [b.norm_sum for b in blocks],
                              [b.norm_min for b in blocks], below_last=below)  # fmt: skip
@@ -50,16 +50,34 @@ class WeightedLP:
         self.gamma = gamma
         self._lp = HighsLP(check_basis=kept_basis)
         self._qp = make_qp(qp_backend)
+        self._c = np.zeros(0)
+        self._gammas_of: tuple[object, object, float, np.ndarray] | None = None
+
+    def _gammas(self, el: ElasticLP) -> np.ndarray:
+        """:func:`default_gammas`, kept while the LP and its problem are the same (a level's γ
+        comes with the problem; a control loop refills one problem object every step)."""
+        kept = self._gammas_of
+        if kept is None or kept[0] is not el or kept[1] is not el.problem or kept[2] != self.gamma:
+            g = default_gammas(el, self.gamma)
+            g.setflags(write=False)
+            kept = self._gammas_of = (el, el.problem, self.gamma, g)
+        return kept[3]
+
+    def _c_buffer(self, el: ElasticLP) -> np.ndarray:
+        """The cost vector's buffer (HighsLP.load copies it)."""
+        if self._c.size != el.shape[1]:
+            self._c = np.zeros(el.shape[1])
+        return self._c
 
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
-        gammas = default_gammas(el, self.gamma)
+        gammas = self._gammas(el)
         eps = level_weights(el, gammas)
         if eps.max(initial=1.0) > WLP_MAX_WEIGHT:
             msg = (f"WLP weights reach {eps.max():.1e} > {WLP_MAX_WEIGHT:.0e}: HiGHS would treat "
                    "them as infinite; lower γ or use wlp-adaptive")  # fmt: skip
             return Outcome(BackendStatus.ERROR, None, msg, weights=eps, gammas=gammas)
         tally.lp_size = (*el.shape, el.nnz)
-        self._lp.load(el.rowwise(el.weighted_costs(eps)))
+        self._lp.load(el.rowwise(el.weighted_costs(eps, out=self._c_buffer(el))))
         sol = tally.add(self._lp.solve(time_limit_s=tally.remaining()))
         if sol.status != BackendStatus.OPTIMAL:
             return failed(sol, "WLP")
