@@ -329,7 +329,8 @@ class HighsLP:
             return None
         kept, A, factor = self._kept, self._A, self._factor
         return KeptDuals(kept.at_lower, kept.at_upper,
-                         lambda g, tol: kept.duals(A, factor, g, tol))  # fmt: skip
+                         lambda g, tol: kept.duals(A, factor, g, tol),
+                         kept.sign, kept.free)  # fmt: skip
 
     def set_basis(self, basis: Basis) -> None:
         if basis.valid and basis is not self._basis:

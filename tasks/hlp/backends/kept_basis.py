@@ -58,6 +58,8 @@ class KeptDuals(NamedTuple):
     at_lower: np.ndarray  # (ncol + nrow,) bool: nonbasic variables that want d ≥ 0
     at_upper: np.ndarray  # ... that want d ≤ 0 (a free nonbasic is in both)
     duals: Callable[[np.ndarray, float], np.ndarray | None]  # g, tol ↦ reduced costs
+    sign: np.ndarray  # (ncol + nrow,) +1 at lower, −1 at upper, 0 basic or free: d·sign ≥ 0
+    free: np.ndarray  # indices of the free nonbasic variables (d = 0 wanted)
 
 
 class KeptBasis:
@@ -90,8 +92,8 @@ class KeptBasis:
         # Where a variable's value comes from in [lb | ub | 0]: its bound, or 0 (basic, free).
         at = np.arange(nvar)
         self._src = np.where(lower, at, np.where(upper, at + nvar, 2 * nvar))
-        self._sign = lower - upper.astype(np.float64)  # d·sign ≥ 0 wanted (0: basic, free)
-        self._free = np.flatnonzero(status == ZERO)  # nonbasic at 0: d = 0 wanted
+        self.sign = lower - upper.astype(np.float64)  # d·sign ≥ 0 wanted (0: basic, free)
+        self.free = np.flatnonzero(status == ZERO)  # nonbasic at 0: d = 0 wanted
         self.at_lower = lower | (status == ZERO)  # a nonbasic with d ≥ 0 wanted (free: both)
         self.at_upper = upper | (status == ZERO)  # ... with d ≤ 0 wanted
         self._square = (self.rows[:, None] * ncol + self.basic_cols).ravel()
@@ -132,12 +134,12 @@ class KeptBasis:
         y = np.zeros(nrow)
         y[rows], _ = lapack.dgetrs(lu, piv, c.take(bc), trans=1)
         g = np.concatenate([c - A.T @ y, y])  # reduced costs of columns; a row's is its dual
-        w = self._sign * g
+        w = self.sign * g
         w[lb == ub] = 0.0  # a fixed variable (or an equality row) takes either sign
         gb = np.abs(g.take(bc))  # basic reduced costs: 0 up to the solve's residual
         if w[w.argmin()] < -dtol or gb[gb.argmax()] > dtol:
             return None
-        if self._free.size and np.abs(g.take(self._free)).max() > dtol:
+        if self.free.size and np.abs(g.take(self.free)).max() > dtol:
             return None
         return CheckedBasis(z, y, float(c @ z), lu, piv)
 

@@ -29,6 +29,8 @@ set (the letter's single weighted QP is ``wlp`` with ``l2``).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from tasks.hlp.backends.highs import HighsLP
@@ -150,15 +152,21 @@ class AdaptiveWLP:
         weighted: np.ndarray | None = None
         # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them.
         margins = ADAPT_IMPROVEMENT * level_scales(el) + ADAPT_IMPROVEMENT_REL * np.abs(v)
-        checked = (v > margins) & ~np.isfinite(pinned)
-        checked[-1:] = False  # the last level needs no check (module docstring)
-        if not checked.any():
+        # Plain floats: a handful of levels, every control step.
+        vs, ms, pins = v.tolist(), margins.tolist(), pinned.tolist()
+        inf = math.inf
+        # The last level needs no check (module docstring); a pinned one is kept already.
+        todo = [k for k in range(len(vs) - 1) if vs[k] > ms[k] and pins[k] == inf]
+        if not todo:
             return None
-        basic = lp.basic_variables() if np.isinf(pinned).all() else None
-        kept = lp.kept_duals()
-        for i in np.flatnonzero(checked).tolist():
-            if basic is not None and basis_proves_level(el, basic, lp.btran, z, i, v, margins,
-                                                        kept=kept):  # fmt: skip
+        unpinned = all(x == inf for x in pins)
+        kept = lp.kept_duals() if unpinned else None
+        # HiGHS's basis (its order, its factor) only when the kept basis did not answer.
+        basic = lp.basic_variables() if unpinned and kept is None else None
+        provable = kept is not None or basic is not None
+        for i in todo:
+            if provable and basis_proves_level(el, basic, lp.btran, z, i, v, margins,
+                                               kept=kept):  # fmt: skip
                 self.basis_proofs += 1
                 continue
             self.check_solves += 1

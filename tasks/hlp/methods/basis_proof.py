@@ -46,7 +46,7 @@ Btran = Callable[[np.ndarray], "np.ndarray | None"]
 
 def basis_proves_level(
     el: ElasticLP,
-    basic: np.ndarray,
+    basic: np.ndarray | None,
     btran: Btran,
     z: np.ndarray,
     i: int,
@@ -59,7 +59,8 @@ def basis_proves_level(
 
     Args:
         el: the elastic LP, with its own bounds (no sum row bounded).
-        basic: the basic variables (column ``j`` as ``j``, row ``r`` as ``−1 − r``).
+        basic: the basic variables (column ``j`` as ``j``, row ``r`` as ``−1 − r``); only
+            read without ``kept``.
         btran: ``rhs ↦ B⁻ᵀ rhs`` with that basis factored.
         z: the optimal point of that basis.
         i: the level to prove.
@@ -74,24 +75,44 @@ def basis_proves_level(
     if len(loud) > 1:
         return False
     nrow, ncol = el.shape
-    # Variables as [columns | rows]: a row's variable is its activity, its dual y_r.
-    var = np.where(basic >= 0, basic, ncol - 1 - basic)
+    duals_of: Callable[[np.ndarray, float], np.ndarray | None]
+    if kept is None:
+        assert basic is not None
+        # Variables as [columns | rows]: a row's variable is its activity, its dual y_r.
+        var = np.where(basic >= 0, basic, ncol - 1 - basic)
 
-    def generic(g: np.ndarray, tol: float) -> np.ndarray | None:
-        return _duals(el, g, tol, var, btran)
+        def duals_of(g: np.ndarray, tol: float) -> np.ndarray | None:
+            return _duals(el, g, tol, var, btran)
 
-    duals_of = generic if kept is None else kept.duals
+    else:
+        duals_of = kept.duals
     objectives = [_level_objective(el, k) for k in [i, *loud]]
-    duals = [duals_of(g, _tol(g)) for g in objectives]
+    tols = [_tol(el, k) for k in [i, *loud]]
+    duals = [duals_of(g, tol) for g, tol in zip(objectives, tols, strict=True)]
     if any(d is None for d in duals):
         return False  # the factor does not reproduce the basis: no proof from it
-    tol0 = _tol(objectives[0])
+    tol0 = tols[0]
     lb, ub = el.bounds()
     open_ = lb != ub  # nonbasic and not fixed: carries a sign condition
-    open_[var] = False
+    if kept is None:
+        open_[var] = False  # (the kept statuses below name nonbasic variables only)
     quiet_above = [k for k in range(i) if quiet[k]]
-    for k in quiet_above:  # held at ~0 by the check LP: no sign (the allowance is below)
-        open_[el.blocks[k].slack_cols] = False
+    own = el.blocks[i].slack_cols
+    if len(quiet_above) == i and own.size:  # every level above: slack columns n .. own[0]
+        open_[el.n : int(own[0])] = False
+    else:
+        for k in quiet_above:  # held at ~0 by the check LP: no sign (the allowance is below)
+            open_[el.blocks[k].slack_cols] = False
+    d0: np.ndarray | None = duals[0]
+    assert d0 is not None
+    if kept is not None and not loud:  # the statuses' signs at once (the common case)
+        w = d0 * kept.sign
+        if w[open_].min(initial=np.inf) < -tol0:
+            return False
+        free = kept.free
+        if free.size and (np.abs(d0[free])[open_[free]].max(initial=0.0) > tol0):
+            return False
+        return _allowance(el, d0, quiet_above, v) <= margins[i]
     if kept is None:
         # Columns sit on their bound; a row's activity is recomputed: the nearer finite bound.
         values, row, col = el.entries()
@@ -104,8 +125,6 @@ def basis_proves_level(
         ge, le = (at_lo | off) & open_, (at_hi | off) & open_
     else:  # the statuses say where each nonbasic sits (a free one in both)
         ge, le = kept.at_lower & open_, kept.at_upper & open_
-    d0: np.ndarray | None = duals[0]
-    assert d0 is not None
     a = np.concatenate([d0[ge], -d0[le]]) + tol0
     if loud:
         d1 = duals[1]
@@ -123,14 +142,20 @@ def basis_proves_level(
         a = np.concatenate([d0[ge], -d0[le]]) + tol0
     if a.size and a.min() < 0.0:
         return False
-    buy = 0.0  # what the check LP's allowance v_k on quiet levels can buy (module docstring)
+    return _allowance(el, d0, quiet_above, v) <= margins[i]
+
+
+def _allowance(el: ElasticLP, d: np.ndarray, quiet_above: list[int], v: np.ndarray) -> float:
+    """What the check LP's allowance ``v_k`` on the quiet levels above can buy at the duals
+    ``d`` (module docstring)."""
+    buy = 0.0
     for k in quiet_above:
         if v[k] > 0.0:
             blk = el.blocks[k]
             cost = blk.slack_cost
-            rate = np.divide(-d0[blk.slack_cols], cost, out=np.zeros(cost.size), where=cost > 0.0)
+            rate = np.divide(-d[blk.slack_cols], cost, out=np.zeros(cost.size), where=cost > 0.0)
             buy += float(v[k]) * max(float(rate.max(initial=0.0)), 0.0)
-    return buy <= margins[i]
+    return buy
 
 
 def _level_objective(el: ElasticLP, k: int) -> np.ndarray:
@@ -142,9 +167,11 @@ def _level_objective(el: ElasticLP, k: int) -> np.ndarray:
     return g
 
 
-def _tol(g: np.ndarray) -> float:
-    """The dual tolerance of objective ``g``: ``ADAPT_BASIS_DUAL_TOL`` of its largest cost."""
-    return ADAPT_BASIS_DUAL_TOL * max(float(g.max(initial=0.0)), 1e-300)
+def _tol(el: ElasticLP, k: int) -> float:
+    """The dual tolerance of level ``k``'s objective: ``ADAPT_BASIS_DUAL_TOL`` of its largest
+    cost."""
+    cost = el.blocks[k].slack_cost
+    return ADAPT_BASIS_DUAL_TOL * max(float(cost.max(initial=0.0)), 1e-300)
 
 
 def _duals(
