@@ -43,6 +43,7 @@ Levenberg–Marquardt ``damping`` and each task's ``lm_damping``, which are not 
 from __future__ import annotations
 
 import abc
+import itertools
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from typing import Any, Literal, NamedTuple
@@ -168,6 +169,7 @@ class LevelStack(abc.ABC):
         )
         self._default: tuple[int, tuple[Any, ...]] | None = None
         self._plans: dict[int, _Plan] = {}  # id(task) → its row plan (the stack holds the task)
+        self._frame: _Frame | None = None  # solve's kept buffers, for the last block sizes
 
     # --------------------------------------------------------- what a subclass reads
     @abc.abstractmethod
@@ -216,25 +218,25 @@ class LevelStack(abc.ABC):
 
     def hard_rows(self, configuration: Any, dt: float) -> Rows:
         """Equality constraints and limit rows :math:`G \\Delta q \\le h` at ``configuration``."""
-        A: list[np.ndarray] = []
-        lb: list[np.ndarray] = []
-        ub: list[np.ndarray] = []
-        for task in self.constraints:
-            J, b = self._constraint_rows(task, configuration)
-            A.append(J)
-            lb.append(b)
-            ub.append(b)
-        m_ineq = 0
+        eq, ineq = self._hard_blocks(configuration, dt)
+        if not eq and not ineq:
+            return Rows.empty(self._nv(configuration))
+        m_ineq = sum(h.shape[0] for _, h in ineq)
+        return Rows(
+            np.concatenate([J for J, _ in eq] + [G for G, _ in ineq], axis=0),
+            np.concatenate([b for _, b in eq] + [np.full(m_ineq, -np.inf)]),
+            np.concatenate([b for _, b in eq] + [h for _, h in ineq]),
+        )
+
+    def _hard_blocks(self, configuration: Any, dt: float) -> tuple[list[_Block], list[_Block]]:
+        """``[(J, b)]`` of the equality constraints and ``[(G, h)]`` of the active limits."""
+        eq = [self._constraint_rows(task, configuration) for task in self.constraints]
+        ineq = []
         for limit in self.active_limits(configuration):
             rows = self._limit_rows(limit, configuration, dt)
             if rows is not None:
-                A.append(rows[0])
-                ub.append(rows[1])
-                m_ineq += rows[1].shape[0]
-        if not A:
-            return Rows.empty(self._nv(configuration))
-        lb.append(np.full(m_ineq, -np.inf))
-        return Rows(np.concatenate(A, axis=0), np.concatenate(lb), np.concatenate(ub))
+                ineq.append(rows)
+        return eq, ineq
 
     def build(self, configuration: Any, dt: float) -> HierarchicalProblem:
         """The hierarchical problem over :math:`\\Delta q` at ``configuration``.
@@ -270,7 +272,7 @@ class LevelStack(abc.ABC):
             contradict each other: ``status`` is ``infeasible_hard``).
         """
         self._check_limits(configuration, safety_break)
-        problem = self.build(configuration, dt)
+        problem = self._fill(configuration, dt)
         res = self.solver.solve(problem)
         p = len(self.levels)
         if not res.ok or res.x is None:
@@ -300,22 +302,40 @@ class LevelStack(abc.ABC):
 
     # ----------------------------------------------------------------------- rows
     def _rows(self, tasks: tuple[Any, ...], configuration: Any) -> Rows:
-        As: list[np.ndarray] = []
-        bs: list[np.ndarray] = []
-        for task in tasks:
-            J, b, c, weighted = self._task_term(task, configuration)
-            _, _, keep, scale = self._plan(task, c, weighted)
-            if keep is not None:
-                J, b = J[keep], b[keep]
-            if scale is not None:
-                J, b = J * scale[:, None], b * scale
-            As.append(J)
-            bs.append(b)
-        if len(As) == 1:  # a copy: the arrays may be the task's own buffers
-            A, b = np.array(As[0], dtype=float), np.array(bs[0], dtype=float)
+        blocks = [self._task_rows(task, configuration) for task in tasks]
+        if len(blocks) == 1:  # a copy: the arrays may be the task's own buffers
+            A, b = np.array(blocks[0][0], dtype=float), np.array(blocks[0][1], dtype=float)
         else:
-            A, b = np.concatenate(As, axis=0), np.concatenate(bs)
+            A, b = (
+                np.concatenate([J for J, _ in blocks], axis=0),
+                np.concatenate([b for _, b in blocks]),
+            )
         return Rows(A, b, b)
+
+    def _task_rows(self, task: Any, configuration: Any) -> _Block:
+        """``(J, −αe)`` of a task's kept rows, scaled as the weighting says."""
+        J, b, c, weighted = self._task_term(task, configuration)
+        _, _, keep, scale = self._plan(task, c, weighted)
+        if keep is not None:
+            J, b = J[keep], b[keep]
+        if scale is not None:
+            J, b = J * scale[:, None], b * scale
+        return J, b
+
+    def _fill(self, configuration: Any, dt: float) -> HierarchicalProblem:
+        """:meth:`build` written into kept buffers: the same problem object every call while
+        the blocks keep their sizes, so the solver refreshes its compiled LP in place (a limit
+        turning inactive, or a cost mask changing, makes a new one)."""
+        if not dt > 0.0:
+            raise ValueError(f"dt: {dt!r}, must be > 0")
+        soft = [self._task_rows(task, configuration) for lv in self.levels for task in lv]
+        eq, ineq = self._hard_blocks(configuration, dt)
+        sizes = tuple(J.shape for J, _ in soft + eq + ineq)
+        frame = self._frame
+        if frame is None or frame.sizes != sizes:
+            frame = self._frame = _Frame(self, sizes, len(eq), self._nv(configuration))
+        frame.write(soft, eq, ineq)
+        return frame.problem
 
     def _plan(self, task: Any, c: np.ndarray, weighted: bool) -> _Plan:
         """Which rows of a task are kept and how they are scaled, cached while its cost holds."""
@@ -338,6 +358,56 @@ class LevelStack(abc.ABC):
 
 
 _Plan = tuple[bytes, bool, np.ndarray | None, np.ndarray | None]
+_Block = tuple[np.ndarray, np.ndarray]
+
+
+class _Frame:
+    """The buffers of :meth:`LevelStack._fill` for one set of block sizes, and the problem
+    made of their views (the relaxable rows stacked, as a control loop's)."""
+
+    def __init__(
+        self, stack: LevelStack, sizes: tuple[tuple[int, ...], ...], n_eq: int, nv: int
+    ) -> None:
+        self.sizes = sizes
+        n_soft = sum(len(lv) for lv in stack.levels)
+        m = [shape[0] for shape in sizes]
+        self._soft = _slices(m[:n_soft])
+        self._hard = _slices(m[n_soft:])
+        self._n_eq = n_eq
+        ms, mh = sum(m[:n_soft]), sum(m[n_soft:])
+        A, b = np.zeros((ms, nv)), np.zeros(ms)
+        self._A, self._b = A, b
+        self._Ah, self._lb_h, self._ub_h = np.zeros((mh, nv)), np.zeros(mh), np.zeros(mh)
+        eq_end = self._hard[n_eq - 1].stop if n_eq else 0
+        self._lb_h[eq_end:] = -np.inf  # limit rows G Δq ≤ h
+        levels, start, t = [], 0, 0
+        for name, lv in zip(stack.level_names, stack.levels, strict=True):
+            stop = self._soft[t + len(lv) - 1].stop
+            levels.append(Level(name, Rows(A[start:stop], b[start:stop], b[start:stop])))
+            start, t = stop, t + len(lv)
+        self.problem = HierarchicalProblem(
+            n=nv, levels=tuple(levels), hard=Rows(self._Ah, self._lb_h, self._ub_h),
+            stacked=Rows(A, b, b),
+        )  # fmt: skip
+
+    def write(self, soft: list[_Block], eq: list[_Block], ineq: list[_Block]) -> None:
+        A, b = self._A, self._b
+        for (J, r), sl in zip(soft, self._soft, strict=True):
+            A[sl] = J
+            b[sl] = r
+        Ah, lb, ub = self._Ah, self._lb_h, self._ub_h
+        for (J, r), sl in zip(eq, self._hard, strict=False):
+            Ah[sl] = J
+            lb[sl] = r
+            ub[sl] = r
+        for (G, h), sl in zip(ineq, self._hard[self._n_eq :], strict=True):
+            Ah[sl] = G
+            ub[sl] = h
+
+
+def _slices(sizes: list[int]) -> list[slice]:
+    ends = np.cumsum([0, *sizes]).tolist()
+    return [slice(a, z) for a, z in itertools.pairwise(ends)]
 
 
 class StackCache:
