@@ -49,20 +49,28 @@ class JointPositionLimitTask(JointTask):
         self.upper = np.asarray(upper, dtype=float)  # [rad]
         self.brake = None if brake_acceleration is None else np.asarray(brake_acceleration, float)
         self._brake_cache: tuple[float, tuple[np.ndarray, np.ndarray, np.ndarray]] | None = None
+        # Both sides in one vector: d = side·(limit − q) = (q_max − q, q − q_min).
+        self._iq2 = np.concatenate([self.iq, self.iq])
+        self._limit2 = np.concatenate([self.upper, self.lower])
+        self._side2 = np.concatenate([np.ones(self.iq.size), -np.ones(self.iq.size)])
 
     def _travel(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         """How far each joint may move this step, ``(lo, hi)`` [rad]."""
-        q = ctx.q.take(self.iq)
+        d = self._distances(ctx)
+        m = self.iq.size
+        return -d[m:], d[:m]
+
+    def _distances(self, ctx: Context) -> np.ndarray:
+        """``(hi, −lo)``: how far each joint may move toward its upper, then its lower limit
+        this step [rad]."""
+        d = self._limit2 - ctx.q.take(self._iq2)
+        d *= self._side2
         if self.brake is None:
-            return self.lower - q, self.upper - q
-        # Both sides at once, as distances d = (q_max − q, q − q_min) ≥ … toward each limit:
+            return d
         # a·Ts·(√(Ts² + 2d/a) − Ts) = √((a·Ts²)² + 2a·Ts²·d) − a·Ts² (constants per Ts).
         k = self._brake_terms(ctx.ts)
-        d = np.concatenate([self.upper - q, q - self.lower])
         stop = np.sqrt(k[0] + k[1] * np.maximum(d, 0.0)) - k[2]
-        np.minimum(d, stop, out=d)
-        m = q.size
-        return -d[m:], d[:m]
+        return np.minimum(d, stop, out=d)
 
     def _brake_terms(self, ts: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``((a·Ts²)², 2a·Ts², a·Ts²)`` for both sides, kept for the last ``ts``."""
@@ -79,9 +87,10 @@ class JointPositionLimitTask(JointTask):
         return Rows(ctx.ts * self._S, *self._travel(ctx))
 
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
-        lo, hi = self._travel(ctx)
-        inv = 1.0 / ctx.ts
-        return lo * inv, hi * inv  # [rad/s]
+        r = self._distances(ctx)
+        r *= 1.0 / ctx.ts  # [rad/s]
+        m = self.iq.size
+        return -r[m:], r[:m]
 
 
 _Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
