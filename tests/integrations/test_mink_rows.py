@@ -186,3 +186,33 @@ def test_refuses_what_has_no_rows() -> None:
     with pytest.raises(ValueError, match="dt"):
         post.set_target(cfg.q)
         StrictIK([[post]]).build(cfg, 0.0)
+
+
+def test_solve_fills_kept_buffers_with_builds_rows() -> None:
+    """A loop of solves reuses one problem object (one compiled LP) and its numbers are
+    build()'s; a constraint joining the stack's blocks makes a new one."""
+    rng = np.random.default_rng(5)
+    cfg = configuration(random_q(rng))
+    limits = [mink.ConfigurationLimit(model()),
+              mink.VelocityLimit(model(), dict.fromkeys(joint_names(), 1.0))]  # fmt: skip
+    post = mink.PostureTask(model(), cost=1.0)
+    post.set_target(random_q(rng))
+    frame = _frame_position_masked(rng, cfg)
+    ik = StrictIK([[frame], [post]], limits=limits)
+    first = None
+    for _ in range(4):
+        cfg.update(random_q(rng))
+        sol = ik.solve(cfg, DT)
+        assert sol.ok
+        problem = ik._fill(cfg, DT)
+        fresh = ik.build(cfg, DT)
+        first = problem if first is None else first
+        assert problem is first
+        for got, want in [(problem.hard, fresh.hard)] + [
+            (a.rows, b.rows) for a, b in zip(problem.levels, fresh.levels, strict=True)
+        ]:
+            for g, w in zip(got, want, strict=True):
+                np.testing.assert_array_equal(g, w)
+    assert ik.solver.plan_builds == 1
+    ik.constraints = (_frame(rng, cfg),)
+    assert ik._fill(cfg, DT) is not first
