@@ -94,7 +94,9 @@ class ElasticLP:
         self.regularization = Regularization(regularization)
         self.Q: np.ndarray | None = None
         if self.regularization == Regularization.L2:
-            self.Q = np.eye(self.n) if l2_Q is None else np.asarray(l2_Q, dtype=float)
+            # A copy (never written: QP backends take it as is): the plan's Q, and what is
+            # derived from it, is fixed with the plan.
+            self.Q = np.eye(self.n) if l2_Q is None else np.array(l2_Q, dtype=float)
         # ‖Q‖₂ (an SVD): the ℓ2 term's gradient bound per unit of x, fixed with the plan.
         self.Q_norm = 0.0 if self.Q is None else float(np.linalg.norm(self.Q, 2))
         self._compile(problem, grow_from)

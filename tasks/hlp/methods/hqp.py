@@ -91,7 +91,9 @@ class LexLeastSquares:
         self.qp_backend = name
         self._qps: dict[int, ProxQP] = {}
         self._daqp = DaqpQP()
-        self._damp: tuple[np.ndarray | None, np.ndarray, np.ndarray] | None = None
+        # (a copy of Q, √δ·Lᵀ, its row norms, the plan's Q it was last asked for)
+        self._damp: tuple[np.ndarray | None, np.ndarray, np.ndarray, np.ndarray | None] | None
+        self._damp = None
 
     def solve(self, el: ElasticLP, tally: Tally, *, time_limit_s: float | None = None) -> Outcome:
         """The lexicographic least-squares x of ``el``'s problem (module docstring).
@@ -159,16 +161,17 @@ class LexLeastSquares:
         Q = None if el.Q is None else np.asarray(el.Q, dtype=float)
         cached = self._damp
         if cached is not None and cached[1].shape[0] == el.n:
-            cq = cached[0]
+            cq, seen = cached[0], cached[3]
             if (
-                cq is Q
+                Q is seen  # the same plan's own copy (held: its id stays unique)
                 or (Q is None and cq is None)
                 or (Q is not None and cq is not None and np.array_equal(cq, Q))
             ):
+                self._damp = (cq, cached[1], cached[2], Q)
                 return cached[1], cached[2]
         factor = np.eye(el.n) if Q is None else _sqrt_factor(Q)
         D = np.sqrt(HQP_DAMPING) * factor
-        self._damp = (None if Q is None else Q.copy(), D, row_norms(D))
+        self._damp = (None if Q is None else Q.copy(), D, row_norms(D), Q)
         return D, self._damp[2]
 
     # ------------------------------------------------------------- ProxSuite
