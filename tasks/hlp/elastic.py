@@ -176,6 +176,7 @@ class ElasticLP:
         self._starts = np.searchsorted(self._entry_row, np.arange(nrow)).astype(np.int32)
         # Bounds of [columns | rows] in one buffer each (views below): the basis proof
         # (tasks/hlp/methods/basis_proof.py) reads both at once.
+        self._shape = (int(nrow), int(ncol))
         self._lb_all = np.concatenate([np.zeros(ncol), np.full(nrow, -np.inf)])
         self._ub_all = np.full(ncol + nrow, np.inf)
         self._row_lb = self._lb_all[ncol:]
@@ -378,7 +379,7 @@ class ElasticLP:
     @property
     def shape(self) -> tuple[int, int]:
         """``(rows, columns)`` of the LP."""
-        return int(self._row_lb.size), int(self._col_lb.size)
+        return self._shape
 
     @property
     def nnz(self) -> int:

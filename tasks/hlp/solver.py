@@ -86,6 +86,7 @@ class Solver:
         self.time_limit_s = time_limit_s
         self.plan_builds = 0  # compilations of the elastic LP (1 when the structure holds)
         self._plan: ElasticLP | None = None
+        self._names: tuple[HierarchicalProblem, tuple[str, ...]] | None = None
         qp = self.qp_backend.value
         if self.method == Method.WLP:
             self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma, qp_backend=qp,
@@ -118,9 +119,7 @@ class Solver:
         t0 = time.perf_counter()
         budget = self.time_limit_s if time_limit_s is None else time_limit_s
         tally = Tally(deadline=None if budget is None else t0 + budget)
-        names = [lv.name for lv in problem.levels]
-        if self.regularization != Regularization.NONE:
-            names.append(REGULARIZATION_LEVEL)
+        names = self._level_names(problem)
         try:
             el = self._refresh(problem, rate_bounds)
         except HardInfeasible as err:
@@ -147,6 +146,17 @@ class Solver:
                 out = out._replace(status=BackendStatus.ERROR, message=f"{out.message} ({note})")
         return self._report(problem, names, out, tally, t0, rows=rows, el=el)
 
+    def _level_names(self, problem: HierarchicalProblem) -> tuple[str, ...]:
+        """The result's level names (regularisation last), kept for the last problem object
+        (frozen: a control loop refills one every step)."""
+        kept = self._names
+        if kept is None or kept[0] is not problem:
+            names = [lv.name for lv in problem.levels]
+            if self.regularization != Regularization.NONE:
+                names.append(REGULARIZATION_LEVEL)
+            kept = self._names = (problem, tuple(names))
+        return kept[1]
+
     def _refresh(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None) -> ElasticLP:
         """The compiled LP refreshed for ``problem`` (compiled anew when it does not fit)."""
         plan = self._plan
@@ -162,7 +172,7 @@ class Solver:
     def _report(
         self,
         problem: HierarchicalProblem,
-        names: list[str],
+        names: tuple[str, ...],
         out: Outcome,
         tally: Tally,
         t0: float,
@@ -189,7 +199,7 @@ class Solver:
             method=self.method.value,
             regularization=self.regularization.value,
             x=x,
-            level_names=tuple(names),
+            level_names=names,
             violations=viol,
             hard_violation=hard,
             solves=tally.solves,

@@ -129,7 +129,7 @@ class Context:
         )
         if qdot_prev.shape != (nv,):
             raise ValueError(f"qdot_prev has shape {qdot_prev.shape}, expected ({nv},)")
-        unknown = set(state.s) - set(layout.extra)
+        unknown = state.s.keys() - layout.extra
         if unknown:
             raise UnknownVariableError(sorted(unknown)[0], layout.extra)
         s = np.array([float(state.s.get(k, 0.0)) for k in layout.extra])

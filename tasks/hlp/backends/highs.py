@@ -179,6 +179,7 @@ class HighsLP:
         self._kept_forms: dict[int, tuple[Basis, KeptBasis]] = {}
         self._A: np.ndarray | None = None  # the loaded LP's matrix, dense (for the check)
         self._bounds = (np.zeros(0), np.zeros(0))  # (lb, ub) of [columns | rows], own copies
+        self._lbub = np.zeros(1)  # the buffer they are views of, [lb | ub | 0]
         self._in_range = False
         self._pattern: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
@@ -207,7 +208,9 @@ class HighsLP:
         ncol = shape[1]
         own = self._own
         if own is None or own.c.size != ncol or own.row_lb.size != shape[0]:
-            lb, ub = np.zeros(sum(shape)), np.zeros(sum(shape))
+            nvar = sum(shape)
+            self._lbub = np.zeros(2 * nvar + 1)  # [lb | ub | 0]: what the check reads
+            lb, ub = self._lbub[:nvar], self._lbub[nvar : 2 * nvar]
             own = RowwiseLP(np.zeros(ncol), lb[:ncol], ub[:ncol], lb[ncol:], ub[ncol:],
                             lp.starts, lp.index, lp.values)  # fmt: skip
             self._bounds = (lb, ub)
@@ -412,7 +415,7 @@ class HighsLP:
             return None
         if self._A is None:
             self._A = self._dense_matrix(lp)
-        return self._kept.check(self._A, lp.c, *self._bounds)
+        return self._kept.check(self._A, lp.c, *self._bounds, bounds=self._lbub)
 
     def _kept_form(self, basis: Basis) -> KeptBasis:
         """The numpy form of ``basis``, remembered for the last few basis objects (SLP keeps
@@ -432,10 +435,11 @@ class HighsLP:
         pat = self._pattern
         if pat is None or pat[0] is not lp.starts or pat[1] is not lp.index:
             counts = np.diff(np.append(lp.starts, lp.values.size))
-            pat = (lp.starts, lp.index, np.repeat(np.arange(lp.shape[0]), counts))
+            rows = np.repeat(np.arange(lp.shape[0]), counts)
+            pat = (lp.starts, lp.index, rows * lp.shape[1] + lp.index)  # flat positions
             self._pattern = pat
         A = np.zeros(lp.shape)
-        A[pat[2], lp.index] = lp.values
+        A.put(pat[2], lp.values)
         return A
 
     def _run(self, budget: float) -> BackendSolution:

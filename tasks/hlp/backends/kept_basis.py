@@ -101,22 +101,31 @@ class KeptBasis:
         self.basic_variables = np.concatenate([self.basic_cols, -1 - self.basic_rows])
 
     def check(
-        self, A: np.ndarray, c: np.ndarray, lb: np.ndarray, ub: np.ndarray
+        self,
+        A: np.ndarray,
+        c: np.ndarray,
+        lb: np.ndarray,
+        ub: np.ndarray,
+        *,
+        bounds: np.ndarray | None = None,
     ) -> CheckedBasis | None:
         """The optimum of ``min cᵀz, lb ≤ [z | A z] ≤ ub`` from this basis, or None when the
         basis is not optimal for it (or singular, or its solves do not reproduce the bounds
-        the nonbasic rows sit on)."""
+        the nonbasic rows sit on). ``bounds``: ``[lb | ub | 0]`` in one array, if the caller
+        keeps one (``lb`` and ``ub`` its views)."""
         if not self.usable or A.shape != self.shape:
             return None
         nrow, ncol = self.shape
         ptol, dtol = LP_PRIMAL_FEASIBILITY, LP_DUAL_FEASIBILITY
         rows, bc, k = self.rows, self.basic_cols, self.basic_cols.size
-        u = np.concatenate([lb, ub, _ZERO]).take(self._src)  # nonbasic values, basic 0
+        if bounds is None:
+            bounds = np.concatenate([lb, ub, _ZERO])
+        u = bounds.take(self._src)  # nonbasic values, basic 0
         if not u @ u < _HUGE**2:
             return None  # a bound a nonbasic variable sits on is infinite (HiGHS: ≥ 1e20)
         z = u[:ncol]
         target = u.take(self._row_vars)  # the bounds the nonbasic rows sit on
-        M = A.reshape(-1).take(self._square).reshape(k, k)
+        M = A.take(self._square).reshape(k, k)  # (A is C-contiguous: flat indices)
         lu, piv, info = lapack.dgetrf(M)
         if info != 0:
             return None
