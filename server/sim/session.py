@@ -511,11 +511,11 @@ class Session:
         hard = plan.stack.hard_violation(x) if problem is not None else 0.0
         for _ in range(plan.substeps):
             mujoco.mj_step(self.mj_model, self.mj_data)
-        rec = self._record(res, q, v, x, t_control, t0, events, hard, message)
+        # Headless runs measure every step: the derived figures go into the one record.
+        derived = self._derived(q, x, qdot, v) if self.measure_every_step and problem else {}
+        rec = self._record(res, q, v, x, t_control, t0, events, hard, message, derived)
         if problem is not None:
             self._last = (rec, q, x)
-        if self.measure_every_step:
-            rec = self.measured(rec)
         self.telemetry.append(rec)
         s = self._s
         for i, k in enumerate(layout.extra):
@@ -567,15 +567,21 @@ class Session:
         if rec.measured or self._last is None or self._last[0] is not rec:
             return rec
         _, q, x = self._last
+        return dataclasses.replace(rec, **self._derived(q, x, rec.qdot_cmd, rec.qdot_meas))
+
+    def _derived(
+        self, q: np.ndarray, x: np.ndarray, qdot: np.ndarray, v: np.ndarray
+    ) -> dict[str, Any]:
+        """The derived fields of the latest step's record (at ``q``, answer ``x``, command
+        ``qdot``, measured ``v``), for the step of the last fill."""
         plan = self._plan
         robot = self.robot
-        robot.update(q)
+        robot.update(q)  # (a no-op when the step's kinematics are still in place)
         dist = {}
         for label, a, b in plan.pairs:
             d = robot.frame_position(a) - robot.frame_position(b)
             dist[label] = math.sqrt(float(d @ d))
         v_cmd, v_meas = {}, {}
-        qdot, v = rec.qdot_cmd, rec.qdot_meas
         for name, fid in plan.frames:
             J = robot.frame_jacobian(fid)[:3]
             v_cmd[name] = tuple((J @ qdot).tolist())
@@ -583,11 +589,11 @@ class Session:
         lo = np.where(self._finite_lo, robot.q_min - q, 0.0)
         hi = np.where(self._finite_hi, q - robot.q_max, 0.0)
         jl = float(max(0.0, lo.max(initial=0.0), hi.max(initial=0.0)))
-        return dataclasses.replace(
-            rec, distances=dist, frame_velocity_cmd=v_cmd, frame_velocity_meas=v_meas,
-            hard_violation_by_task=plan.stack.hard_violation_by_task(x),
-            joint_limit_violation=jl, measured=True,
-        )  # fmt: skip
+        return {
+            "distances": dist, "frame_velocity_cmd": v_cmd, "frame_velocity_meas": v_meas,
+            "hard_violation_by_task": plan.stack.hard_violation_by_task(x),
+            "joint_limit_violation": jl, "measured": True,
+        }  # fmt: skip
 
     def _record(
         self,
@@ -600,6 +606,7 @@ class Session:
         events: list[SessionEvent],
         hard: float,
         message: str,
+        derived: dict[str, Any],
     ) -> StepRecord:
         ok = res is not None and res.x is not None
         layout = self._plan.stack.layout
@@ -632,6 +639,7 @@ class Session:
             verification=None
             if res is None or res.verification is None
             else res.verification.value,
+            **derived,
         )
 
     def run(self, steps: int) -> list[StepRecord]:

@@ -42,7 +42,8 @@ class StepRecord:
         solver_time_s: time inside the LP/QP solver calls [s].
         solve_wall_time_s: whole ``Solver.solve`` call [s].
         control_time_s: read q → kinematics → rows → solve → command written [s].
-        step_time_s: the whole step, physics (``mj_step`` × substeps) and telemetry included [s].
+        step_time_s: the whole step, physics (``mj_step`` × substeps) and telemetry included
+            (the derived figures too when every step is measured, as headless) [s].
         distances: ``{"a–b": ‖p_a − p_b‖}`` of every collision pair of the stack [m].
         frame_velocity_cmd: linear velocity of each task frame implied by ``q̇_cmd``, world
             axes [m/s].

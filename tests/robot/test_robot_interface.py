@@ -45,6 +45,24 @@ def test_jacobian_cache_is_invalidated_on_update(dual: Robot) -> None:
         J1[0, 0] = 1.0  # read-only: cached per update
 
 
+def test_update_at_the_same_q_keeps_the_kinematics_and_a_written_q_is_not_trusted(
+    dual: Robot,
+) -> None:
+    q = np.full(15, 0.2)
+    dual.update(q)
+    J = dual.frame_jacobian("left_flange")
+    dual.update(q.copy())  # the same configuration: nothing recomputed, the caches hold
+    assert dual.frame_jacobian("left_flange") is J
+    p0 = dual.frame_position("left_flange").copy()
+    dual.q[1] += 0.3  # a caller writes robot.q in place, then updates at it
+    dual.update(dual.q)
+    assert not np.allclose(dual.frame_position("left_flange"), p0)
+    fresh = Robot.from_mjcf(models.dual_iiwa_path())
+    fresh.update(dual.q)
+    np.testing.assert_allclose(dual.frame_position("left_flange"),
+                               fresh.frame_position("left_flange"))  # fmt: skip
+
+
 @pytest.mark.parametrize(("name", "nv", "frame"), [("panda", 9, "panda_hand"), ("ur5", 6, "tool0")])
 def test_example_robot_data_loads(name: str, nv: int, frame: str) -> None:
     robot = Robot.from_example_robot_data(name)
