@@ -249,8 +249,7 @@ class LevelStack(abc.ABC):
             ``HierarchicalProblem(n = n_v)``: one level per level of tasks, hard rows from the
             constraints and limits, no box.
         """
-        if not dt > 0.0:
-            raise ValueError(f"dt: {dt!r}, must be > 0")
+        _check_dt(dt)
         levels = tuple(
             Level(name, rows)
             for name, rows in zip(self.level_names, self.level_rows(configuration), strict=True)
@@ -326,8 +325,7 @@ class LevelStack(abc.ABC):
         """:meth:`build` written into kept buffers: the same problem object every call while
         the blocks keep their sizes, so the solver refreshes its compiled LP in place (a limit
         turning inactive, or a cost mask changing, makes a new one)."""
-        if not dt > 0.0:
-            raise ValueError(f"dt: {dt!r}, must be > 0")
+        _check_dt(dt)
         soft = [self._task_rows(task, configuration) for lv in self.levels for task in lv]
         eq, ineq = self._hard_blocks(configuration, dt)
         sizes = tuple(J.shape for J, _ in soft + eq + ineq)
@@ -403,6 +401,11 @@ class _Frame:
         for (G, h), sl in zip(ineq, self._hard[self._n_eq :], strict=True):
             Ah[sl] = G
             ub[sl] = h
+
+
+def _check_dt(dt: float) -> None:
+    if not dt > 0.0:
+        raise ValueError(f"dt: {dt!r}, must be > 0")
 
 
 def _slices(sizes: list[int]) -> list[slice]:

@@ -171,7 +171,6 @@ class HighsLP:
         self._cols = np.zeros(0, dtype=np.int32)
         self._integrality = np.zeros(0, dtype=np.int32)
         self._model: RowwiseLP | None = None  # the loaded LP (costs, row bounds: own copies)
-        self._own: RowwiseLP | None = None  # those copies' buffers, kept while the shape holds
         self._synced = False  # HiGHS holds the loaded LP and the current basis
         self._basis: Basis | None = None  # the current basis (None: HiGHS's own, if any)
         self._kept: KeptBasis | None = None  # its numpy form, made on demand
@@ -206,7 +205,7 @@ class HighsLP:
         if basis is None and same:
             basis = self.basis()
         ncol = shape[1]
-        own = self._own
+        own = self._model  # its buffers are refilled while the shape holds
         if own is None or own.c.size != ncol or own.row_lb.size != shape[0]:
             nvar = sum(shape)
             self._lbub = np.zeros(2 * nvar + 1)  # [lb | ub | 0]: what the check reads
@@ -221,7 +220,7 @@ class HighsLP:
         np.concatenate([lp.col_ub, lp.row_ub], out=ub)
         if own.starts is not lp.starts or own.index is not lp.index or own.values is not lp.values:
             own = own._replace(starts=lp.starts, index=lp.index, values=lp.values)
-        self._own = self._model = own
+        self._model = own
         # No coefficient HiGHS rejects (≥ 1e15; costs and bounds it reads as infinite, the
         # check itself refuses). One dot product: a NaN fails it too.
         self._in_range = bool(lp.values @ lp.values < HIGHS_LARGE_MATRIX**2)

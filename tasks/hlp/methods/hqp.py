@@ -91,9 +91,8 @@ class LexLeastSquares:
         self.qp_backend = name
         self._qps: dict[int, ProxQP] = {}
         self._daqp = DaqpQP()
-        # (a copy of Q, √δ·Lᵀ, its row norms, the plan's Q it was last asked for)
-        self._damp: tuple[np.ndarray | None, np.ndarray, np.ndarray, np.ndarray | None] | None
-        self._damp = None
+        # (the plan's Q it was last asked for, √δ·Lᵀ, its row norms)
+        self._damp: tuple[np.ndarray | None, np.ndarray, np.ndarray] | None = None
 
     def solve(self, el: ElasticLP, tally: Tally, *, time_limit_s: float | None = None) -> Outcome:
         """The lexicographic least-squares x of ``el``'s problem (module docstring).
@@ -157,21 +156,22 @@ class LexLeastSquares:
         return failed(last, "HQP")
 
     def _damping_rows(self, el: ElasticLP) -> tuple[np.ndarray, np.ndarray]:
-        """``√δ·Lᵀ`` (``LLᵀ = Q``) and its row norms, cached for equal Q."""
-        Q = None if el.Q is None else np.asarray(el.Q, dtype=float)
+        """``√δ·Lᵀ`` (``LLᵀ = Q``) and its row norms, cached for equal Q (the plan's Q is its
+        own copy, never written: it is held, not copied again)."""
+        Q = el.Q
         cached = self._damp
         if cached is not None and cached[1].shape[0] == el.n:
-            cq, seen = cached[0], cached[3]
+            cq = cached[0]
             if (
-                Q is seen  # the same plan's own copy (held: its id stays unique)
+                cq is Q
                 or (Q is None and cq is None)
                 or (Q is not None and cq is not None and np.array_equal(cq, Q))
             ):
-                self._damp = (cq, cached[1], cached[2], Q)
+                self._damp = (Q, cached[1], cached[2])  # the next call of this plan: `is`
                 return cached[1], cached[2]
         factor = np.eye(el.n) if Q is None else _sqrt_factor(Q)
         D = np.sqrt(HQP_DAMPING) * factor
-        self._damp = (None if Q is None else Q.copy(), D, row_norms(D), Q)
+        self._damp = (Q, D, row_norms(D))
         return D, self._damp[2]
 
     # ------------------------------------------------------------- ProxSuite
