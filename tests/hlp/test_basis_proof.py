@@ -17,7 +17,7 @@ import pytest
 from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods import adaptive
-from tasks.hlp.methods.basis_proof import basis_proves_level
+from tasks.hlp.methods.basis_proof import _roomiest_lambda, basis_proves_level
 from tasks.hlp.methods.common import kept_bound, level_scales
 from tasks.hlp.methods.wlp import level_weights
 from tasks.hlp.problem import HierarchicalProblem, Level, Rows
@@ -129,3 +129,15 @@ def test_a_right_answer_is_proved_without_a_solve() -> None:
     basic = lp.basic_variables()
     assert basic is not None
     assert basis_proves_level(el, basic, lp.btran, z, 1, v, margins_of(el, v))
+
+
+def test_lambda_is_taken_where_it_has_room() -> None:
+    """At the interval's ends some reduced cost is exactly 0 (rounding then fails the
+    proof): the λ taken leaves every entry room when the interval has an interior."""
+    a = np.array([-1.0, 4.0, 0.5])
+    b = np.array([1.0, -1.0, 0.0])  # feasible λ: [1, 4]
+    lam = _roomiest_lambda(a, b)
+    assert lam is not None and 1.0 < lam < 4.0
+    assert (a + lam * b).min() > 0.0
+    assert _roomiest_lambda(np.array([-1.0]), np.array([0.0])) is None  # b = 0, a < 0
+    assert _roomiest_lambda(np.array([-1.0, 0.5]), np.array([1.0, -1.0])) is None  # lo > hi

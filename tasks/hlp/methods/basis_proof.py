@@ -15,9 +15,10 @@ Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold
 in the check LP: their slack columns need no sign. The check LP lets those slacks reach ``v_k`` in
 total; with a multiplier ``μ_k = max_j(−d_j / c_kj)⁺`` on that sum the same duals stay feasible, so
 by weak duality ``c_i^\top z`` can fall by at most ``Σ_k μ_k v_k``; the proof counts only when that
-is within the margin too. At most one level above ``i`` may be violated (one ``λ``: the least of an
-interval found from the two levels' reduced costs; the duals of ``c_i + λ c_k`` are then solved
-afresh and held to level ``i``'s tolerance, since a large ``λ`` magnifies rounding). With more, or
+is within the margin too. At most one level above ``i`` may be violated (one ``λ``: from the
+interval the two levels' reduced costs allow, the sample with the most room; the duals of
+``c_i + λ c_k`` are then solved afresh and held to level ``i``'s tolerance, since a large ``λ``
+magnifies rounding). With more, or
 when the basis proves nothing, :func:`basis_proves_level` returns False and the caller solves the
 check LP. It never reports a failure: only a check LP can find a better point.
 
@@ -129,7 +130,7 @@ def basis_proves_level(
     if loud:
         d1 = duals[1]
         assert d1 is not None
-        lam = _smallest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
+        lam = _roomiest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
         if lam is None:
             return False
         # The proof is for c_i + λ c_k itself: its duals solved afresh and held to level i's
@@ -199,8 +200,15 @@ def _duals(
     return None
 
 
-def _smallest_lambda(a: np.ndarray, b: np.ndarray) -> float | None:
-    """The least ``λ ≥ 0`` with ``a + λ·b ≥ 0`` everywhere, or None if there is none."""
+def _roomiest_lambda(a: np.ndarray, b: np.ndarray) -> float | None:
+    """A ``λ ≥ 0`` with ``a + λ·b ≥ 0`` everywhere and the most room, or None if there is none.
+
+    The feasible ``λ`` form an interval ``[lo, hi]``; at its ends some ``a_j + λ b_j`` is 0, so
+    the duals solved afresh for ``c_i + λ c_k`` miss their sign there by rounding (measured: 396
+    of 682 proofs with a violated level above failed at ``λ = lo``). ``min_j (a_j + λ b_j)`` is
+    concave in ``λ``: it is sampled on a grid from ``lo`` towards ``hi`` (``1e3·max(lo, 1)`` when
+    unbounded, since a larger ``λ`` only magnifies rounding) and the best sample is taken.
+    """
     pos, neg, zero = b > 0.0, b < 0.0, b == 0.0
     if np.any(a[zero] < 0.0):
         return None
@@ -208,6 +216,12 @@ def _smallest_lambda(a: np.ndarray, b: np.ndarray) -> float | None:
     hi = float(np.min(a[neg] / -b[neg], initial=np.inf))
     if lo > hi:
         return None
-    if not np.all(a + lo * b >= 0.0):  # rounding at the interval's end
-        return None
-    return lo
+    top = hi if hi < np.inf else 1e3 * max(lo, 1.0)
+    grid = lo + (top - lo) * _LAMBDA_STEPS
+    room = (a[:, None] + b[:, None] * grid).min(axis=0, initial=np.inf)
+    best = int(room.argmax())
+    return float(grid[best]) if room[best] >= 0.0 else None
+
+
+# Where between lo and hi λ is sampled (fractions of the interval).
+_LAMBDA_STEPS = np.array([0.0, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1, 0.5, 1.0])
