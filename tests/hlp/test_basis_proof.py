@@ -3,8 +3,9 @@
 A proof replaces a check LP, so every proof is checked here against that LP, solved
 independently (a fresh HiGHS model, the higher levels kept at their values), on the letter's
 random family and on the robustness family (levels scaled by up to 10^±6), with and without ℓ1
-regularisation. The counts show that both paths run: proofs, proofs with a violated level above
-(a λ), and checks the basis could not prove (then the LP runs).
+regularisation. The counts show that every path runs: proofs, proofs with a violated level above
+(a λ) and with several (the WLP's weights), and checks the basis could not prove (then the LP
+runs).
 """
 
 from __future__ import annotations
@@ -45,14 +46,17 @@ def proofs(monkeypatch: pytest.MonkeyPatch) -> Counter:
     """Every proof adaptive WLP takes, confirmed by its check LP (counts by kind)."""
     seen: Counter = Counter()
 
-    def confirmed(el, basic, btran, z, i, v, margins, kept=None):  # type: ignore[no-untyped-def]
-        ok = basis_proves_level(el, basic, btran, z, i, v, margins, kept=kept)
+    def confirmed(el, basic, btran, z, i, v, margins, kept=None, weights=None):  # type: ignore[no-untyped-def]
+        ok = basis_proves_level(el, basic, btran, z, i, v, margins, kept=kept, weights=weights)
         if ok:
             seen["proved from the kept basis" if kept is not None else "proved by HiGHS"] += 1
         loud = bool((v[:i] > margins[:i]).any())
         seen["proved" if ok else "not proved"] += 1
         if ok:
             seen["proved with a violated level above"] += loud
+            seen["proved with several violated levels above"] += int(
+                (v[:i] > margins[:i]).sum() > 1
+            )
             best = check_lp_optimum(el, i, v)
             assert best >= v[i] - margins[i], (i, v[i], best, margins[i])
         return ok
@@ -71,6 +75,7 @@ def test_every_proof_is_confirmed_by_its_check_lp(proofs: Counter, regularizatio
     assert proofs["proved"] >= 30, proofs
     assert proofs["not proved"] >= 10, proofs
     assert proofs["proved with a violated level above"] >= 5, proofs
+    assert proofs["proved with several violated levels above"] >= 3, proofs
 
 
 def nudged(p: HierarchicalProblem, rng: np.random.Generator, size: float) -> HierarchicalProblem:

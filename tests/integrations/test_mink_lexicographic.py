@@ -264,8 +264,10 @@ def test_basis_proofs_with_a_violated_level_above_stay_exact(
 
     proved = []
 
-    def confirmed(el, basic, btran, z, i, v, margins, kept=None):  # type: ignore[no-untyped-def]
-        ok = basis_proof.basis_proves_level(el, basic, btran, z, i, v, margins, kept=kept)
+    def confirmed(el, basic, btran, z, i, v, margins, kept=None, weights=None):  # type: ignore[no-untyped-def]
+        ok = basis_proof.basis_proves_level(
+            el, basic, btran, z, i, v, margins, kept=kept, weights=weights
+        )
         if ok:
             proved.append(kept is not None)
             assert check_lp_optimum(el, i, v) >= v[i] - margins[i]

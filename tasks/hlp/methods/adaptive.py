@@ -166,7 +166,7 @@ class AdaptiveWLP:
         provable = kept is not None or basic is not None
         for i in todo:
             if provable and basis_proves_level(el, basic, lp.btran, z, i, v, margins,
-                                               kept=kept):  # fmt: skip
+                                               kept=kept, weights=eps):  # fmt: skip
                 self.basis_proofs += 1
                 continue
             self.check_solves += 1

@@ -15,10 +15,11 @@ Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold
 in the check LP: their slack columns need no sign. The check LP lets those slacks reach ``v_k`` in
 total; with a multiplier ``μ_k = max_j(−d_j / c_kj)⁺`` on that sum the same duals stay feasible, so
 by weak duality ``c_i^\top z`` can fall by at most ``Σ_k μ_k v_k``; the proof counts only when that
-is within the margin too. At most one level above ``i`` may be violated (one ``λ``: from the
-interval the two levels' reduced costs allow, the sample with the most room; the duals of
-``c_i + λ c_k`` are then solved afresh and held to level ``i``'s tolerance, since a large ``λ``
-magnifies rounding). With more, or
+is within the margin too. With one level above ``i`` violated, one ``λ``: from the interval the
+two levels' reduced costs allow, the sample with the most room; the duals of ``c_i + λ c_k`` are
+then solved afresh and held to level ``i``'s tolerance, since a large ``λ`` magnifies rounding.
+With several, the WLP's own weights give them (``λ_k = ε_k / ε_i``: the letter's check, the
+weighted objective with the levels below ``i`` dropped), held the same way. When the duals fail, or
 when the basis proves nothing, :func:`basis_proves_level` returns False and the caller solves the
 check LP. It never reports a failure: only a check LP can find a better point.
 
@@ -54,6 +55,7 @@ def basis_proves_level(
     v: np.ndarray,
     margins: np.ndarray,
     kept: KeptDuals | None = None,
+    weights: np.ndarray | None = None,
 ) -> bool:
     """True when the basis proves that no point of level ``i``'s check LP has a violation
     below ``v[i] − margins[i]`` (see the module docstring).
@@ -70,10 +72,12 @@ def basis_proves_level(
         kept: the same basis as the kept-basis check holds it (its statuses and LU): then
             the signs come from the statuses and the duals from that LU (fewer operations,
             the same conditions).
+        weights: the weights ε the basis is optimal for; with two or more violated levels
+            above ``i`` they give the multipliers ``λ_k = ε_k / ε_i`` (without: no proof).
     """
     quiet = (v <= margins).tolist()
     loud = [k for k in range(i) if not quiet[k]]
-    if len(loud) > 1:
+    if len(loud) > 1 and weights is None:
         return False
     nrow, ncol = el.shape
     duals_of: Callable[[np.ndarray, float], np.ndarray | None]
@@ -87,8 +91,15 @@ def basis_proves_level(
 
     else:
         duals_of = kept.duals
-    objectives = [_level_objective(el, k) for k in [i, *loud]]
-    tols = [_tol(el, k) for k in [i, *loud]]
+    if len(loud) > 1:  # the letter's check: the WLP objective down to level i, over ε_i
+        eps = np.asarray(weights).tolist()
+        g = _level_objective(el, i)
+        for k in loud:
+            g += (eps[k] / eps[i]) * _level_objective(el, k)
+        objectives, tols = [g], [_tol(el, i)]
+    else:
+        objectives = [_level_objective(el, k) for k in [i, *loud]]
+        tols = [_tol(el, k) for k in [i, *loud]]
     duals = [duals_of(g, tol) for g, tol in zip(objectives, tols, strict=True)]
     if any(d is None for d in duals):
         return False  # the factor does not reproduce the basis: no proof from it
@@ -127,7 +138,7 @@ def basis_proves_level(
     else:  # the statuses say where each nonbasic sits (a free one in both)
         ge, le = kept.at_lower & open_, kept.at_upper & open_
     a = np.concatenate([d0[ge], -d0[le]]) + tol0
-    if loud:
+    if len(loud) == 1:
         d1 = duals[1]
         assert d1 is not None
         lam = _roomiest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
