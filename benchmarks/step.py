@@ -45,6 +45,7 @@ import numpy as np
 
 from benchmarks import common
 from server.sim.headless import run_preset
+from server.sim.heap import settle_heap
 from server.sim.session import SOLVE_BUDGET, Session, SolverConfig
 from server.sim.telemetry import StepRecord
 from tasks.hlp.solver import Solver
@@ -158,6 +159,7 @@ def replay(
             s.solver.solve(s.compiled.fill(s._state()), time_limit_s=budget)  # primed, as s was
         sessions.append(s)
     series = [Series(c) for c in configs]
+    settle_heap()  # as the live loop and the headless run do once they are built
     block = max(1, block)
     chunks = [states[k : k + block] for k in range(0, len(states), block)]
     for chunk in common.progress(chunks, total=len(chunks), desc="replay", enabled=progress):

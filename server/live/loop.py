@@ -26,6 +26,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from server.live import protocol as p
+from server.sim.heap import settle_heap
 from server.sim.session import (
     SOLVE_BUDGET,
     Session,
@@ -323,6 +324,7 @@ def run_loop(config: LoopConfig, commands: Connection, telemetry: Connection) ->
     except Exception as err:  # report why, then end
         commands.send(p.Reply(0, False, kind="invalid", errors=(("preset", str(err)),)))
         return
+    settle_heap()  # start-up objects out of every later collection (server/sim/heap.py)
     commands.send(p.Reply(0, True, loop.view()))
     period_pub = 1.0 / config.telemetry_rate
     now = time.perf_counter()

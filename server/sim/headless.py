@@ -11,6 +11,7 @@ from pathlib import Path
 import yaml
 from pydantic import ValidationError
 
+from server.sim.heap import settle_heap
 from server.sim.metrics import Metrics, compute_metrics
 from server.sim.session import Session, SessionError, SessionEvent, SolverConfig
 from server.sim.telemetry import StepRecord
@@ -127,6 +128,7 @@ def run_preset(
     steps = max(1, round(duration / session.ts))
     session.telemetry = type(session.telemetry)(steps)
     records: list[StepRecord] = []
+    settle_heap()  # no full collection of the start-up heap inside a step (heap.py)
     t0 = time.perf_counter()
     for k in range(steps):
         if max_wall_s is not None and time.perf_counter() - t0 > max_wall_s:
