@@ -50,6 +50,7 @@ def proofs(monkeypatch: pytest.MonkeyPatch) -> Counter:
         ok = basis_proves_level(el, basic, btran, z, i, v, margins, kept=kept, weights=weights)
         if ok:
             seen["proved from the kept basis" if kept is not None else "proved by HiGHS"] += 1
+        v, margins = np.asarray(v), np.asarray(margins)  # (the solver passes plain floats)
         loud = bool((v[:i] > margins[:i]).any())
         seen["proved" if ok else "not proved"] += 1
         if ok:

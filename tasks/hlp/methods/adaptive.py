@@ -37,7 +37,7 @@ from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.basis_proof import basis_proves_level
-from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound, level_scales
+from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound
 from tasks.hlp.methods.l2 import l2_step
 from tasks.hlp.methods.slp import SequentialLP
 from tasks.hlp.methods.wlp import level_weights
@@ -77,19 +77,31 @@ class AdaptiveWLP:
         self._qp_backend = qp_backend
         self._kept_basis = kept_basis
         self._fallback: SequentialLP | None = None
+        self._raised = 0  # γ raises so far (the γ cache's key)
+        self._gammas_of: tuple[ElasticLP, object, tuple[float, int], np.ndarray] | None = None
         self.basis_proofs = 0  # level checks proved by the WLP's basis (no LP solved)
         self.check_solves = 0  # level checks that solved their check LP
 
     def reset(self) -> None:
         """Forget the γ state."""
         self.gammas.clear()
+        self._gammas_of = None
 
     def _gammas(self, el: ElasticLP) -> np.ndarray:
-        return np.array(
-            [self.gammas.get(b.name, b.gamma if b.gamma is not None else self.gamma0)
-             for b in el.blocks],
-            dtype=float,
-        )  # fmt: skip
+        """γ per level of ``el`` (read-only), kept while the LP, its problem (a level's name
+        and γ come with it) and the γ state are the same: a control loop refills one problem
+        object every step."""
+        kept = self._gammas_of
+        if (kept is None or kept[0] is not el or kept[1] is not el.problem
+                or kept[2] != (self.gamma0, self._raised)):  # fmt: skip
+            g = np.array(
+                [self.gammas.get(b.name, b.gamma if b.gamma is not None else self.gamma0)
+                 for b in el.blocks],
+                dtype=float,
+            )  # fmt: skip
+            g.setflags(write=False)
+            kept = self._gammas_of = (el, el.problem, (self.gamma0, self._raised), g)
+        return kept[3]
 
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
         lp = self._lp
@@ -150,10 +162,11 @@ class AdaptiveWLP:
         """
         lp = self._lp
         weighted: np.ndarray | None = None
-        # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them.
-        margins = ADAPT_IMPROVEMENT * level_scales(el) + ADAPT_IMPROVEMENT_REL * np.abs(v)
-        # Plain floats: a handful of levels, every control step.
-        vs, ms, pins = v.tolist(), margins.tolist(), pinned.tolist()
+        # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them. Plain
+        # floats: a handful of levels, every control step.
+        vs, pins = v.tolist(), pinned.tolist()
+        ms = [ADAPT_IMPROVEMENT * max(b.norm_sum, 1e-300) + ADAPT_IMPROVEMENT_REL * abs(x)
+              for b, x in zip(el.blocks, vs, strict=True)]  # fmt: skip
         inf = math.inf
         # The last level needs no check (module docstring); a pinned one is kept already.
         todo = [k for k in range(len(vs) - 1) if vs[k] > ms[k] and pins[k] == inf]
@@ -165,12 +178,12 @@ class AdaptiveWLP:
         basic = lp.basic_variables() if unpinned and kept is None else None
         provable = kept is not None or basic is not None
         for i in todo:
-            if provable and basis_proves_level(el, basic, lp.btran, z, i, v, margins,
+            if provable and basis_proves_level(el, basic, lp.btran, z, i, vs, ms,
                                                kept=kept, weights=eps):  # fmt: skip
                 self.basis_proofs += 1
                 continue
             self.check_solves += 1
-            margin = margins[i]
+            margin = ms[i]
             if weighted is None:
                 weighted = el.weighted_costs(eps)
             start = lp.basis()
@@ -195,4 +208,5 @@ class AdaptiveWLP:
         if trial_eps.max() / max(trial_eps.min(), 1e-300) > ADAPT_MAX_WEIGHT_SPAN:
             return gam, eps
         self.gammas[el.blocks[i].name] = float(trial[i])
+        self._raised += 1
         return trial, trial_eps

@@ -53,8 +53,8 @@ def basis_proves_level(
     btran: Btran,
     z: np.ndarray,
     i: int,
-    v: np.ndarray,
-    margins: np.ndarray,
+    v: np.ndarray | list[float],
+    margins: np.ndarray | list[float],
     kept: KeptDuals | None = None,
     weights: np.ndarray | None = None,
 ) -> bool:
@@ -76,7 +76,9 @@ def basis_proves_level(
         weights: the weights ε the basis is optimal for; with two or more violated levels
             above ``i`` they give the multipliers ``λ_k = ε_k / ε_i`` (without: no proof).
     """
-    quiet = (v <= margins).tolist()
+    vs = v.tolist() if isinstance(v, np.ndarray) else list(v)
+    ms = margins.tolist() if isinstance(margins, np.ndarray) else list(margins)
+    quiet = [a <= b for a, b in zip(vs, ms, strict=True)]
     loud = [k for k in range(i) if not quiet[k]]
     if len(loud) > 1 and weights is None:
         return False
@@ -125,7 +127,7 @@ def basis_proves_level(
         free = kept.free
         if free.size and (np.abs(d0[free])[open_[free]].max(initial=0.0) > tol0):
             return False
-        return _allowance(el, d0, quiet_above, v) <= margins[i]
+        return _allowance(el, d0, quiet_above, vs) <= ms[i]
     if kept is None:
         # Columns sit on their bound; a row's activity is recomputed: the nearer finite bound.
         values, row, col = el.entries()
@@ -155,10 +157,10 @@ def basis_proves_level(
         a = np.concatenate([d0[ge], -d0[le]]) + tol0
     if a.size and a.min() < 0.0:
         return False
-    return _allowance(el, d0, quiet_above, v) <= margins[i]
+    return _allowance(el, d0, quiet_above, vs) <= ms[i]
 
 
-def _allowance(el: ElasticLP, d: np.ndarray, quiet_above: list[int], v: np.ndarray) -> float:
+def _allowance(el: ElasticLP, d: np.ndarray, quiet_above: list[int], v: list[float]) -> float:
     """What the check LP's allowance ``v_k`` on the quiet levels above can buy at the duals
     ``d`` (module docstring)."""
     buy = 0.0
@@ -167,7 +169,7 @@ def _allowance(el: ElasticLP, d: np.ndarray, quiet_above: list[int], v: np.ndarr
             blk = el.blocks[k]
             cost = blk.slack_cost
             rate = np.divide(-d[blk.slack_cols], cost, out=np.zeros(cost.size), where=cost > 0.0)
-            buy += float(v[k]) * max(float(rate.max(initial=0.0)), 0.0)
+            buy += v[k] * max(float(rate.max(initial=0.0)), 0.0)
     return buy
 
 
