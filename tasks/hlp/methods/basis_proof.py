@@ -15,11 +15,12 @@ Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold
 in the check LP: their slack columns need no sign. The check LP lets those slacks reach ``v_k`` in
 total; with a multiplier ``μ_k = max_j(−d_j / c_kj)⁺`` on that sum the same duals stay feasible, so
 by weak duality ``c_i^\top z`` can fall by at most ``Σ_k μ_k v_k``; the proof counts only when that
-is within the margin too. With one level above ``i`` violated, one ``λ``: from the interval the
-two levels' reduced costs allow, the sample with the most room; the duals of ``c_i + λ c_k`` are
-then solved afresh and held to level ``i``'s tolerance, since a large ``λ`` magnifies rounding.
-With several, the WLP's own weights give them (``λ_k = ε_k / ε_i``: the letter's check, the
-weighted objective with the levels below ``i`` dropped), held the same way. When the duals fail, or
+is within the margin too. Violated levels above ``i`` get multipliers: first the WLP's own
+weights, ``λ_k = ε_k / ε_i`` (the letter's check: the weighted objective with the levels below
+``i`` dropped; one solve); if that fails and one level is violated, one ``λ`` from the interval
+the two levels' reduced costs allow, the sample with the most room. Either way the duals of
+``c_i + Σ λ_k c_k`` are solved afresh and held to level ``i``'s tolerance, since a large ``λ``
+magnifies rounding. When the duals fail, or
 when the basis proves nothing, :func:`basis_proves_level` returns False and the caller solves the
 check LP. It never reports a failure: only a check LP can find a better point.
 
@@ -82,8 +83,9 @@ def basis_proves_level(
     loud = [k for k in range(i) if not quiet[k]]
     if len(loud) > 1 and weights is None:
         return False
-    nrow, ncol = el.shape
+    ncol = el.shape[1]
     duals_of: Callable[[np.ndarray, float], np.ndarray | None]
+    var = None
     if kept is None:
         assert basic is not None
         # Variables as [columns | rows]: a row's variable is its activity, its dual y_r.
@@ -94,22 +96,47 @@ def basis_proves_level(
 
     else:
         duals_of = kept.duals
-    if len(loud) > 1:  # the letter's check: the WLP objective down to level i, over ε_i
+    if loud and weights is not None:
+        # The letter's check first: the WLP objective down to level i, over ε_i (one solve;
+        # it proved every such check on the dual-arm sequence).
         eps = np.asarray(weights).tolist()
         g = _level_objective(el, i)
         for k in loud:
             g += (eps[k] / eps[i]) * _level_objective(el, k)
-        objectives, tols = [g], [_tol(el, i)]
-    else:
-        objectives = [_level_objective(el, k) for k in [i, *loud]]
-        tols = [_tol(el, k) for k in [i, *loud]]
+        if _signs_hold(el, kept, var, z, i, quiet, vs, ms, [g], [_tol(el, i)], duals_of):
+            return True
+        if len(loud) > 1:
+            return False
+    objectives = [_level_objective(el, k) for k in [i, *loud]]
+    tols = [_tol(el, k) for k in [i, *loud]]
+    return _signs_hold(el, kept, var, z, i, quiet, vs, ms, objectives, tols, duals_of)
+
+
+def _signs_hold(
+    el: ElasticLP,
+    kept: KeptDuals | None,
+    var: np.ndarray | None,
+    z: np.ndarray,
+    i: int,
+    quiet: list[bool],
+    vs: list[float],
+    ms: list[float],
+    objectives: list[np.ndarray],
+    tols: list[float],
+    duals_of: Callable[[np.ndarray, float], np.ndarray | None],
+) -> bool:
+    """The sign test of :func:`basis_proves_level` for ``objectives[0]`` (one objective), or
+    for ``objectives[0] + λ·objectives[1]`` with ``λ`` from the interval (two: level ``i``
+    and its one violated level above)."""
+    nrow = el.shape[0]
+    loud = [k for k in range(i) if not quiet[k]]
     duals = [duals_of(g, tol) for g, tol in zip(objectives, tols, strict=True)]
     if any(d is None for d in duals):
         return False  # the factor does not reproduce the basis: no proof from it
     tol0 = tols[0]
     lb, ub = el.bounds()
     open_ = lb != ub  # nonbasic and not fixed: carries a sign condition
-    if kept is None:
+    if var is not None:
         open_[var] = False  # (the kept statuses below name nonbasic variables only)
     quiet_above = [k for k in range(i) if quiet[k]]
     own = el.blocks[i].slack_cols
@@ -141,7 +168,7 @@ def basis_proves_level(
     else:  # the statuses say where each nonbasic sits (a free one in both)
         ge, le = kept.at_lower & open_, kept.at_upper & open_
     a = np.concatenate([d0[ge], -d0[le]]) + tol0
-    if len(loud) == 1:
+    if len(objectives) == 2:
         d1 = duals[1]
         assert d1 is not None
         lam = _roomiest_lambda(a, np.concatenate([d1[ge], -d1[le]]))
