@@ -76,6 +76,10 @@ class ElasticLP:
         l2_Q: ``Q`` of the ℓ2 term (identity when None).
         grow_from: a previous compilation whose non-zero patterns to include, so that a
             pattern that grew once is not rebuilt again on the next step.
+        lp_values: refresh the LP's own numbers (soft rows' coefficients, slack costs, level
+            statistics) each step. False for a method that reads only the folded bounds, the
+            hard rows and the problem's rows (``hqp``): the LP arrays then stay as compiled
+            and must not be solved.
 
     Raises:
         HardInfeasible: the hard level is contradictory from its bounds alone.
@@ -89,8 +93,10 @@ class ElasticLP:
         rate_bounds: RateBounds | None = None,
         l2_Q: np.ndarray | None = None,
         grow_from: ElasticLP | None = None,
+        lp_values: bool = True,
     ) -> None:
         self.n = problem.n
+        self.lp_values = lp_values
         self.regularization = Regularization(regularization)
         self.Q: np.ndarray | None = None
         if self.regularization == Regularization.L2:
@@ -188,6 +194,7 @@ class ElasticLP:
         self.x_lb, self.x_ub = self._col_lb[:n], self._col_ub[:n]  # views, folded per step
         self._no_zero_rows = np.zeros(p)
         self._keep: np.ndarray | None = None  # None: every soft row has a direction
+        self.soft_norms = np.zeros(mp)  # refreshed with the soft rows
         self.zero_row_violation = self._no_zero_rows
         self.problem: HierarchicalProblem | None = None
         # Buffer for problems that do not bring their rows stacked.
@@ -321,6 +328,10 @@ class ElasticLP:
         nh, n, mp = self.n_hard_rows, self.n, self._mp
         As, lbs, ubs = soft
         nrm = np.sqrt(np.vecdot(As, As))
+        self.soft_norms = nrm  # ‖a‖ of each of the problem's soft rows (shared: do not write)
+        if not self.lp_values:
+            self._refresh_zero_rows(soft, nrm)
+            return
         seg, start = self._seg, self._seg_start
         mins = np.minimum.reduceat(nrm, start).tolist()
         keep_all = min(mins) >= ZERO_ROW_NORM
@@ -365,6 +376,22 @@ class ElasticLP:
             b = blocks[k]
             b.m = int(m_kept[k] if keep_all else m_kept[j])
             b.norm_sum, b.norm_min = norm_sum[j], mins[j]
+
+    def _refresh_zero_rows(self, soft: Rows, nrm: np.ndarray) -> None:
+        """Without the LP's numbers: only which soft rows have no direction this step (their
+        violation is a constant; :meth:`violations_at` adds it)."""
+        if nrm.min(initial=np.inf) >= ZERO_ROW_NORM:
+            self._keep, self._any_zero_row = None, False
+            self.zero_row_violation = self._no_zero_rows
+            return
+        _, lbs, ubs = soft
+        keep = nrm >= ZERO_ROW_NORM
+        zl = ~keep
+        self._keep, self._any_zero_row = keep, True
+        self.zero_row_violation = np.bincount(
+            self._lid[zl], weights=np.maximum(0.0, lbs[zl]) + np.maximum(0.0, -ubs[zl]),
+            minlength=self.p,
+        )  # fmt: skip
 
     # ----------------------------------------------------------------- views
     @property
@@ -412,6 +439,17 @@ class ElasticLP:
         m = self._dense
         return LinearModel(m.c.copy(), m.A.copy(), m.row_lb.copy(), m.row_ub.copy(),
                            m.col_lb.copy(), m.col_ub.copy())  # fmt: skip
+
+    def soft_rows_shared(self) -> Rows:
+        """The problem's relaxable rows of this step, stacked level after level in the
+        problem's units (the problem's own buffer, or the LP's: shared, do not write)."""
+        return self._soft
+
+    def hard_rows_shared(self) -> Rows:
+        """:meth:`hard_rows` without the copies (shared arrays, refreshed in place: do not
+        write, do not keep past the next refresh)."""
+        nh = self.n_hard_rows
+        return Rows(self._hard_A, self._row_lb[:nh], self._row_ub[:nh])
 
     def hard_rows(self) -> Rows:
         """The hard rows that stay rows, unit-normalised (x columns only)."""

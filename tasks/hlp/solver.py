@@ -164,7 +164,8 @@ class Solver:
             return plan
         self._plan = None  # a failed refresh leaves it half-written
         plan = ElasticLP(problem, regularization=self.regularization, rate_bounds=rate_bounds,
-                         l2_Q=self.l2_Q, grow_from=plan)  # fmt: skip
+                         l2_Q=self.l2_Q, grow_from=plan,
+                         lp_values=self.method != Method.HQP)  # fmt: skip
         self._plan = plan
         self.plan_builds += 1
         return plan

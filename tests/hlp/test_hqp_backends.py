@@ -12,10 +12,11 @@ import numpy as np
 import pytest
 from scipy.linalg import null_space
 
+from tasks.hlp.backends.daqp import Hierarchy
 from tasks.hlp.backends.qp import QP_BACKENDS
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import Tally
-from tasks.hlp.methods.hqp import LexLeastSquares
+from tasks.hlp.methods.hqp import LexLeastSquares, build_hierarchy
 from tasks.hlp.model import BackendStatus
 from tasks.hlp.problem import HierarchicalProblem, Level, Rows, row_violation
 from tasks.hlp.random_family import random_problem
@@ -154,3 +155,61 @@ def test_a_spent_budget_is_a_status(backend: str) -> None:
 def test_unknown_backend() -> None:
     with pytest.raises(ValueError, match="unknown QP backend"):
         LexLeastSquares("osqp")
+
+
+def _derived_sense(h: Hierarchy) -> tuple[np.ndarray, np.ndarray]:
+    """DAQP's sense and break points as solve_hierarchy derives them from a bare hierarchy."""
+    first = h.A.shape[1] + h.n_hard
+    sense = (h.lower == h.upper).astype(np.intc) * 5
+    sense[first:] = 0
+    return sense, np.cumsum([first, *h.level_rows], dtype=np.intc)
+
+
+@pytest.mark.parametrize("regularization", ["l2", "none"])
+def test_the_kept_layout_writes_what_build_hierarchy_builds(regularization: str) -> None:
+    """A kept solver over a changing stack (same rows, new numbers, one plan): every step's
+    hierarchy, written into the kept layout, is build_hierarchy's to the bit — short rows
+    (residual variables) and damping included — and the layout is reused."""
+    rng = np.random.default_rng(3)
+    base, _ = equality_stack(100, scales=(1e-3, 10.0))  # two short rows
+    hqp = LexLeastSquares("daqp")
+    el: ElasticLP | None = None
+    layouts, shorts = set(), 0
+    for k in range(8):
+        levels = tuple(
+            Level(lv.name, Rows(lv.rows.A * (1 + 1e-3 * k * rng.standard_normal(lv.rows.A.shape)),
+                                lv.rows.lb + 1e-3 * k, lv.rows.ub + 1e-3 * k))
+            for lv in base.levels
+        )  # fmt: skip
+        p = HierarchicalProblem(base.n, levels, base.hard)
+        if el is None or not el.refresh(p):
+            el = ElasticLP(p, regularization=regularization)
+        damping = None if regularization == "none" else hqp._damping_rows(el)
+        got, want = hqp._hierarchy(el, damping), build_hierarchy(el, damping)
+        assert got is not None and want is not None
+        np.testing.assert_array_equal(got.A, want.A)
+        np.testing.assert_array_equal(got.lower, want.lower)
+        np.testing.assert_array_equal(got.upper, want.upper)
+        assert (got.n_hard, list(got.level_rows)) == (want.n_hard, list(want.level_rows))
+        sense, bp = _derived_sense(want)
+        np.testing.assert_array_equal(got.sense, sense)
+        np.testing.assert_array_equal(got.break_points, bp)
+        layouts.add(id(hqp._layout))
+        shorts += got.n_hard  # no hard rows here: n_hard counts the residual variables
+    assert len(layouts) == 1 and shorts > 0
+
+
+def test_a_row_without_direction_takes_the_general_build() -> None:
+    p, _ = equality_stack(7)
+    lv = p.levels[1]
+    A = lv.rows.A.copy()
+    A[0] = 0.0  # no direction this step: a constant violation, left out of the hierarchy
+    levels = (p.levels[0], Level(lv.name, Rows(A, lv.rows.lb, lv.rows.ub)), p.levels[2])
+    el = ElasticLP(HierarchicalProblem(p.n, levels, p.hard), regularization="l2")
+    hqp = LexLeastSquares("daqp")
+    got, want = (
+        hqp._hierarchy(el, hqp._damping_rows(el)),
+        build_hierarchy(el, hqp._damping_rows(el)),
+    )
+    assert got is not None and want is not None and got.sense is None  # not the kept layout
+    np.testing.assert_array_equal(got.A, want.A)

@@ -41,7 +41,7 @@ import numpy as np
 from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
 from tasks.tolerances import DAQP_ITER_LIMIT, DAQP_PRIMAL_TOL, DAQP_RHO_SOFT, QP_TIME_LIMIT
 
-_EQUALITY = 5  # sense: active + immutable
+EQUALITY_SENSE = 5  # sense: active + immutable
 _HIERARCHY_FAILED = 3  # a level's solve failed; x is the point from before it
 
 _STATUS = {
@@ -84,7 +84,7 @@ def _bounds(
     bl = np.concatenate([col_lb, row_lb]).astype(float, copy=False)
     bu = np.concatenate([col_ub, row_ub]).astype(float, copy=False)
     sense = (bl == bu).astype(np.intc)
-    sense *= _EQUALITY
+    sense *= EQUALITY_SENSE
     return bl, bu, sense
 
 
@@ -156,6 +156,9 @@ class Hierarchy:
     upper: np.ndarray  # (ncol + nrow,)
     n_hard: int
     level_rows: Sequence[int]
+    # DAQP's sense and break points, when the caller keeps them (else derived per solve)
+    sense: np.ndarray | None = None
+    break_points: np.ndarray | None = None
 
 
 def solve_hierarchy(
@@ -173,11 +176,13 @@ def solve_hierarchy(
     ``TIME_LIMIT`` when the call used up its budget, otherwise as ``ERROR`` — never as an
     answer. ``objective`` is DAQP's final value (informative only).
     """
-    first = h.A.shape[1] + h.n_hard
-    sense = (h.lower == h.upper).astype(np.intc)
-    sense *= _EQUALITY
-    sense[first:] = 0  # soft rows: DAQP softens and activates them itself
-    bp = np.cumsum([first, *h.level_rows], dtype=np.intc)
+    sense, bp = h.sense, h.break_points
+    if sense is None or bp is None:
+        first = h.A.shape[1] + h.n_hard
+        sense = (h.lower == h.upper).astype(np.intc)
+        sense *= EQUALITY_SENSE
+        sense[first:] = 0  # soft rows: DAQP softens and activates them itself
+        bp = np.cumsum([first, *h.level_rows], dtype=np.intc)
     limit = _limit(time_limit_s)
     t0 = time.perf_counter()
     x, fval, flag, info = daqp.solve(

@@ -36,6 +36,14 @@ with an exact cascade to ~5e-10 (its default 1e-6 to ~1e-6). What freedom is lef
 last level goes to ``min ½‖z‖²`` (DAQP's identity metric): with regularisation ``none`` the
 answer is the minimum-norm least-squares point.
 
+In a control loop the hierarchy's arrays are kept (``_Layout``): allocated with their constant
+entries when the structure is first seen (level sizes, short rows, damping) and refilled in
+place each step, with the elastic plan's own row norms and without its LP numbers
+(``ElasticLP(lp_values=False)``); a row without direction, or an empty level, takes the
+general build. ``tests/hlp/test_hqp_backends.py`` checks the refilled arrays against the
+general build to the bit. Measured on the dual-arm loop, alternating runs: ``Solver.solve``
+333 → 265 µs median (the ElasticLP refresh 44 → 29).
+
 DAQP's dual active set can still fail on degenerate stacks (rank-deficient, duplicated rows)
 or return a point that misses a hard row by ~1e-8, erratically in its settings. So the call
 tries ``HQP_DAQP_ATTEMPTS`` — pairs (ρ, primal tolerance), the later ones looser — until an
@@ -58,7 +66,7 @@ import time
 
 import numpy as np
 
-from tasks.hlp.backends.daqp import DaqpQP, Hierarchy, solve_hierarchy
+from tasks.hlp.backends.daqp import EQUALITY_SENSE, DaqpQP, Hierarchy, solve_hierarchy
 from tasks.hlp.backends.proxsuite import ProxQP
 from tasks.hlp.backends.qp import QP_BACKENDS
 from tasks.hlp.elastic import ElasticLP
@@ -91,6 +99,7 @@ class LexLeastSquares:
         self.qp_backend = name
         self._qps: dict[int, ProxQP] = {}
         self._daqp = DaqpQP()
+        self._layout: _Layout | None = None
         # (the plan's Q it was last asked for, √δ·Lᵀ, its row norms)
         self._damp: tuple[np.ndarray | None, np.ndarray, np.ndarray] | None = None
 
@@ -119,7 +128,7 @@ class LexLeastSquares:
         damping = None
         if el.regularization.value != "none":
             damping = self._damping_rows(el)
-        h = build_hierarchy(el, damping)
+        h = self._hierarchy(el, damping)
         if h is None:  # no relaxable rows: the Q-norm-minimal point of the hard level
             sol = tally.add(self._daqp.solve(_hard_qp(el), time_limit_s=left))
             if sol.status != BackendStatus.OPTIMAL:
@@ -154,6 +163,30 @@ class LexLeastSquares:
             return Outcome(BackendStatus.ERROR, None, msg)
         assert last is not None
         return failed(last, "HQP")
+
+    def _hierarchy(
+        self, el: ElasticLP, damping: tuple[np.ndarray, np.ndarray] | None
+    ) -> Hierarchy | None:
+        """:func:`build_hierarchy`'s hierarchy, written into the kept layout of this plan while
+        its structure holds (level sizes, which rows are short, damping); the general build
+        where a level is empty or a row has no direction this step."""
+        st = el.soft_rows_shared()
+        sizes = tuple(lv.rows.A.shape[0] for lv in el.problem.levels)
+        total = sum(sizes)
+        if not total or st.A.shape[0] != total or 0 in sizes:
+            return build_hierarchy(el, damping)
+        norms = el.soft_norms if el.soft_norms.size == total else row_norms(st.A)
+        if norms.min() <= 0.0:
+            return build_hierarchy(el, damping)
+        lay = self._layout
+        if lay is None or lay.el is not el or lay.sizes != sizes:
+            lay = self._layout = _Layout(el, sizes)
+        inv = (1.0 / np.maximum.reduceat(norms, lay.starts)).take(lay.level_of_row)
+        rel = norms * inv
+        short = rel < HQP_PAD
+        if not lay.fits(short, damping is not None):
+            lay.shape_for(short, damping is not None)
+        return lay.fill(el, st, inv, rel, damping)
 
     def _damping_rows(self, el: ElasticLP) -> tuple[np.ndarray, np.ndarray]:
         """``√δ·Lᵀ`` (``LLᵀ = Q``) and its row norms, cached for equal Q (the plan's Q is its
@@ -319,6 +352,92 @@ def build_hierarchy(
         lower[ncol + rh], upper[ncol + rh] = lb[idx], ub[idx]
         lower[ncol + n_hard + idx] = upper[ncol + n_hard + idx] = 0.0
     return Hierarchy(M, lower, upper, n_hard, sizes)
+
+
+class _Layout:
+    """The arrays of :func:`build_hierarchy`'s hierarchy for one plan, kept between steps.
+
+    What fixes the structure: the level sizes, which rows are short (a residual variable each),
+    whether damping rows join the last level, the number of hard rows. Constant entries (the
+    residuals' ±1, the fixed column ``d``, the damping rows' bounds, DAQP's break points) are
+    written when the structure is set; :meth:`fill` writes a step's numbers — the same ones
+    ``build_hierarchy`` computes — into the buffers.
+    """
+
+    def __init__(self, el: ElasticLP, sizes: tuple[int, ...]) -> None:
+        self.el, self.sizes = el, sizes
+        self.starts = np.cumsum([0, *sizes[:-1]])
+        self.level_of_row = np.repeat(np.arange(len(sizes)), sizes)
+        self._key: tuple[bytes, bool, int] | None = None
+
+    def fits(self, short: np.ndarray, damped: bool) -> bool:
+        return self._key == (short.tobytes(), damped, self.el.n_hard_rows)
+
+    def shape_for(self, short: np.ndarray, damped: bool) -> None:
+        """Allocate the buffers and write the constant entries for this structure."""
+        el = self.el
+        n, nh, m_t = el.n, el.n_hard_rows, int(sum(self.sizes))
+        idx = np.flatnonzero(short)
+        n_e = idx.size
+        n_d = n if damped else 0
+        ncol, n_hard = n + n_e + 1, nh + n_e
+        M = np.zeros((n_hard + m_t + n_d, ncol))
+        cols, rh = n + np.arange(n_e), nh + np.arange(n_e)
+        M[rh, cols] = -1.0  # hard: a·x − e ∈ [lb, ub]
+        M[n_hard + idx, cols] = 1.0  # soft: e = 0
+        lower, upper = np.zeros(ncol + M.shape[0]), np.zeros(ncol + M.shape[0])
+        lower[n : n + n_e], upper[n : n + n_e] = -np.inf, np.inf  # e free; d and damping: 0
+        level_rows = [*self.sizes[:-1], self.sizes[-1] + n_d]
+        first = ncol + n_hard
+        self.h = Hierarchy(M, lower, upper, n_hard, level_rows, np.zeros(lower.size, np.intc),
+                           np.cumsum([first, *level_rows], dtype=np.intc))  # fmt: skip
+        self._idx, self._rh, self._first = idx, rh, first
+        self._key = (short.tobytes(), damped, nh)
+
+    def fill(
+        self,
+        el: ElasticLP,
+        soft: Rows,
+        inv: np.ndarray,
+        rel: np.ndarray,
+        damping: tuple[np.ndarray, np.ndarray] | None,
+    ) -> Hierarchy:
+        """This step's hierarchy: ``soft`` (the problem's stacked rows) scaled by ``inv``
+        (``1/ν_k`` per row), ``rel`` their scaled norms (see :func:`build_hierarchy`)."""
+        h = self.h
+        M, lower, upper = h.A, h.lower, h.upper
+        n, nh, ncol, n_hard = el.n, el.n_hard_rows, M.shape[1], h.n_hard
+        m_t = inv.size
+        hard_A, hard_lb, hard_ub = el.hard_rows_shared()
+        M[:nh, :n] = hard_A
+        S = M[n_hard:]
+        np.multiply(soft.A, inv[:, None], out=S[:m_t, :n])
+        S[:m_t, -1] = np.sqrt(np.maximum(1.0 - rel * rel, 0.0))
+        if damping is not None:
+            D, d_norms = damping
+            last = float(inv[-1])
+            np.multiply(D, last, out=S[m_t:, :n])
+            d_rel = d_norms * last
+            S[m_t:, -1] = np.sqrt(np.maximum(1.0 - d_rel * d_rel, 0.0))
+        lower[:n], upper[:n] = el.x_lb, el.x_ub
+        lower[ncol : ncol + nh], upper[ncol : ncol + nh] = hard_lb, hard_ub
+        s0 = ncol + n_hard
+        np.multiply(soft.lb, inv, out=lower[s0 : s0 + m_t])
+        np.multiply(soft.ub, inv, out=upper[s0 : s0 + m_t])
+        idx = self._idx
+        if idx.size:  # short rows: their scaled row moves to the hard part, e = 0 stays soft
+            rh = self._rh
+            M[rh, :n] = S[idx, :n]
+            S[idx, :n] = 0.0
+            S[idx, -1] = 0.0
+            lower[ncol + rh], upper[ncol + rh] = lower[s0 + idx], upper[s0 + idx]
+            lower[s0 + idx] = upper[s0 + idx] = 0.0
+        first = self._first
+        sense = h.sense
+        assert sense is not None
+        np.equal(lower[:first], upper[:first], out=sense[:first], casting="unsafe")
+        sense[:first] *= EQUALITY_SENSE
+        return h
 
 
 def _hard_qp(el: ElasticLP) -> LinearModel:
