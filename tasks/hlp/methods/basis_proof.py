@@ -74,8 +74,9 @@ def basis_proves_level(
         kept: the same basis as the kept-basis check holds it (its statuses and LU): then
             the signs come from the statuses and the duals from that LU (fewer operations,
             the same conditions).
-        weights: the weights ε the basis is optimal for; with two or more violated levels
-            above ``i`` they give the multipliers ``λ_k = ε_k / ε_i`` (without: no proof).
+        weights: the weights ε the basis is optimal for; with violated levels above ``i``
+            they give the multipliers tried first, ``λ_k = ε_k / ε_i`` (without them only
+            one violated level above can be proved, by the interval's ``λ``).
     """
     vs = v.tolist() if isinstance(v, np.ndarray) else list(v)
     ms = margins.tolist() if isinstance(margins, np.ndarray) else list(margins)
