@@ -31,7 +31,7 @@ basic row ``y = 0`` (checked: a badly conditioned basis proves nothing); a nonba
 its lower bound ``d ≥ 0``, at its upper ``d ≤ 0``, free ``d = 0``, fixed any; a nonbasic row at
 its lower bound ``y ≥ 0``, at its upper ``y ≤ 0``, an equality any. Measured: on the dual-arm
 sequence the basis proves all but 8 of ~10 000 checks, on the mink stacks all but 16 of ~1700
-(with the clearance limit), on the letter's random family 66 % (490 of 747, 2–10 levels; 43 %
+(with the clearance limit), on the letter's random family 76 % (564 of 747, 2–10 levels; 43 %
 with λ at the interval's end and no proof past one violated level above).
 """
 
