@@ -199,11 +199,12 @@ def test_the_kept_layout_writes_what_build_hierarchy_builds(regularization: str)
     assert len(layouts) == 1 and shorts > 0
 
 
-def test_a_row_without_direction_takes_the_general_build() -> None:
+@pytest.mark.parametrize("norm", [0.0, 1e-13])
+def test_a_row_without_direction_takes_the_general_build(norm: float) -> None:
     p, _ = equality_stack(7)
     lv = p.levels[1]
     A = lv.rows.A.copy()
-    A[0] = 0.0  # no direction this step: a constant violation, left out of the hierarchy
+    A[0] *= norm / np.linalg.norm(A[0])  # below ZERO_ROW_NORM: a constant violation, left out
     levels = (p.levels[0], Level(lv.name, Rows(A, lv.rows.lb, lv.rows.ub)), p.levels[2])
     el = ElasticLP(HierarchicalProblem(p.n, levels, p.hard), regularization="l2")
     hqp = LexLeastSquares("daqp")

@@ -81,6 +81,7 @@ from tasks.tolerances import (
     HQP_PAD,
     L2_HARD,
     QP_TIME_LIMIT,
+    ZERO_ROW_NORM,
 )
 
 
@@ -175,8 +176,8 @@ class LexLeastSquares:
         total = sum(sizes)
         if not total or st.A.shape[0] != total or 0 in sizes:
             return build_hierarchy(el, damping)
-        norms = el.soft_norms if el.soft_norms.size == total else row_norms(st.A)
-        if norms.min() <= 0.0:
+        norms = el.soft_norms
+        if norms.min() < ZERO_ROW_NORM:  # left out of the hierarchy: the general build
             return build_hierarchy(el, damping)
         lay = self._layout
         if lay is None or lay.el is not el or lay.sizes != sizes:
