@@ -37,7 +37,7 @@ from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.basis_proof import basis_proves_level
-from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound
+from tasks.hlp.methods.common import Outcome, PlanKept, Tally, failed, kept_bound
 from tasks.hlp.methods.l2 import l2_step
 from tasks.hlp.methods.slp import SequentialLP
 from tasks.hlp.methods.wlp import level_weights
@@ -78,30 +78,27 @@ class AdaptiveWLP:
         self._kept_basis = kept_basis
         self._fallback: SequentialLP | None = None
         self._raised = 0  # γ raises so far (the γ cache's key)
-        self._gammas_of: tuple[ElasticLP, object, tuple[float, int], np.ndarray] | None = None
+        self._gammas_kept = PlanKept()
         self.basis_proofs = 0  # level checks proved by the WLP's basis (no LP solved)
         self.check_solves = 0  # level checks that solved their check LP
 
     def reset(self) -> None:
         """Forget the γ state."""
         self.gammas.clear()
-        self._gammas_of = None
+        self._gammas_kept.clear()
 
     def _gammas(self, el: ElasticLP) -> np.ndarray:
-        """γ per level of ``el`` (read-only), kept while the LP, its problem (a level's name
-        and γ come with it) and the γ state are the same: a control loop refills one problem
-        object every step."""
-        kept = self._gammas_of
-        if (kept is None or kept[0] is not el or kept[1] is not el.problem
-                or kept[2] != (self.gamma0, self._raised)):  # fmt: skip
-            g = np.array(
+        """γ per level of ``el`` (read-only), kept per plan and problem object while the γ
+        state holds."""
+
+        def make() -> np.ndarray:
+            return np.array(
                 [self.gammas.get(b.name, b.gamma if b.gamma is not None else self.gamma0)
                  for b in el.blocks],
                 dtype=float,
             )  # fmt: skip
-            g.setflags(write=False)
-            kept = self._gammas_of = (el, el.problem, (self.gamma0, self._raised), g)
-        return kept[3]
+
+        return self._gammas_kept.get(el, (self.gamma0, self._raised), make)
 
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
         lp = self._lp

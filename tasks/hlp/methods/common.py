@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -66,6 +67,26 @@ class BasisBank:
 
     def put(self, key: int, basis: object) -> None:
         self.bases[key] = basis
+
+
+class PlanKept:
+    """A read-only array derived from a compiled plan, kept while the plan, its problem object
+    and ``state`` are the same (a control loop refills one problem object every step; a
+    level's name and γ come with the problem)."""
+
+    def __init__(self) -> None:
+        self._kept: tuple[object, object, object, np.ndarray] | None = None
+
+    def get(self, el: Any, state: object, make: Callable[[], np.ndarray]) -> np.ndarray:
+        kept = self._kept
+        if kept is None or kept[0] is not el or kept[1] is not el.problem or kept[2] != state:
+            value = make()
+            value.setflags(write=False)
+            kept = self._kept = (el, el.problem, state, value)
+        return kept[3]
+
+    def clear(self) -> None:
+        self._kept = None
 
 
 def kept_bound(optimum: float, widen: float = 0.0, scale: float = 1.0) -> float:

@@ -187,7 +187,7 @@ class LexLeastSquares:
         short = rel < HQP_PAD
         if not lay.fits(short, damping is not None):
             lay.shape_for(short, damping is not None)
-        return lay.fill(el, st, inv, rel, damping)
+        return lay.fill(st, inv, rel, damping)
 
     def _damping_rows(self, el: ElasticLP) -> tuple[np.ndarray, np.ndarray]:
         """``√δ·Lᵀ`` (``LLᵀ = Q``) and its row norms, cached for equal Q (the plan's Q is its
@@ -358,8 +358,8 @@ def build_hierarchy(
 class _Layout:
     """The arrays of :func:`build_hierarchy`'s hierarchy for one plan, kept between steps.
 
-    What fixes the structure: the level sizes, which rows are short (a residual variable each),
-    whether damping rows join the last level, the number of hard rows. Constant entries (the
+    What fixes the structure: the plan (its hard rows), the level sizes, which rows are short
+    (a residual variable each), whether damping rows join the last level. Constant entries (the
     residuals' ±1, the fixed column ``d``, the damping rows' bounds, DAQP's break points) are
     written when the structure is set; :meth:`fill` writes a step's numbers — the same ones
     ``build_hierarchy`` computes — into the buffers.
@@ -369,10 +369,10 @@ class _Layout:
         self.el, self.sizes = el, sizes
         self.starts = np.cumsum([0, *sizes[:-1]])
         self.level_of_row = np.repeat(np.arange(len(sizes)), sizes)
-        self._key: tuple[bytes, bool, int] | None = None
+        self._key: tuple[bytes, bool] | None = None
 
     def fits(self, short: np.ndarray, damped: bool) -> bool:
-        return self._key == (short.tobytes(), damped, self.el.n_hard_rows)
+        return self._key == (short.tobytes(), damped)
 
     def shape_for(self, short: np.ndarray, damped: bool) -> None:
         """Allocate the buffers and write the constant entries for this structure."""
@@ -393,11 +393,10 @@ class _Layout:
         self.h = Hierarchy(M, lower, upper, n_hard, level_rows, np.zeros(lower.size, np.intc),
                            np.cumsum([first, *level_rows], dtype=np.intc))  # fmt: skip
         self._idx, self._rh, self._first = idx, rh, first
-        self._key = (short.tobytes(), damped, nh)
+        self._key = (short.tobytes(), damped)
 
     def fill(
         self,
-        el: ElasticLP,
         soft: Rows,
         inv: np.ndarray,
         rel: np.ndarray,
@@ -405,7 +404,7 @@ class _Layout:
     ) -> Hierarchy:
         """This step's hierarchy: ``soft`` (the problem's stacked rows) scaled by ``inv``
         (``1/ν_k`` per row), ``rel`` their scaled norms (see :func:`build_hierarchy`)."""
-        h = self.h
+        h, el = self.h, self.el
         M, lower, upper = h.A, h.lower, h.upper
         n, nh, ncol, n_hard = el.n, el.n_hard_rows, M.shape[1], h.n_hard
         m_t = inv.size

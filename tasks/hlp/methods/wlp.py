@@ -17,7 +17,7 @@ import numpy as np
 from tasks.hlp.backends.highs import HighsLP
 from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Outcome, Tally, failed
+from tasks.hlp.methods.common import Outcome, PlanKept, Tally, failed
 from tasks.hlp.methods.l2 import weighted_l2_step
 from tasks.hlp.model import BackendStatus
 from tasks.hlp.settings import QPBackend
@@ -51,17 +51,11 @@ class WeightedLP:
         self._lp = HighsLP(check_basis=kept_basis)
         self._qp = make_qp(qp_backend)
         self._c = np.zeros(0)
-        self._gammas_of: tuple[object, object, float, np.ndarray] | None = None
+        self._gammas_kept = PlanKept()
 
     def _gammas(self, el: ElasticLP) -> np.ndarray:
-        """:func:`default_gammas`, kept while the LP and its problem are the same (a level's γ
-        comes with the problem; a control loop refills one problem object every step)."""
-        kept = self._gammas_of
-        if kept is None or kept[0] is not el or kept[1] is not el.problem or kept[2] != self.gamma:
-            g = default_gammas(el, self.gamma)
-            g.setflags(write=False)
-            kept = self._gammas_of = (el, el.problem, self.gamma, g)
-        return kept[3]
+        """:func:`default_gammas`, kept per plan and problem object."""
+        return self._gammas_kept.get(el, self.gamma, lambda: default_gammas(el, self.gamma))
 
     def _c_buffer(self, el: ElasticLP) -> np.ndarray:
         """The cost vector's buffer (HighsLP.load copies it)."""
