@@ -329,10 +329,7 @@ class HighsLP:
         factor's reduced costs), or None when HiGHS answered that solve."""
         if self._factor is None or self._kept is None or self._A is None:
             return None
-        kept, A, factor = self._kept, self._A, self._factor
-        return KeptDuals(kept.at_lower, kept.at_upper,
-                         lambda g, tol: kept.duals(A, factor, g, tol),
-                         kept.sign, kept.free)  # fmt: skip
+        return KeptDuals(self._kept, self._A, self._factor)
 
     def set_basis(self, basis: Basis) -> None:
         if basis.valid and basis is not self._basis:

@@ -30,7 +30,6 @@ handed to HiGHS as the hot start (:class:`tasks.hlp.backends.highs.HighsLP`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -50,16 +49,42 @@ class CheckedBasis(NamedTuple):
     objective: float
     lu: np.ndarray  # LU factor of A[N_r, B_c] (LAPACK getrf), for :meth:`KeptBasis.btran`
     piv: np.ndarray
+    # (ncol + nrow,) the basis' sign with this LP's fixed variables (lb = ub) at 0: the
+    # optimality condition is d·open_sign ≥ 0
+    open_sign: np.ndarray
 
 
 class KeptDuals(NamedTuple):
-    """A checked basis as the basis proof reads it (:meth:`HighsLP.kept_duals`)."""
+    """A checked basis as the basis proof reads it (:meth:`HighsLP.kept_duals`): its statuses
+    and the factor of the LP it was accepted for (``A``, dense)."""
 
-    at_lower: np.ndarray  # (ncol + nrow,) bool: nonbasic variables that want d ≥ 0
-    at_upper: np.ndarray  # ... that want d ≤ 0 (a free nonbasic is in both)
-    duals: Callable[[np.ndarray, float], np.ndarray | None]  # g, tol ↦ reduced costs
-    sign: np.ndarray  # (ncol + nrow,) +1 at lower, −1 at upper, 0 basic or free: d·sign ≥ 0
-    free: np.ndarray  # indices of the free nonbasic variables (d = 0 wanted)
+    basis: KeptBasis
+    A: np.ndarray
+    factor: CheckedBasis
+
+    @property
+    def at_lower(self) -> np.ndarray:  # (ncol + nrow,) bool: nonbasic, d ≥ 0 wanted
+        return self.basis.at_lower
+
+    @property
+    def at_upper(self) -> np.ndarray:  # ... d ≤ 0 wanted (a free nonbasic is in both)
+        return self.basis.at_upper
+
+    @property
+    def free(self) -> np.ndarray:  # indices of the free nonbasic variables (d = 0 wanted)
+        return self.basis.free
+
+    def duals(self, g: np.ndarray, tol: float) -> np.ndarray | None:
+        """:meth:`KeptBasis.duals` of the objective ``g``."""
+        return self.basis.duals(self.A, self.factor, g, tol)
+
+    def column_duals(self, gc: np.ndarray, tol: float) -> np.ndarray | None:
+        """:meth:`KeptBasis.column_duals` of the objective ``gc`` (overwritten)."""
+        return self.basis.column_duals(self.A, self.factor, gc, tol)
+
+    @property
+    def open_sign(self) -> np.ndarray:  # d·open_sign ≥ 0 wanted (see CheckedBasis)
+        return self.factor.open_sign
 
 
 class KeptBasis:
@@ -143,14 +168,15 @@ class KeptBasis:
         y = np.zeros(nrow)
         y[rows], _ = lapack.dgetrs(lu, piv, c.take(bc), trans=1)
         g = np.concatenate([c - A.T @ y, y])  # reduced costs of columns; a row's is its dual
-        w = self.sign * g
-        w[lb == ub] = 0.0  # a fixed variable (or an equality row) takes either sign
+        # A fixed variable (or an equality row) takes either sign.
+        open_sign = np.where(lb == ub, 0.0, self.sign)
+        w = open_sign * g
         gb = np.abs(g.take(bc))  # basic reduced costs: 0 up to the solve's residual
         if w[w.argmin()] < -dtol or gb[gb.argmax()] > dtol:
             return None
         if self.free.size and np.abs(g.take(self.free)).max() > dtol:
             return None
-        return CheckedBasis(z, y, float(c @ z), lu, piv)
+        return CheckedBasis(z, y, float(c @ z), lu, piv, open_sign)
 
     def duals(
         self, A: np.ndarray, factor: CheckedBasis, g: np.ndarray, tol: float
@@ -165,6 +191,18 @@ class KeptBasis:
         d = np.concatenate([gc - y @ A, y])
         gb = np.abs(d.take(self.basic_cols))
         return d if gb[gb.argmax()] <= tol else None
+
+    def column_duals(
+        self, A: np.ndarray, factor: CheckedBasis, gc: np.ndarray, tol: float
+    ) -> np.ndarray | None:
+        """:meth:`duals` of the objective ``gc`` on the columns (0 on the rows), without
+        building it over ``[columns | rows]``; ``gc`` is overwritten."""
+        bc = self.basic_cols
+        y = np.zeros(self.shape[0])
+        y[self.rows], _ = lapack.dgetrs(factor.lu, factor.piv, gc.take(bc), trans=1)
+        gc -= y @ A
+        gb = np.abs(gc.take(bc))
+        return np.concatenate([gc, y]) if gb[gb.argmax()] <= tol else None
 
     def btran(self, A: np.ndarray, factor: CheckedBasis, rhs: np.ndarray) -> np.ndarray:
         """``y`` with ``Bᵀy = rhs`` for ``B = [A[:, B_c] | I[:, B_r]]`` (``rhs`` in the order

@@ -106,7 +106,7 @@ class AdaptiveWLP:
         eps = level_weights(el, gam)
         lp.load(el.rowwise(el.weighted_costs(eps)))
         tally.lp_size = (*el.shape, el.nnz)
-        pinned = np.full(el.p, np.inf)
+        pinned: np.ndarray | None = None  # sum-row bounds once a failure pinned levels
         verification = Verification.VERIFIED
         for _ in range(self.max_iter):
             sol = tally.add(lp.solve(time_limit_s=tally.remaining()))
@@ -131,6 +131,8 @@ class AdaptiveWLP:
             verification = Verification.CORRECTED
             gam, eps = self._raise(el, gam, eps, i)
             if self.pin:
+                if pinned is None:
+                    pinned = np.full(el.p, np.inf)
                 pinned[:i] = np.minimum(pinned[:i], [kept_bound(x) for x in v[:i]])
                 pinned[i] = kept_bound(better)
                 lp.set_row_bounds(el.sum_rows, np.full(el.p, -np.inf), pinned)
@@ -149,27 +151,30 @@ class AdaptiveWLP:
         z: np.ndarray,
         v: np.ndarray,
         eps: np.ndarray,
-        pinned: np.ndarray,
+        pinned: np.ndarray | None,
         tally: Tally,
     ) -> tuple[int, float] | None:
         """First level whose violation a hot-started test LP can lower, or None.
 
         Before a level's test LP, the WLP's own basis is tried as a proof
-        (:mod:`tasks.hlp.methods.basis_proof`); only unpinned LPs (sum rows unbounded) qualify.
+        (:mod:`tasks.hlp.methods.basis_proof`); only unpinned LPs (``pinned`` None: sum rows
+        unbounded) qualify.
         """
         lp = self._lp
         weighted: np.ndarray | None = None
         # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them. Plain
         # floats: a handful of levels, every control step.
-        vs, pins = v.tolist(), pinned.tolist()
+        vs = v.tolist()
         ms = [ADAPT_IMPROVEMENT * max(b.norm_sum, 1e-300) + ADAPT_IMPROVEMENT_REL * abs(x)
               for b, x in zip(el.blocks, vs, strict=True)]  # fmt: skip
-        inf = math.inf
         # The last level needs no check (module docstring); a pinned one is kept already.
-        todo = [k for k in range(len(vs) - 1) if vs[k] > ms[k] and pins[k] == inf]
+        todo = [k for k in range(len(vs) - 1) if vs[k] > ms[k]]
+        unpinned = pinned is None
+        if not unpinned:
+            pins = pinned.tolist()
+            todo = [k for k in todo if pins[k] == math.inf]
         if not todo:
             return None
-        unpinned = all(x == inf for x in pins)
         kept = lp.kept_duals() if unpinned else None
         # HiGHS's basis (its order, its factor) only when the kept basis did not answer.
         basic = lp.basic_variables() if unpinned and kept is None else None
@@ -188,7 +193,8 @@ class AdaptiveWLP:
             lp.set_costs(el.level_costs(i))
             lp.set_row_bounds(rows, np.full(i, -np.inf), [kept_bound(x) for x in v[:i]])
             test = tally.add(lp.solve(time_limit_s=tally.remaining()))
-            lp.set_row_bounds(rows, np.full(i, -np.inf), pinned[:i])
+            lp.set_row_bounds(rows, np.full(i, -np.inf),
+                              np.full(i, np.inf) if pinned is None else pinned[:i])  # fmt: skip
             lp.set_costs(weighted)
             if test.status == BackendStatus.OPTIMAL and test.objective < v[i] - margin:
                 return i, test.objective  # keep the test basis: feasible for the pinned LP

@@ -37,7 +37,7 @@ with λ at the interval's end and no proof past one violated level above).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -78,12 +78,19 @@ def basis_proves_level(
             they give the multipliers tried first, ``λ_k = ε_k / ε_i`` (without them only
             one violated level above can be proved, by the interval's ``λ``).
     """
-    vs = v.tolist() if isinstance(v, np.ndarray) else list(v)
-    ms = margins.tolist() if isinstance(margins, np.ndarray) else list(margins)
-    quiet = [a <= b for a, b in zip(vs, ms, strict=True)]
-    loud = [k for k in range(i) if not quiet[k]]
+    vs = v.tolist() if isinstance(v, np.ndarray) else v
+    ms = margins.tolist() if isinstance(margins, np.ndarray) else margins
+    loud = [k for k in range(i) if not vs[k] <= ms[k]]  # (a NaN is loud)
+    if kept is not None and (not loud or weights is not None):
+        # The common case: the kept basis, the WLP's weights for violated levels above.
+        if _kept_basis_proof(el, kept, i, loud, vs, ms, weights):
+            return True
+        if len(loud) != 1:
+            return False
+        weights = None  # tried: one violated level above is left to the interval's λ
     if len(loud) > 1 and weights is None:
         return False
+    quiet = [a <= b for a, b in zip(vs, ms, strict=True)]
     ncol = el.shape[1]
     duals_of: Callable[[np.ndarray, float], np.ndarray | None]
     var = None
@@ -130,7 +137,6 @@ def _signs_hold(
     for ``objectives[0] + λ·objectives[1]`` with ``λ`` from the interval (two: level ``i``
     and its one violated level above)."""
     nrow = el.shape[0]
-    loud = [k for k in range(i) if not quiet[k]]
     duals = [duals_of(g, tol) for g, tol in zip(objectives, tols, strict=True)]
     if any(d is None for d in duals):
         return False  # the factor does not reproduce the basis: no proof from it
@@ -148,14 +154,6 @@ def _signs_hold(
             open_[el.blocks[k].slack_cols] = False
     d0: np.ndarray | None = duals[0]
     assert d0 is not None
-    if kept is not None and not loud:  # the statuses' signs at once (the common case)
-        w = d0 * kept.sign
-        if w[open_].min(initial=np.inf) < -tol0:
-            return False
-        free = kept.free
-        if free.size and (np.abs(d0[free])[open_[free]].max(initial=0.0) > tol0):
-            return False
-        return _allowance(el, d0, quiet_above, vs) <= ms[i]
     if kept is None:
         # Columns sit on their bound; a row's activity is recomputed: the nearer finite bound.
         values, row, col = el.entries()
@@ -188,7 +186,51 @@ def _signs_hold(
     return _allowance(el, d0, quiet_above, vs) <= ms[i]
 
 
-def _allowance(el: ElasticLP, d: np.ndarray, quiet_above: list[int], v: list[float]) -> float:
+def _kept_basis_proof(
+    el: ElasticLP,
+    kept: KeptDuals,
+    i: int,
+    loud: list[int],
+    vs: Sequence[float],
+    ms: Sequence[float],
+    weights: np.ndarray | None,
+) -> bool:
+    """:func:`basis_proves_level` from the kept basis for ``g = c_i + Σ_loud (ε_k/ε_i) c_k``
+    (just ``c_i`` when every level above is quiet): one solve for its duals, then the signs
+    the kept statuses and this step's bounds ask for (``open_sign``; a free nonbasic ``d = 0``),
+    the quiet levels' slack columns excepted, and their allowance."""
+    blocks = el.blocks
+    blk = blocks[i]
+    cost, own = blk.slack_cost, blk.slack_cols
+    tol = ADAPT_BASIS_DUAL_TOL * max(float(cost.max(initial=0.0)), 1e-300)  # as _tol
+    g = np.zeros(el.shape[1])
+    g[own] = cost
+    if loud:
+        assert weights is not None
+        eps = weights.tolist()
+        for k in loud:
+            g[blocks[k].slack_cols] = (eps[k] / eps[i]) * blocks[k].slack_cost
+    d = kept.column_duals(g, tol)
+    if d is None:
+        return False  # the factor does not reproduce the basis: no proof from it
+    w = d * kept.open_sign
+    quiet_above = [k for k in range(i) if k not in loud]
+    if not loud and own.size:  # the levels above own the slack columns n .. own[0]
+        w[el.n : int(own[0])] = 0.0
+    else:
+        for k in quiet_above:
+            w[blocks[k].slack_cols] = 0.0
+    if w.min(initial=np.inf) < -tol:
+        return False
+    free = kept.free  # free nonbasic variables: never fixed, never a slack
+    if free.size and np.abs(d.take(free)).max() > tol:
+        return False
+    return _allowance(el, d, quiet_above, vs) <= ms[i]
+
+
+def _allowance(
+    el: ElasticLP, d: np.ndarray, quiet_above: Sequence[int], v: Sequence[float]
+) -> float:
     """What the check LP's allowance ``v_k`` on the quiet levels above can buy at the duals
     ``d`` (module docstring)."""
     buy = 0.0
