@@ -301,9 +301,9 @@ class LevelStack(abc.ABC):
 
     # ----------------------------------------------------------------------- rows
     def _rows(self, tasks: tuple[Any, ...], configuration: Any) -> Rows:
-        blocks = [self._task_rows(task, configuration) for task in tasks]
-        if len(blocks) == 1:  # a copy: the arrays may be the task's own buffers
-            A, b = np.array(blocks[0][0], dtype=float), np.array(blocks[0][1], dtype=float)
+        blocks = [_kept_rows(self._task_rows(task, configuration)) for task in tasks]
+        if len(blocks) == 1:  # (already a copy)
+            A, b = blocks[0]
         else:
             A, b = (
                 np.concatenate([J for J, _ in blocks], axis=0),
@@ -311,15 +311,11 @@ class LevelStack(abc.ABC):
             )
         return Rows(A, b, b)
 
-    def _task_rows(self, task: Any, configuration: Any) -> _Block:
-        """``(J, −αe)`` of a task's kept rows, scaled as the weighting says."""
+    def _task_rows(self, task: Any, configuration: Any) -> _TaskRows:
+        """A task's ``(J, −αe)`` with the rows to keep and their scale (the weighting's)."""
         J, b, c, weighted = self._task_term(task, configuration)
         _, _, keep, scale = self._plan(task, c, weighted)
-        if keep is not None:
-            J, b = J[keep], b[keep]
-        if scale is not None:
-            J, b = J * scale[:, None], b * scale
-        return J, b
+        return J, b, keep, scale, b.shape[0] if keep is None else keep.size
 
     def _fill(self, configuration: Any, dt: float) -> HierarchicalProblem:
         """:meth:`build` written into kept buffers: the same problem object every call while
@@ -328,7 +324,7 @@ class LevelStack(abc.ABC):
         _check_dt(dt)
         soft = [self._task_rows(task, configuration) for lv in self.levels for task in lv]
         eq, ineq = self._hard_blocks(configuration, dt)
-        sizes = tuple(J.shape for J, _ in soft + eq + ineq)
+        sizes = (*(t[4] for t in soft), *(J.shape[0] for J, _ in eq + ineq))
         frame = self._frame
         if frame is None or frame.sizes != sizes:
             frame = self._frame = _Frame(self, sizes, len(eq), self._nv(configuration))
@@ -357,18 +353,30 @@ class LevelStack(abc.ABC):
 
 _Plan = tuple[bytes, bool, np.ndarray | None, np.ndarray | None]
 _Block = tuple[np.ndarray, np.ndarray]
+# (J, −αe, the rows kept or None for all, their scale or None, how many are kept)
+_TaskRows = tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, int]
+
+
+def _kept_rows(t: _TaskRows) -> _Block:
+    """``(J, −αe)`` of the kept rows, scaled (copies: the arrays may be the task's own)."""
+    J, b, keep, scale, _ = t
+    if keep is not None:
+        J, b = J[keep], b[keep]
+    else:
+        J, b = np.array(J, dtype=float), np.array(b, dtype=float)
+    if scale is not None:
+        J, b = J * scale[:, None], b * scale
+    return J, b
 
 
 class _Frame:
     """The buffers of :meth:`LevelStack._fill` for one set of block sizes, and the problem
     made of their views (the relaxable rows stacked, as a control loop's)."""
 
-    def __init__(
-        self, stack: LevelStack, sizes: tuple[tuple[int, ...], ...], n_eq: int, nv: int
-    ) -> None:
-        self.sizes = sizes
+    def __init__(self, stack: LevelStack, sizes: tuple[int, ...], n_eq: int, nv: int) -> None:
+        self.sizes = sizes  # rows per block: tasks (kept rows), constraints, limits
         n_soft = sum(len(lv) for lv in stack.levels)
-        m = [shape[0] for shape in sizes]
+        m = list(sizes)
         self._soft = _slices(m[:n_soft])
         self._hard = _slices(m[n_soft:])
         self._n_eq = n_eq
@@ -388,11 +396,21 @@ class _Frame:
             stacked=Rows(A, b, b),
         )  # fmt: skip
 
-    def write(self, soft: list[_Block], eq: list[_Block], ineq: list[_Block]) -> None:
+    def write(self, soft: list[_TaskRows], eq: list[_Block], ineq: list[_Block]) -> None:
         A, b = self._A, self._b
-        for (J, r), sl in zip(soft, self._soft, strict=True):
-            A[sl] = J
-            b[sl] = r
+        for (J, r, keep, scale, _), sl in zip(soft, self._soft, strict=True):
+            if keep is None:
+                A[sl] = J
+                b[sl] = r
+            else:
+                if J.dtype == np.float64:  # the kept rows straight into the buffer
+                    J.take(keep, axis=0, out=A[sl])
+                else:
+                    A[sl] = J[keep]
+                b[sl] = r[keep]
+            if scale is not None:
+                A[sl] *= scale[:, None]
+                b[sl] *= scale
         Ah, lb, ub = self._Ah, self._lb_h, self._ub_h
         for (J, r), sl in zip(eq, self._hard, strict=False):
             Ah[sl] = J
@@ -453,6 +471,8 @@ class StackCache:
 
 def cost_vector(cost: Any, k: int) -> np.ndarray:
     """A task's cost as a length-``k`` vector (None: ones; a scalar: every row)."""
+    if type(cost) is np.ndarray and cost.shape == (k,) and cost.dtype == np.float64:
+        return cost  # (mink's and pink's own: read, never written)
     if cost is None:
         return np.ones(k)
     c = np.asarray(cost, dtype=float)

@@ -121,7 +121,8 @@ class StrictIK(LevelStack):
         c = limit.compute_qp_inequalities(configuration, dt)
         if c.inactive:
             return None
-        return np.atleast_2d(c.G), np.atleast_1d(c.h)
+        G, h = c.G, c.h
+        return (G, h) if G.ndim == 2 and h.ndim == 1 else (np.atleast_2d(G), np.atleast_1d(h))
 
     def _default_limits(self, configuration: Any) -> tuple[Any, ...]:
         return (mink.ConfigurationLimit(configuration.model),)

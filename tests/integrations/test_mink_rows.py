@@ -188,9 +188,11 @@ def test_refuses_what_has_no_rows() -> None:
         StrictIK([[post]]).build(cfg, 0.0)
 
 
-def test_solve_fills_kept_buffers_with_builds_rows() -> None:
+@pytest.mark.parametrize("weighting", ["mask", "cost"])
+def test_solve_fills_kept_buffers_with_builds_rows(weighting: str) -> None:
     """A loop of solves reuses one problem object (one compiled LP) and its numbers are
-    build()'s; a constraint joining the stack's blocks makes a new one."""
+    build()'s (masked rows taken, scaled by cost or not); a constraint joining the stack's
+    blocks makes a new one."""
     rng = np.random.default_rng(5)
     cfg = configuration(random_q(rng))
     limits = [mink.ConfigurationLimit(model()),
@@ -198,7 +200,7 @@ def test_solve_fills_kept_buffers_with_builds_rows() -> None:
     post = mink.PostureTask(model(), cost=1.0)
     post.set_target(random_q(rng))
     frame = _frame_position_masked(rng, cfg)
-    ik = StrictIK([[frame], [post]], limits=limits)
+    ik = StrictIK([[frame], [post]], limits=limits, weighting=weighting)
     first = None
     for _ in range(4):
         cfg.update(random_q(rng))
