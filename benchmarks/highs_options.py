@@ -3,13 +3,16 @@
 Two sequences: the dual-arm preset's states recorded once (closed loop, as ``bench step``),
 and the synthetic 1000-step hot-start sequence of ``bench hotstart`` (where one hot start
 ended "Not Set" with scaling on). One kept ``Solver("wlp", regularization="l1")`` per option
-set and sequence solves every step, the option sets interleaved step by step. Reported per
+set and sequence solves every step, the option sets interleaved step by step. A third
+sequence, the dual-arm states again, is solved by ``Solver("dt")`` (its folded LP is 626 × 642)
+with the live budget (0.4·Ts = 2 ms), its pricing options interleaved the same way. Reported per
 option set: the median / p99 time of HiGHS ``run()`` (``SolveResult.solver_time_s``: inside
 ``run`` only, the
 retry included), the whole ``Solver.solve`` call, simplex iterations per call, and how many
 first runs ended in an error status ("Not Set", "Unknown": the hot start failed and the cold
-primal retry answered). ``tasks.hlp.backends.highs.HIGHS_OPTIONS`` holds the chosen set; the
-others are the alternatives tried. Writes ``highs_options.csv``.
+primal retry answered), and failed calls (with a budget: time limits).
+``tasks.hlp.backends.highs.HIGHS_OPTIONS`` holds the chosen set (``LARGE_LP_OPTIONS`` on top of
+it for DT); the others are the alternatives tried. Writes ``highs_options.csv``.
 """
 
 from __future__ import annotations
@@ -21,7 +24,8 @@ import numpy as np
 
 from benchmarks import common, hotstart
 from benchmarks.step import PRESET, record_sequence
-from tasks.hlp.backends.highs import HIGHS_OPTIONS
+from server.sim.session import SOLVE_BUDGET
+from tasks.hlp.backends.highs import HIGHS_OPTIONS, LARGE_LP_OPTIONS
 from tasks.hlp.model import BackendStatus
 from tasks.hlp.solver import Solver
 from tasks.presets import load_preset
@@ -36,10 +40,17 @@ OPTION_SETS: dict[str, dict[str, object]] = {
     "Dantzig pricing": {"simplex_dual_edge_weight_strategy": 0},
     "no cost perturbation": {"simplex_dual_perturbation_multiplier": 0.0},
 }
+# DT's folded LP: the chosen set is HIGHS_OPTIONS + LARGE_LP_OPTIONS (Devex pricing).
+DT_OPTION_SETS: dict[str, dict[str, object]] = {
+    f"chosen for DT ({LARGE_LP_OPTIONS})": {},
+    "dual steepest edge (HiGHS's choice)": {"simplex_dual_edge_weight_strategy": -1},
+    "Dantzig pricing": {"simplex_dual_edge_weight_strategy": 0},
+}
+TS = 0.005  # [s] the preset's control period: DT gets the live budget
 
 
-def _solver(options: dict[str, object]) -> tuple[Solver, list[int]]:
-    solver = Solver("wlp", regularization="l1")
+def _solver(options: dict[str, object], method: str = "wlp") -> tuple[Solver, list[int]]:
+    solver = Solver(method, regularization="l1")
     lp = solver._impl._lp
     for name, value in options.items():
         lp._h.setOptionValue(name, value)
@@ -70,25 +81,31 @@ def run(args: argparse.Namespace) -> int:
     print(common.header("HiGHS options on control-loop sequences (taskstack bench highs)", [
         f"chosen: {HIGHS_OPTIONS}",
         f"{args.steps} recorded states of {PRESET} and the 1000-step synthetic hot-start",
-        "sequence; one kept wlp-ℓ1 Solver per option set and sequence.",
+        "sequence; one kept wlp-ℓ1 Solver per option set and sequence; then the recorded",
+        f"states by dt-ℓ1 with the live budget ({SOLVE_BUDGET:g}·Ts = {SOLVE_BUDGET * TS * 1e3:g}"
+        " ms), its HiGHS options over HIGHS_OPTIONS.",
     ]))  # fmt: skip
     states = record_sequence(args.steps)
     synthetic = hotstart.record_sequence(1000, args.seed)
     preset = load_preset(PRESET)
-    stacks = {label: compile_stack(preset.stack, preset.make_robot()) for label in OPTION_SETS}
+    stacks = {label: compile_stack(preset.stack, preset.make_robot())
+              for label in [*OPTION_SETS, *DT_OPTION_SETS]}  # fmt: skip
     rows = []
-    for seq_name in ("dual arm", "synthetic"):
-        solvers = {label: _solver(opts) for label, opts in OPTION_SETS.items()}
+    for seq_name in ("dual arm", "synthetic", "dual arm, dt"):
+        sets = DT_OPTION_SETS if seq_name == "dual arm, dt" else OPTION_SETS
+        method = "dt" if seq_name == "dual arm, dt" else "wlp"
+        budget = SOLVE_BUDGET * TS if method == "dt" else None
+        solvers = {label: _solver(opts, method) for label, opts in sets.items()}
         samples: dict[str, dict[str, list[float]]] = {
-            k: {"run": [], "call": [], "it": [], "bad": []} for k in OPTION_SETS
+            k: {"run": [], "call": [], "it": [], "bad": []} for k in sets
         }
-        steps = states if seq_name == "dual arm" else synthetic
+        steps = synthetic if seq_name == "synthetic" else states
         for item in common.progress(steps, total=len(steps), desc=seq_name,
                                     enabled=not args.no_progress):  # fmt: skip
-            for label in OPTION_SETS:
-                problem = (stacks[label].fill(StackState(*item)) if seq_name == "dual arm"
-                           else item)  # fmt: skip
-                res = solvers[label][0].solve(problem)
+            for label in sets:
+                problem = (item if seq_name == "synthetic"
+                           else stacks[label].fill(StackState(*item)))  # fmt: skip
+                res = solvers[label][0].solve(problem, time_limit_s=budget)
                 d = samples[label]
                 d["run"].append(res.solver_time_s)
                 d["call"].append(res.wall_time_s)

@@ -15,6 +15,8 @@ docs/ARCHITECTURE.md "The compiled LP"):
   ``LP_UNSCALED_MAX`` (the control-loop LPs: unit-normalised rows, bounds of a few rad/s —
   ``taskstack bench highs`` measures it faster there), HiGHS's own otherwise (the letter's
   random family has a ±1e6 box: unscaled, HiGHS calls bounded levels "Unbounded").
+* Pricing: HiGHS's choice (dual steepest edge) for the small LPs; Devex for DT's folded LP
+  (``LARGE_LP_OPTIONS``), where computing the edge weights of each hot start used up the budget.
 * Every ``solve`` is bounded: a time limit (the caller's budget, else ``LP_TIME_LIMIT``) and
   an iteration limit (``LP_ITERATION_LIMIT``). An overrun is a status, not a hang.
 """
@@ -65,6 +67,14 @@ HIGHS_OPTIONS: dict[str, object] = {
     "dual_feasibility_tolerance": LP_DUAL_FEASIBILITY,
     "simplex_iteration_limit": LP_ITERATION_LIMIT,
 }
+
+#: Over HIGHS_OPTIONS for the large LPs hot-started every call (DT's fold: 626 × 642 on the
+#: dual arm): Devex pricing. HiGHS's default there, dual steepest edge, starts a hot start by
+#: computing the given basis' exact edge weights (a BTRAN per row): replaying 1500 dual-arm
+#: states with the live 2 ms budget, 203 of DT's runs used it up before their first iteration,
+#: 30 with Devex (their median: 38 iterations); medians unchanged (`taskstack bench highs`).
+#: On the 35-row WLP pricing changed nothing measurable, so the small LPs keep the default.
+LARGE_LP_OPTIONS: dict[str, object] = {"simplex_dual_edge_weight_strategy": 1}
 
 
 def _silence_banner() -> None:

@@ -63,7 +63,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from tasks.hlp.backends.highs import HighsLP
+from tasks.hlp.backends.highs import LARGE_LP_OPTIONS, HighsLP
 from tasks.hlp.backends.qp import make_qp
 from tasks.hlp.elastic import ElasticLP, HardInfeasible
 from tasks.hlp.methods.common import Outcome, Tally, failed
@@ -491,7 +491,8 @@ class DualityTrickLP:
     Args:
         relax_box: leave x bounds with ``|bound| ≥ DT_BOX_RELAX`` out (checked afterwards).
         fallback: answer by SLP when the folded LP fails numerically.
-        options: HiGHS options of the folded LP (over the backend's defaults).
+        options: HiGHS options of the folded LP (over the backend's defaults and
+            ``LARGE_LP_OPTIONS``: Devex pricing).
     """
 
     def __init__(
@@ -503,7 +504,7 @@ class DualityTrickLP:
         qp_backend: str = QPBackend.DAQP,
     ) -> None:
         self.relax_box, self.fallback = relax_box, fallback
-        self._lp = HighsLP(options=options)
+        self._lp = HighsLP(options={**LARGE_LP_OPTIONS, **(options or {})})
         self._qp = make_qp(qp_backend)
         self._slp: SequentialLP | None = None
         self._el: ElasticLP | None = None
