@@ -131,20 +131,33 @@ def test_hierarchy_exitflag_3_is_a_failure_never_an_answer(
     assert sol.status == status and sol.z is None
 
 
-def test_proxsuite_budget_caps_its_outer_iterations() -> None:
-    """A stalling-size QP under a tiny budget: one outer iteration of QP_MIN_ITER_IN inner
-    ones, reported as TIME_LIMIT."""
+def _stalling_qp() -> LinearModel:
     rng = np.random.default_rng(1)
     n, m = 60, 200
     H = np.zeros((n, n))
     H[:10, :10] = np.eye(10)  # mostly an LP: ProxSuite needs many outer iterations
     C = rng.standard_normal((m, n))
     ub = rng.standard_normal(m)
-    model = LinearModel(np.ones(n), C, ub - 1e-3, ub, np.full(n, -1e3), np.full(n, 1e3), H)
-    qp = ProxQP()
-    sol = qp.solve(model, time_limit_s=1e-7)
+    return LinearModel(np.ones(n), C, ub - 1e-3, ub, np.full(n, -1e3), np.full(n, 1e3), H)
+
+
+def test_proxsuite_budget_caps_its_outer_iterations() -> None:
+    """A stalling-size QP under a small budget (2 ms: a few inner iterations at the prior
+    rate): one outer iteration of QP_MIN_ITER_IN inner ones, reported as TIME_LIMIT."""
+    sol = ProxQP().solve(_stalling_qp(), time_limit_s=2e-3)
     assert sol.status == BackendStatus.TIME_LIMIT and sol.z is None
     assert f"caps 1×{QP_MIN_ITER_IN})" in sol.message
+
+
+def test_proxsuite_setup_is_paid_from_the_budget() -> None:
+    """A budget the QP's init uses up: TIME_LIMIT without a solve (no iterations); the next
+    call, with a budget, iterates."""
+    qp = ProxQP()
+    sol = qp.solve(_stalling_qp(), time_limit_s=1e-7)
+    assert sol.status == BackendStatus.TIME_LIMIT and sol.z is None and sol.iterations == 0
+    assert "setup" in sol.message
+    again = qp.solve(_stalling_qp(), time_limit_s=2e-3)
+    assert again.status == BackendStatus.TIME_LIMIT and again.iterations > 0
 
 
 def test_proxsuite_keeps_an_infeasible_verdict_when_the_strict_test_stalls() -> None:

@@ -11,8 +11,9 @@ drifted to wrong priorities while reporting SOLVED.
 
 **Budget.** ProxSuite has no clock, and a solve that stalls runs to its iteration caps while
 holding the GIL (seconds at the defaults). Every solve is bounded by ``QP_MAX_ITER`` outer ×
-``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` pays for
-``N = time_limit_s / s_inner`` inner iterations, at ``s_inner`` seconds each — measured by this
+``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` (less what the QP's update
+or init took) pays for ``N = time_limit_s / s_inner`` inner iterations, at ``s_inner`` seconds
+each — measured by this
 QP (``solve time / inner iterations`` of its last solve, or half the previous estimate if that
 is larger; restarted when the shape changes), and before any measurement
 ``QP_PROXSUITE_S_PER_ITER · (columns + rows)²`` (the cost of one inner iteration grows with
@@ -117,6 +118,7 @@ class ProxQP:
         C, lo, hi = model.A[~eq], model.row_lb[~eq], model.row_ub[~eq]
         ncol = model.A.shape[1]
         dims = (ncol, int(eq.sum()), int((~eq).sum()))
+        t_setup = time.perf_counter()
         args = (model.H, model.c, A, b, C, lo, hi, model.col_lb, model.col_ub)
         if self._qp is not None and dims == self._dims:
             self._qp.update(*args)
@@ -133,7 +135,13 @@ class ProxQP:
             if dims != self._dims:
                 self._s_inner = None  # another size: its own rate
             self._qp, self._dims = qp, dims
-        cap, inner = self._caps(budget, sum(dims))
+        # The update (or a new QP's init, after a failure) is paid from the budget too.
+        left = budget - (time.perf_counter() - t_setup)
+        if left <= 0.0:
+            self._qp, self._dims = None, None  # (the next solve starts afresh, as after a failure)
+            return BackendSolution(BackendStatus.TIME_LIMIT, None, float("nan"), 0, 0.0,
+                                   "time limit (spent in the QP's setup)")  # fmt: skip
+        cap, inner = self._caps(left, sum(dims))
         if max_outer is not None:
             cap = min(cap, max_outer)
         self._qp.settings.max_iter, self._qp.settings.max_iter_in = cap, inner
