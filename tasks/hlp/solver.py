@@ -194,7 +194,9 @@ class Solver:
                 Q = el.Q if el.Q is not None else np.eye(problem.n)
                 v.append(float(0.5 * x @ Q @ x))
             viol = tuple(v)
-            hard = el.hard_violation_at(x)
+            hard = out.hard_violation
+            if hard is None:
+                hard = el.hard_violation_at(x)
         return SolveResult(
             status=_STATUS[out.status],
             method=self.method.value,

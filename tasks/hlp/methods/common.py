@@ -50,6 +50,7 @@ class Outcome(NamedTuple):
     weights: np.ndarray | None = None
     gammas: np.ndarray | None = None
     verification: Verification | None = None
+    hard_violation: float | None = None  # at x, when the method measured it already
 
 
 @dataclass

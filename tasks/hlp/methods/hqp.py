@@ -147,14 +147,14 @@ class LexLeastSquares:
                 x = np.asarray(sol.z, dtype=float)[:n]
                 hard = el.hard_violation_at(x)
                 if hard <= HQP_HARD_RETRY:
-                    return Outcome(BackendStatus.OPTIMAL, x.copy())
+                    return Outcome(BackendStatus.OPTIMAL, x.copy(), hard_violation=hard)
                 if best is None or hard < best[0]:
                     best = (hard, x.copy())
             left = deadline - time.perf_counter()
             if left <= 0.0:
                 break
         if best is not None and best[0] <= L2_HARD:
-            return Outcome(BackendStatus.OPTIMAL, best[1])
+            return Outcome(BackendStatus.OPTIMAL, best[1], hard_violation=best[0])
         # No usable answer: an infeasible hard level is the likely reason; say so when it is.
         check = tally.add(self._daqp.solve(_hard_qp(el), time_limit_s=max(left, 1e-3)))
         if check.status == BackendStatus.INFEASIBLE:

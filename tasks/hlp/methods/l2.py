@@ -361,7 +361,7 @@ def _accept(el: ElasticLP, pieces: _Pieces | None, bounds: np.ndarray | None,
     if hard > L2_HARD:
         msg = f"ℓ2 step: the QP answer violates the hard level by {hard:.1e}"
         return Outcome(BackendStatus.ERROR, None, msg)
-    return Outcome(BackendStatus.OPTIMAL, x.copy())
+    return Outcome(BackendStatus.OPTIMAL, x.copy(), hard_violation=hard)
 
 
 def weighted_qp(el: ElasticLP, eps: np.ndarray) -> LinearModel:
