@@ -57,8 +57,8 @@ the values are the last known), `running`, `preset`, `version` (stack; re-fetch
 `step_time_s`, `step_gap_s` (longest wall time between two steps since the previous
 message), `speed`, `progress`, `progress_rate`, `distances` [m], `hard_violation`,
 `joint_limit_violation` [rad], `q` [rad],
-`qdot_cmd`, `qdot_meas` [rad/s] (robot joint order), and `ghost` (the same fields plus its
-solver) when the ghost robot runs. Non-finite numbers are `null`.
+`qdot_cmd`, `qdot_meas` [rad/s] (robot joint order: `joints`, the joint names), and `ghost`
+(the same fields plus its solver) when the ghost robot runs. Non-finite numbers are `null`.
 """
 
 

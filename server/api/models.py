@@ -100,6 +100,10 @@ class SimStatusModel(BaseModel):
     speed: float = Field(1.0, description="× real time (0: as fast as possible)")
     step_gap_s: float = Field(0.0, description="longest wall time between two steps, recent [s]")
     joints_actuated_optimum: int | None = None
+    joints: list[str] = Field(
+        default_factory=list,
+        description="the robot's joint names, in the order of q, qdot_cmd and qdot_meas",
+    )
 
 
 class SpeedRequest(_Body):

@@ -349,7 +349,8 @@ class LiveClient:
                        t=status.t, ts=status.ts, failures=status.failures, segment=status.segment,
                        realtime_factor=None if late else status.realtime_factor,
                        joints_actuated_optimum=status.joints_actuated_optimum,
-                       speed=status.speed, step_gap_s=status.step_gap_s)  # fmt: skip
+                       speed=status.speed, step_gap_s=status.step_gap_s,
+                       joints=list(status.joints))  # fmt: skip
         main = latest.get(p.MAIN)
         if main is not None:
             msg.update(_record_message(main))

@@ -136,7 +136,7 @@ class Loop:
             generation=self.generation, failures=s.failures,
             realtime_factor=None if self.paused else self._realtime_factor(),
             segment=s.segment, joints_actuated_optimum=s.preset.joints_actuated_optimum,
-            speed=self.speed, step_gap_s=self._gap,
+            speed=self.speed, step_gap_s=self._gap, joints=tuple(s.robot.joint_names),
         )  # fmt: skip
 
     def _realtime_factor(self) -> float | None:

@@ -39,6 +39,7 @@ class SimStatus:
     speed: float = 1.0  # target simulated / wall time (0: as fast as possible)
     step_gap_s: float = 0.0  # [s] longest wall time between two steps since the last batch
     joints_actuated_optimum: int | None = None  # the preset's sparsest joints actuated
+    joints: tuple[str, ...] = ()  # the robot's joint names, in the order of q and q̇
 
 
 @dataclass(frozen=True)

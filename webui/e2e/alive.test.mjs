@@ -214,7 +214,8 @@ describe("the playground comes alive", { timeout: 240000 }, () => {
     }
     const text = await box.innerText();
     assert.match(text, /infeasible/);
-    assert.match(text, /velocity_limits rows? \d+ \(j\d+\)/);
+    // each row named by its joint (the robot's names, from the telemetry)
+    assert.match(text, /velocity_limits rows? \d+ \((turntable|(left|right)_joint[1-7])\)/);
     assert.match(await page.locator(tid("task-velocity_limits")).getAttribute("class"), /\bconflict\b/);
     assert.match(await page.locator(tid("error")).innerText(), /422.*infeasible/);
     const kept = await srv.stack();
@@ -249,6 +250,9 @@ describe("the playground comes alive", { timeout: 240000 }, () => {
       Number(await page.locator(tid("param-left_reach-target-0")).inputValue()) === target[0]);
     await waitFor("the joint-activity strip shows motion", async () =>
       Number(await page.locator(tid("plot-joint-activity")).getAttribute("data-moving")) > 0);
+    const labels = (await page.locator(tid("plot-joint-activity")).getAttribute("data-labels")).split(" ");
+    assert.equal(labels.length, 15);
+    assert.deepEqual([labels[0], labels[1], labels[14]], ["turntable", "left_joint1", "right_joint7"]);
     // and from the page: only the target changed → PUT /api/targets/left_reach
     const put = page.waitForRequest((q) => q.method() === "PUT" && q.url().endsWith("/api/targets/left_reach"));
     await page.locator(tid("param-left_reach-target-2")).fill(String(target[2] + 0.05));

@@ -87,11 +87,12 @@ export function conflictByTask(rows: readonly ConflictRow[]): Map<string, number
 }
 
 /** What row `row` of a task stands for, when the page can tell: joint limit tasks have one
- *  row per joint (their `joints`, or every joint in robot order: j0, j1…, as the strip shows). */
-export function rowMeaning(spec: TaskSpec | null, row: number): string | null {
+ *  row per joint (their `joints`, or every joint in robot order: `robotJoints`, the names the
+ *  telemetry gives, or j0, j1… before it has). */
+export function rowMeaning(spec: TaskSpec | null, row: number, robotJoints?: readonly string[]): string | null {
   if (!spec || !/^joint_(velocity|acceleration|position)_limit$/.test(spec.type)) return null;
   const joints = (spec as { joints?: string[] | null }).joints;
-  return joints ? (joints[row] ?? null) : `j${row}`;
+  return joints ? (joints[row] ?? null) : (robotJoints?.[row] ?? `j${row}`);
 }
 
 /** `base`, or `base_2`, `base_3`… — the first name no task of `doc` has. */

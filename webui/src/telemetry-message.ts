@@ -53,5 +53,7 @@ export interface TelemetryMessage extends StepMessage {
   realtime_factor: number | null;
   /** the preset's sparsest joint count, drawn as a line when known */
   joints_actuated_optimum?: number | null;
+  /** the robot's joint names, in the order of q, qdot_cmd and qdot_meas */
+  joints?: string[];
   ghost?: GhostMessage;
 }

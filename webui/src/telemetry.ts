@@ -24,6 +24,8 @@ export class TelemetryBuffer {
   optimum: (number | null)[] = [];
   /** |q̇ commanded| of the main robot, per joint */
   qdot: (number | null)[][] = [];
+  /** the main robot's joint names, in the order of `qdot` (empty until the server names them) */
+  jointNames: string[] = [];
   generation = -1;
   /** incremented when the series layout (levels, joint count) changes: plots are rebuilt */
   layout = 0;
@@ -58,6 +60,10 @@ export class TelemetryBuffer {
       this.clear();
     } else if (!sameNames(m.levels, this.levels)) {
       this.relevel(m.levels); // a priority change: keep the history, it is the point of the plot
+      this.layout++;
+    }
+    if (m.joints && !sameNames(m.joints, this.jointNames)) {
+      this.jointNames = [...m.joints];
       this.layout++;
     }
     this.t.push(m.t);

@@ -59,6 +59,9 @@ describe("reading the stack", () => {
     const all = { name: "v", type: "joint_velocity_limit", joints: null } as unknown as TaskSpec;
     const some = { name: "p", type: "joint_position_limit", joints: ["left_joint1", "left_joint2"] } as unknown as TaskSpec;
     expect(rowMeaning(all, 13)).toBe("j13");
+    expect(rowMeaning(all, 1, ["turntable", "left_joint1"])).toBe("left_joint1");
+    expect(rowMeaning(all, 2, ["turntable", "left_joint1"])).toBe("j2");
+    expect(rowMeaning(some, 1, ["turntable", "left_joint1"])).toBe("left_joint2"); // its own list
     expect(rowMeaning(some, 1)).toBe("left_joint2");
     expect(rowMeaning(some, 5)).toBeNull();
     expect(rowMeaning(task("x"), 0)).toBeNull();

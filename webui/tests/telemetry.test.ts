@@ -88,4 +88,17 @@ describe("TelemetryBuffer", () => {
     expect(b.t).toEqual([1.1]);
     expect(b.qdot).toHaveLength(3);
   });
+
+  it("keeps the joint names the server gives, and redraws when they change", () => {
+    const b = new TelemetryBuffer(10);
+    b.push(msg(1));
+    expect(b.jointNames).toEqual([]);
+    const before = b.layout;
+    b.push(msg(1.1, { joints: ["turntable", "left_joint1"] }));
+    expect(b.jointNames).toEqual(["turntable", "left_joint1"]);
+    expect(b.layout).toBe(before + 1);
+    b.push(msg(1.2, { joints: ["turntable", "left_joint1"] }));
+    expect(b.layout).toBe(before + 1);
+    expect(b.t).toEqual([1, 1.1, 1.2]); // names are not a new robot: the history stays
+  });
 });

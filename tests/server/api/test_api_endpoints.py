@@ -8,7 +8,7 @@ import pytest
 
 from server.live import LiveClient
 from server.live.loop import TELEMETRY_RATE
-from tasks.presets import list_presets
+from tasks.presets import list_presets, load_preset
 from tasks.stack import StackDocument
 from tests.server.api.conftest import sim_advances, wait_for
 
@@ -190,9 +190,20 @@ def test_websocket_stream_rate_and_content(client):
         "qdot_cmd",
         "verification",
         "joints_actuated_optimum",
+        "joints",
     ):
         assert key in msgs[-1]
     assert first["type"] == "telemetry" and msgs[-1]["step"] > first["step"]
+    # q and q̇ come in the robot's joint order; the message names it
+    names = load_preset(msgs[-1]["preset"]).make_robot().joint_names
+    assert msgs[-1]["joints"] == names and len(names) == len(msgs[-1]["qdot_cmd"])
+
+
+def test_status_replies_name_the_joints(client):
+    status = client.post("/api/sim/pause").json()
+    assert status["joints"] == load_preset(status["preset"]).make_robot().joint_names
+    assert len(status["joints"]) == 15
+    client.post("/api/sim/resume")
 
 
 def test_root_page_and_openapi(client):

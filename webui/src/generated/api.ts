@@ -1276,6 +1276,11 @@ export interface components {
              * @description increments when the session is replaced (preset)
              */
             generation: number;
+            /**
+             * Joints
+             * @description the robot's joint names, in the order of q, qdot_cmd and qdot_meas
+             */
+            joints?: string[];
             /** Joints Actuated Optimum */
             joints_actuated_optimum?: number | null;
             /** Model */

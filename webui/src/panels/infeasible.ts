@@ -24,7 +24,7 @@ export class InfeasiblePanel {
       list.replaceChildren(
         ...[...byTask].map(([task, rows]) => {
           const spec = doc ? taskSpec(doc, task) : null;
-          const what = rows.map((r) => { const m = rowMeaning(spec, r); return m ? `${r} (${m})` : String(r); });
+          const what = rows.map((r) => { const m = rowMeaning(spec, r, s.last?.joints); return m ? `${r} (${m})` : String(r); });
           return h("li", { "data-task": task }, h("b", {}, task), ` ${rows.length > 1 ? "rows" : "row"} ${what.join(", ")}`);
         }),
       );

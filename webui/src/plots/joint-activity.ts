@@ -1,5 +1,6 @@
-/** The joint-activity strip: one row per joint, |q̇| of robot A over the last seconds. White
- *  is a joint at rest (q̇ = 0 exactly): the sparsity of the answer, visible. */
+/** The joint-activity strip: one row per joint (named as the server names them), |q̇| of
+ *  robot A over the last seconds. White is a joint at rest (q̇ = 0 exactly): the sparsity of
+ *  the answer, visible. */
 import { h } from "../dom";
 import type { TelemetryBuffer } from "../telemetry";
 import { activityColor } from "./colors";
@@ -7,6 +8,12 @@ import { maxAbsOf, niceCeil } from "./scales";
 import { parentSize, prepare } from "./canvas";
 
 export const MIN_SCALE = 0.1; // [rad/s] full colour at no less than this
+export const MAX_LABEL_PX = 96; // the joint names' column is at most this wide
+
+/** The label of joint row `j`: its name, or j0, j1… before the server has named them. */
+export function jointLabel(names: readonly string[], j: number): string {
+  return names[j] ?? `j${j}`;
+}
 
 export class JointActivity {
   private readonly canvas: HTMLCanvasElement;
@@ -38,8 +45,15 @@ export class JointActivity {
     const scale = niceCeil(Math.max(MIN_SCALE, maxAbsOf(b.qdot) ?? 0));
     const legend = `0 ▢ … ■ ${scale} rad/s`;
     if (this.scaleLabel.textContent !== legend) this.scaleLabel.textContent = legend;
-    const left = 30, bottom = 14;
-    const plotW = W - left - 4, plotH = H - bottom;
+    const bottom = 14;
+    const plotH = H - bottom;
+    const rowH = nq ? plotH / nq : plotH;
+    const labelFont = `${Math.min(10, Math.max(7, rowH - 1))}px system-ui`;
+    ctx.font = labelFont;
+    let widest = 0;
+    for (let j = 0; j < nq; j++) widest = Math.max(widest, ctx.measureText(jointLabel(b.jointNames, j)).width);
+    const left = Math.min(MAX_LABEL_PX, Math.max(30, Math.ceil(widest) + 6));
+    const plotW = W - left - 4;
     if (!nq || !b.t.length) {
       ctx.fillStyle = "#6b7280";
       ctx.font = "11px system-ui";
@@ -49,7 +63,6 @@ export class JointActivity {
     const hi = b.lastT ?? 0;
     const x0 = Math.max(0, hi - b.window), x1 = Math.max(hi, b.window);
     const xOf = (t: number) => left + ((t - x0) / (x1 - x0)) * plotW;
-    const rowH = plotH / nq;
     let moving = 0;
     for (let j = 0; j < nq; j++) {
       const col = b.qdot[j];
@@ -63,15 +76,16 @@ export class JointActivity {
       if (v !== null && Math.abs(v) > 1e-6) moving++;
     }
     ctx.fillStyle = "#374151";
-    ctx.font = `${Math.min(10, Math.max(7, rowH - 1))}px system-ui`;
+    ctx.font = labelFont;
     ctx.textBaseline = "middle";
     const every = rowH < 7 ? 2 : 1;
-    for (let j = 0; j < nq; j += every) ctx.fillText(`j${j}`, 2, j * rowH + rowH / 2);
+    for (let j = 0; j < nq; j += every) ctx.fillText(jointLabel(b.jointNames, j), 2, j * rowH + rowH / 2, left - 4);
     ctx.textBaseline = "alphabetic";
     ctx.fillStyle = "#6b7280";
     ctx.fillText(`${x0.toFixed(0)} s`, left, H - 2);
     ctx.fillText(`${x1.toFixed(0)} s`, W - 30, H - 2);
     this.el.dataset.joints = String(nq);
+    this.el.dataset.labels = Array.from({ length: nq }, (_, j) => jointLabel(b.jointNames, j)).join(" ");
     this.el.dataset.moving = String(moving);
     this.el.dataset.points = String(b.t.length);
     this.el.dataset.lastT = b.lastT === null ? "" : b.lastT.toFixed(3);
