@@ -14,6 +14,7 @@ from fastapi.staticfiles import StaticFiles
 from server.api import routes_debug, routes_session, routes_solve, routes_stack
 from server.api.errors import BodyGuard, install_error_handlers
 from server.api.solve_pool import SolvePool
+from server.api.ws_models import message_schemas
 from server.live import LiveClient
 from tasks.hlp.document import ProblemDocument
 
@@ -47,18 +48,18 @@ compiled and checked by that process and answered once the new stack is in force
 `version` is in the reply); if the simulation does not answer within 2 s the reply is 503
 with `Retry-After`.
 
-**WebSocket `/ws/telemetry`**: one JSON text message per 1/30 s, the latest control step
-downsampled: `type` ("telemetry"), `loop_late` / `late_s` (no step reported for that long:
-the values are the last known), `running`, `preset`, `version` (stack; re-fetch
-`GET /api/stack` when it changes), `generation` (preset switches), `paused`, `step`, `t` [s],
-`ts` [s], `segment`, `events` (since the previous message), `failures`, `realtime_factor`,
-`levels`, `violations` (per level, task units), `joints_actuated`, `status`, `ok`,
-`solver_time_s`, `solve_wall_time_s`, `solves`, `verification`, `control_time_s`,
-`step_time_s`, `step_gap_s` (longest wall time between two steps since the previous
-message), `speed`, `progress`, `progress_rate`, `distances` [m], `hard_violation`,
-`joint_limit_violation` [rad], `q` [rad],
-`qdot_cmd`, `qdot_meas` [rad/s] (robot joint order: `joints`, the joint names), and `ghost`
-(the same fields plus its solver) when the ghost robot runs. Non-finite numbers are `null`.
+**WebSocket `/ws/telemetry`**: one JSON text message per 1/30 s (schema: the component
+`TelemetryMessage`), the latest control step downsampled: `type` ("telemetry"), `loop_late` /
+`late_s` (no step reported for that long: the values are the last known), `running`, `preset`,
+`version` (stack; re-fetch `GET /api/stack` when it changes), `generation` (preset switches),
+`paused`, `step`, `t` [s], `ts` [s], `segment`, `events` (since the previous message), `failures`,
+`realtime_factor`, `levels`, `violations` (per level, task units), `joints_actuated`, `status`,
+`ok`, `solver_time_s`, `solve_wall_time_s`, `solves`, `verification`, `control_time_s`,
+`step_time_s`, `step_gap_s` (longest wall time between two steps since the previous message),
+`speed`, `progress`, `progress_rate`, `distances` [m], `hard_violation`, `joint_limit_violation`
+[rad], `q` [rad], `qdot_cmd`, `qdot_meas` [rad/s] (robot joint order: `joints`, the joint names),
+and `ghost` (the same fields plus its solver) when the ghost robot runs. Non-finite numbers are
+`null`.
 """
 
 
@@ -131,6 +132,7 @@ def _install_openapi(app: FastAPI) -> None:
             comps = schema.setdefault("components", {}).setdefault("schemas", {})
             comps.update(doc.pop("$defs", {}))
             comps["ProblemDocument"] = doc
+            comps.update(message_schemas())  # the WebSocket message (no route to carry it)
             app.openapi_schema = schema
         return app.openapi_schema
 

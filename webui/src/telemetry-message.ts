@@ -1,5 +1,7 @@
-/** One message of WS /ws/telemetry. The stream is not part of the OpenAPI schema; its step
- *  fields are the schema's TelemetryRecord fields (server/api/app.py DESCRIPTION lists them). */
+/** One message of WS /ws/telemetry, as the page reads it. The schema is the OpenAPI component
+ *  `TelemetryMessage` (server/api/ws_models.py; the server's tests hold live messages to it).
+ *  It is written here by hand because its fields are *absent* until known (before the first
+ *  step, while the ghost is off), which the generated types render as present-but-null. */
 import type { Method, QPBackend, Regularization, TelemetryRecord } from "./api";
 
 type StepFields = Pick<

@@ -6,6 +6,7 @@ import time
 
 import pytest
 
+from server.api.ws_models import TelemetryMessage
 from server.live import LiveClient
 from server.live.loop import TELEMETRY_RATE
 from tasks.presets import list_presets, load_preset
@@ -197,6 +198,29 @@ def test_websocket_stream_rate_and_content(client):
     # q and q̇ come in the robot's joint order; the message names it
     names = load_preset(msgs[-1]["preset"]).make_robot().joint_names
     assert msgs[-1]["joints"] == names and len(names) == len(msgs[-1]["qdot_cmd"])
+
+
+def test_websocket_messages_match_the_published_schema(client):
+    """Every message validates against the `TelemetryMessage` component (extra fields
+    forbidden: a field the server adds must be documented), with the ghost off and on."""
+    spec = client.get("/openapi.json").json()["components"]["schemas"]
+    assert {"TelemetryMessage", "StepMessage", "GhostStepMessage"} <= set(spec)
+    with client.websocket_connect("/ws/telemetry") as ws:
+        for _ in range(5):
+            TelemetryMessage.model_validate(ws.receive_json())
+        assert client.put("/api/ghost", json={"method": "slp"}).status_code == 200
+        try:
+            with_ghost = None
+            for _ in range(150):  # up to ~5 s
+                m = ws.receive_json()
+                TelemetryMessage.model_validate(m)
+                if "ghost" in m:
+                    with_ghost = m
+                    break
+            assert with_ghost is not None, "no message carried the ghost's step"
+            assert with_ghost["ghost"]["method"] == "slp"
+        finally:
+            client.delete("/api/ghost")
 
 
 def test_status_replies_name_the_joints(client):

@@ -812,6 +812,70 @@ export interface components {
             qp_backend?: components["schemas"]["QPBackend"] | null;
             regularization?: components["schemas"]["Regularization"] | null;
         };
+        /**
+         * GhostStepMessage
+         * @description The ghost robot's step, with the solver it runs.
+         */
+        GhostStepMessage: {
+            /** Control Time S */
+            control_time_s: number | null;
+            /** Distances */
+            distances: {
+                [key: string]: number | null;
+            };
+            /** Gamma */
+            gamma: number | null;
+            /** Hard Violation */
+            hard_violation: number | null;
+            /** Joint Limit Violation */
+            joint_limit_violation: number | null;
+            /** Joints Actuated */
+            joints_actuated: number;
+            /** Levels */
+            levels: string[];
+            /** Method */
+            method: string;
+            /** Ok */
+            ok: boolean;
+            /** Progress */
+            progress: {
+                [key: string]: number | null;
+            };
+            /** Progress Rate */
+            progress_rate: {
+                [key: string]: number | null;
+            };
+            /** Q */
+            q: (number | null)[];
+            /** Qdot Cmd */
+            qdot_cmd: (number | null)[];
+            /** Qdot Meas */
+            qdot_meas: (number | null)[];
+            /** Qp Backend */
+            qp_backend: string;
+            /** Regularization */
+            regularization: string;
+            /** Segment */
+            segment: number;
+            /** Solve Wall Time S */
+            solve_wall_time_s: number | null;
+            /** Solver Time S */
+            solver_time_s: number | null;
+            /** Solves */
+            solves: number;
+            /** Status */
+            status: string;
+            /** Step */
+            step: number;
+            /** Step Time S */
+            step_time_s: number | null;
+            /** T */
+            t: number;
+            /** Verification */
+            verification: string | null;
+            /** Violations */
+            violations: (number | null)[];
+        };
         /** Health */
         Health: {
             /**
@@ -1502,6 +1566,62 @@ export interface components {
              */
             version: number;
         };
+        /**
+         * StepMessage
+         * @description One robot's latest control step in a telemetry message.
+         */
+        StepMessage: {
+            /** Control Time S */
+            control_time_s: number | null;
+            /** Distances */
+            distances: {
+                [key: string]: number | null;
+            };
+            /** Hard Violation */
+            hard_violation: number | null;
+            /** Joint Limit Violation */
+            joint_limit_violation: number | null;
+            /** Joints Actuated */
+            joints_actuated: number;
+            /** Levels */
+            levels: string[];
+            /** Ok */
+            ok: boolean;
+            /** Progress */
+            progress: {
+                [key: string]: number | null;
+            };
+            /** Progress Rate */
+            progress_rate: {
+                [key: string]: number | null;
+            };
+            /** Q */
+            q: (number | null)[];
+            /** Qdot Cmd */
+            qdot_cmd: (number | null)[];
+            /** Qdot Meas */
+            qdot_meas: (number | null)[];
+            /** Segment */
+            segment: number;
+            /** Solve Wall Time S */
+            solve_wall_time_s: number | null;
+            /** Solver Time S */
+            solver_time_s: number | null;
+            /** Solves */
+            solves: number;
+            /** Status */
+            status: string;
+            /** Step */
+            step: number;
+            /** Step Time S */
+            step_time_s: number | null;
+            /** T */
+            t: number;
+            /** Verification */
+            verification: string | null;
+            /** Violations */
+            violations: (number | null)[];
+        };
         /** StepRequest */
         StepRequest: {
             /**
@@ -1547,6 +1667,208 @@ export interface components {
             };
             /** Type */
             type: string;
+        };
+        /**
+         * TelemetryMessage
+         * @description One message of WS /ws/telemetry, sent every 1/30 s (see the module docstring).
+         */
+        TelemetryMessage: {
+            /**
+             * Control Time S
+             * @default null
+             */
+            control_time_s: number | null;
+            /**
+             * Distances
+             * @default null
+             */
+            distances: {
+                [key: string]: number | null;
+            } | null;
+            /**
+             * Events
+             * @description events since the previous message
+             */
+            events: string[];
+            /**
+             * Failures
+             * @default null
+             */
+            failures: number | null;
+            /**
+             * Generation
+             * @description increments on a preset switch
+             * @default null
+             */
+            generation: number | null;
+            /** @default null */
+            ghost: components["schemas"]["GhostStepMessage"] | null;
+            /**
+             * Hard Violation
+             * @default null
+             */
+            hard_violation: number | null;
+            /**
+             * Joint Limit Violation
+             * @default null
+             */
+            joint_limit_violation: number | null;
+            /**
+             * Joints
+             * @description joint names, in the order of q, q̇
+             * @default null
+             */
+            joints: string[] | null;
+            /**
+             * Joints Actuated
+             * @default null
+             */
+            joints_actuated: number | null;
+            /**
+             * Joints Actuated Optimum
+             * @default null
+             */
+            joints_actuated_optimum: number | null;
+            /** Late S */
+            late_s: number;
+            /**
+             * Levels
+             * @default null
+             */
+            levels: string[] | null;
+            /**
+             * Loop Late
+             * @description no step reported for late_s: the values are the last
+             */
+            loop_late: boolean;
+            /**
+             * Ok
+             * @default null
+             */
+            ok: boolean | null;
+            /**
+             * Paused
+             * @default null
+             */
+            paused: boolean | null;
+            /**
+             * Preset
+             * @default null
+             */
+            preset: string | null;
+            /**
+             * Progress
+             * @default null
+             */
+            progress: {
+                [key: string]: number | null;
+            } | null;
+            /**
+             * Progress Rate
+             * @default null
+             */
+            progress_rate: {
+                [key: string]: number | null;
+            } | null;
+            /**
+             * Q
+             * @default null
+             */
+            q: (number | null)[] | null;
+            /**
+             * Qdot Cmd
+             * @default null
+             */
+            qdot_cmd: (number | null)[] | null;
+            /**
+             * Qdot Meas
+             * @default null
+             */
+            qdot_meas: (number | null)[] | null;
+            /**
+             * Realtime Factor
+             * @default null
+             */
+            realtime_factor: number | null;
+            /** Running */
+            running: boolean;
+            /**
+             * Segment
+             * @default null
+             */
+            segment: number | null;
+            /**
+             * Solve Wall Time S
+             * @default null
+             */
+            solve_wall_time_s: number | null;
+            /**
+             * Solver Time S
+             * @default null
+             */
+            solver_time_s: number | null;
+            /**
+             * Solves
+             * @default null
+             */
+            solves: number | null;
+            /**
+             * Speed
+             * @default null
+             */
+            speed: number | null;
+            /**
+             * Status
+             * @default null
+             */
+            status: string | null;
+            /**
+             * Step
+             * @default null
+             */
+            step: number | null;
+            /**
+             * Step Gap S
+             * @description longest wall time between two steps [s]
+             * @default null
+             */
+            step_gap_s: number | null;
+            /**
+             * Step Time S
+             * @default null
+             */
+            step_time_s: number | null;
+            /**
+             * T
+             * @default null
+             */
+            t: number | null;
+            /**
+             * Ts
+             * @default null
+             */
+            ts: number | null;
+            /**
+             * Type
+             * @constant
+             */
+            type: "telemetry";
+            /**
+             * Verification
+             * @default null
+             */
+            verification: string | null;
+            /**
+             * Version
+             * @description stack version: GET /api/stack on a change
+             * @default null
+             */
+            version: number | null;
+            /**
+             * Violations
+             * @default null
+             */
+            violations: (number | null)[] | null;
         };
         /**
          * TelemetryRecord

@@ -1,0 +1,98 @@
+"""The WebSocket telemetry message (``WS /ws/telemetry``) as schema components.
+
+FastAPI leaves WebSocket routes out of OpenAPI, so these models are added to the published
+schema's components by :func:`server.api.app.create_app` (``TelemetryMessage``,
+``StepMessage``, ``GhostStepMessage``); ``tests/server/api`` validates live messages against
+them with extra fields forbidden, so the schema cannot drift from what the server sends.
+
+A message's step fields are the main robot's latest step at the top level (absent before its
+first step); the status fields come once the loop has reported; ``ghost`` while the ghost runs.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, create_model
+
+Num = float | None  # a non-finite number is sent as null
+
+# One control step of a robot, as sent (server.live.client._record_message).
+_STEP_FIELDS: dict[str, Any] = {
+    "step": int,
+    "t": float,  # [s] simulated
+    "levels": list[str],
+    "violations": list[Num],  # ℓ1 per level, task units
+    "joints_actuated": int,
+    "status": str,
+    "ok": bool,
+    "solver_time_s": Num,
+    "solve_wall_time_s": Num,
+    "solves": int,
+    "verification": str | None,
+    "control_time_s": Num,
+    "step_time_s": Num,
+    "progress": dict[str, Num],
+    "progress_rate": dict[str, Num],
+    "distances": dict[str, Num],  # [m]
+    "hard_violation": Num,
+    "q": list[Num],  # [rad], robot joint order
+    "joint_limit_violation": Num,  # [rad]
+    "qdot_cmd": list[Num],  # [rad/s]
+    "qdot_meas": list[Num],  # [rad/s]
+    "segment": int,
+}
+
+_FORBID = ConfigDict(extra="forbid")
+
+StepMessage: type[BaseModel] = create_model(
+    "StepMessage",
+    __config__=_FORBID,
+    __doc__="One robot's latest control step in a telemetry message.",
+    **{name: (kind, ...) for name, kind in _STEP_FIELDS.items()},
+)
+
+
+class GhostStepMessage(StepMessage):  # type: ignore[misc, valid-type]
+    """The ghost robot's step, with the solver it runs."""
+
+    method: str
+    regularization: str
+    gamma: float | None
+    qp_backend: str
+
+
+TelemetryMessage: type[BaseModel] = create_model(
+    "TelemetryMessage",
+    __config__=_FORBID,
+    __doc__="One message of WS /ws/telemetry, sent every 1/30 s (see the module docstring).",
+    type=(Literal["telemetry"], ...),
+    events=(list[str], Field(description="events since the previous message")),
+    loop_late=(bool, Field(description="no step reported for late_s: the values are the last")),
+    late_s=(float, ...),
+    running=(bool, ...),
+    preset=(str | None, None),
+    version=(int | None, Field(None, description="stack version: GET /api/stack on a change")),
+    generation=(int | None, Field(None, description="increments on a preset switch")),
+    paused=(bool | None, None),
+    ts=(float | None, None),
+    failures=(int | None, None),
+    realtime_factor=(Num, None),
+    joints_actuated_optimum=(int | None, None),
+    speed=(float | None, None),
+    step_gap_s=(float | None, Field(None, description="longest wall time between two steps [s]")),
+    joints=(list[str] | None, Field(None, description="joint names, in the order of q, q̇")),
+    ghost=(GhostStepMessage | None, None),
+    **{name: (kind | None, None) for name, kind in _STEP_FIELDS.items()},
+)
+
+
+def message_schemas() -> dict[str, Any]:
+    """The JSON schemas of the three models, referencing each other as OpenAPI components."""
+    schema = TelemetryMessage.model_json_schema(ref_template="#/components/schemas/{model}")
+    comps: dict[str, Any] = schema.pop("$defs", {})
+    comps["TelemetryMessage"] = schema
+    comps["StepMessage"] = StepMessage.model_json_schema(
+        ref_template="#/components/schemas/{model}"
+    )
+    return comps
