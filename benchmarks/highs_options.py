@@ -46,7 +46,6 @@ DT_OPTION_SETS: dict[str, dict[str, object]] = {
     "dual steepest edge (HiGHS's choice)": {"simplex_dual_edge_weight_strategy": -1},
     "Dantzig pricing": {"simplex_dual_edge_weight_strategy": 0},
 }
-TS = 0.005  # [s] the preset's control period: DT gets the live budget
 
 
 def _solver(options: dict[str, object], method: str = "wlp") -> tuple[Solver, list[int]]:
@@ -78,23 +77,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     out = common.out_dir(args.out)
+    preset = load_preset(PRESET)
+    ts = preset.stack.solver.ts  # [s] the control period: DT gets the live budget
     print(common.header("HiGHS options on control-loop sequences (taskstack bench highs)", [
         f"chosen: {HIGHS_OPTIONS}",
         f"{args.steps} recorded states of {PRESET} and the 1000-step synthetic hot-start",
         "sequence; one kept wlp-ℓ1 Solver per option set and sequence; then the recorded",
-        f"states by dt-ℓ1 with the live budget ({SOLVE_BUDGET:g}·Ts = {SOLVE_BUDGET * TS * 1e3:g}"
+        f"states by dt-ℓ1 with the live budget ({SOLVE_BUDGET:g}·Ts = {SOLVE_BUDGET * ts * 1e3:g}"
         " ms), its HiGHS options over HIGHS_OPTIONS.",
     ]))  # fmt: skip
     states = record_sequence(args.steps)
     synthetic = hotstart.record_sequence(1000, args.seed)
-    preset = load_preset(PRESET)
     stacks = {label: compile_stack(preset.stack, preset.make_robot())
               for label in [*OPTION_SETS, *DT_OPTION_SETS]}  # fmt: skip
     rows = []
     for seq_name in ("dual arm", "synthetic", "dual arm, dt"):
         sets = DT_OPTION_SETS if seq_name == "dual arm, dt" else OPTION_SETS
         method = "dt" if seq_name == "dual arm, dt" else "wlp"
-        budget = SOLVE_BUDGET * TS if method == "dt" else None
+        budget = SOLVE_BUDGET * ts if method == "dt" else None
         solvers = {label: _solver(opts, method) for label, opts in sets.items()}
         samples: dict[str, dict[str, list[float]]] = {
             k: {"run": [], "call": [], "it": [], "bad": []} for k in sets

@@ -15,7 +15,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
 
-Num = float | None  # a non-finite number is sent as null
+from server.api.models import Num  # a non-finite number is sent as null
 
 # One control step of a robot, as sent (server.live.client._record_message).
 _STEP_FIELDS: dict[str, Any] = {

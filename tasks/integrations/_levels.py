@@ -214,19 +214,15 @@ class LevelStack(abc.ABC):
 
     def level_rows(self, configuration: Any) -> list[Rows]:
         """The rows of every level at ``configuration`` (equalities, in task units)."""
-        return [self._rows(lv, configuration) for lv in self.levels]
+        soft = self._soft_blocks(configuration)
+        frame = _Frame(self, _sizes(soft, []), 0, self._nv(configuration))
+        frame.write(soft, [], [])
+        return [lv.rows for lv in frame.problem.levels]
 
     def hard_rows(self, configuration: Any, dt: float) -> Rows:
-        """Equality constraints and limit rows :math:`G \\Delta q \\le h` at ``configuration``."""
-        eq, ineq = self._hard_blocks(configuration, dt)
-        if not eq and not ineq:
-            return Rows.empty(self._nv(configuration))
-        m_ineq = sum(h.shape[0] for _, h in ineq)
-        return Rows(
-            np.concatenate([J for J, _ in eq] + [G for G, _ in ineq], axis=0),
-            np.concatenate([b for _, b in eq] + [np.full(m_ineq, -np.inf)]),
-            np.concatenate([b for _, b in eq] + [h for _, h in ineq]),
-        )
+        """Equality constraints and limit rows :math:`G \\Delta q \\le h` at ``configuration``
+        (:meth:`build`'s hard level)."""
+        return self.build(configuration, dt).hard
 
     def _hard_blocks(self, configuration: Any, dt: float) -> tuple[list[_Block], list[_Block]]:
         """``[(J, b)]`` of the equality constraints and ``[(G, h)]`` of the active limits."""
@@ -250,13 +246,11 @@ class LevelStack(abc.ABC):
             constraints and limits, no box.
         """
         _check_dt(dt)
-        levels = tuple(
-            Level(name, rows)
-            for name, rows in zip(self.level_names, self.level_rows(configuration), strict=True)
-        )
-        return HierarchicalProblem(
-            n=self._nv(configuration), levels=levels, hard=self.hard_rows(configuration, dt)
-        )
+        soft = self._soft_blocks(configuration)
+        eq, ineq = self._hard_blocks(configuration, dt)
+        frame = _Frame(self, _sizes(soft, eq + ineq), len(eq), self._nv(configuration))
+        frame.write(soft, eq, ineq)
+        return frame.problem
 
     def solve(self, configuration: Any, dt: float, *, safety_break: bool = False) -> IKSolution:
         """Solve the stack at ``configuration``: the strict (lexicographic) answer.
@@ -300,16 +294,9 @@ class LevelStack(abc.ABC):
         return self.build(configuration, dt).hard_violation(np.asarray(v, dtype=float) * dt)
 
     # ----------------------------------------------------------------------- rows
-    def _rows(self, tasks: tuple[Any, ...], configuration: Any) -> Rows:
-        blocks = [_kept_rows(self._task_rows(task, configuration)) for task in tasks]
-        if len(blocks) == 1:  # (already a copy)
-            A, b = blocks[0]
-        else:
-            A, b = (
-                np.concatenate([J for J, _ in blocks], axis=0),
-                np.concatenate([b for _, b in blocks]),
-            )
-        return Rows(A, b, b)
+    def _soft_blocks(self, configuration: Any) -> list[_TaskRows]:
+        """Every task's rows, level after level."""
+        return [self._task_rows(task, configuration) for lv in self.levels for task in lv]
 
     def _task_rows(self, task: Any, configuration: Any) -> _TaskRows:
         """A task's ``(J, −αe)`` with the rows to keep and their scale (the weighting's)."""
@@ -322,9 +309,9 @@ class LevelStack(abc.ABC):
         the blocks keep their sizes, so the solver refreshes its compiled LP in place (a limit
         turning inactive, or a cost mask changing, makes a new one)."""
         _check_dt(dt)
-        soft = [self._task_rows(task, configuration) for lv in self.levels for task in lv]
+        soft = self._soft_blocks(configuration)
         eq, ineq = self._hard_blocks(configuration, dt)
-        sizes = (*(t[4] for t in soft), *(J.shape[0] for J, _ in eq + ineq))
+        sizes = _sizes(soft, eq + ineq)
         frame = self._frame
         if frame is None or frame.sizes != sizes:
             frame = self._frame = _Frame(self, sizes, len(eq), self._nv(configuration))
@@ -357,21 +344,15 @@ _Block = tuple[np.ndarray, np.ndarray]
 _TaskRows = tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, int]
 
 
-def _kept_rows(t: _TaskRows) -> _Block:
-    """``(J, −αe)`` of the kept rows, scaled (copies: the arrays may be the task's own)."""
-    J, b, keep, scale, _ = t
-    if keep is not None:
-        J, b = J[keep], b[keep]
-    else:
-        J, b = np.array(J, dtype=float), np.array(b, dtype=float)
-    if scale is not None:
-        J, b = J * scale[:, None], b * scale
-    return J, b
+def _sizes(soft: list[_TaskRows], hard: list[_Block]) -> tuple[int, ...]:
+    """Rows per block (a frame's structure): each task's kept rows, then the hard blocks'."""
+    return (*(t[4] for t in soft), *(J.shape[0] for J, _ in hard))
 
 
 class _Frame:
-    """The buffers of :meth:`LevelStack._fill` for one set of block sizes, and the problem
-    made of their views (the relaxable rows stacked, as a control loop's)."""
+    """The buffers of :meth:`LevelStack._fill` (kept) or :meth:`LevelStack.build` (fresh)
+    for one set of block sizes, and the problem made of their views (the relaxable rows
+    stacked, as a control loop's)."""
 
     def __init__(self, stack: LevelStack, sizes: tuple[int, ...], n_eq: int, nv: int) -> None:
         self.sizes = sizes  # rows per block: tasks (kept rows), constraints, limits

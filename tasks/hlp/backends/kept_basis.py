@@ -184,13 +184,7 @@ class KeptBasis:
         """Reduced costs of the objective ``g`` (over ``[columns | rows]``, the rows' part
         zero) at this basis, over ``[columns | rows]`` (a row's: its dual); None when the
         basic columns' do not vanish to ``tol`` (the factor is too ill-conditioned)."""
-        nrow, ncol = self.shape
-        gc = g[:ncol]
-        y = np.zeros(nrow)
-        y[self.rows], _ = lapack.dgetrs(factor.lu, factor.piv, gc.take(self.basic_cols), trans=1)
-        d = np.concatenate([gc - y @ A, y])
-        gb = np.abs(d.take(self.basic_cols))
-        return d if gb[gb.argmax()] <= tol else None
+        return self.column_duals(A, factor, g[: self.shape[1]].copy(), tol)
 
     def column_duals(
         self, A: np.ndarray, factor: CheckedBasis, gc: np.ndarray, tol: float

@@ -202,7 +202,7 @@ def _kept_basis_proof(
     blocks = el.blocks
     blk = blocks[i]
     cost, own = blk.slack_cost, blk.slack_cols
-    tol = ADAPT_BASIS_DUAL_TOL * max(float(cost.max(initial=0.0)), 1e-300)  # as _tol
+    tol = _tol(el, i)
     g = np.zeros(el.shape[1])
     g[own] = cost
     if loud:
