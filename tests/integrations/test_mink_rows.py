@@ -139,6 +139,48 @@ def test_changed_cost_changes_the_mask() -> None:
     np.testing.assert_allclose(ik.level_rows(cfg)[0].A, task.compute_jacobian(cfg)[[1]])
 
 
+def test_a_pose_split_into_levels_shares_its_error_and_jacobian() -> None:
+    """Two FrameTasks on one frame and target (position above orientation) are evaluated
+    once per call; the rows are each task's own; another target or frame is its own."""
+    rng = np.random.default_rng(8)
+    cfg = configuration(random_q(rng))
+    pose = random_pose(rng, cfg, "left_tool", 0.2)
+    pos = mink.FrameTask("left_tool", "site", position_cost=1.0, orientation_cost=0.0, gain=0.5)
+    ori = mink.FrameTask("left_tool", "site", position_cost=0.0, orientation_cost=1.0)
+    other = mink.FrameTask("left_tool", "site", position_cost=1.0, orientation_cost=1.0)
+    right = mink.FrameTask("right_tool", "site", position_cost=1.0, orientation_cost=1.0)
+    pos.set_target(pose)
+    ori.set_target(pose)
+    other.set_target(random_pose(rng, cfg, "left_tool", 0.2))
+    right.set_target(pose)
+    tasks = (pos, ori, other, right)
+    want = []
+    for t, keep in zip(tasks, (slice(0, 3), slice(3, 6), slice(None), slice(None)), strict=True):
+        want.append((t.compute_jacobian(cfg)[keep], -t.gain * t.compute_error(cfg)[keep]))
+    calls = dict.fromkeys(range(4), 0)
+    for i, t in enumerate(tasks):
+
+        def counted(c: mink.Configuration, own=t.compute_error, i=i) -> np.ndarray:
+            calls[i] += 1
+            return own(c)
+
+        t.compute_error = counted  # type: ignore[method-assign]
+    ik = StrictIK([[pos], [ori], [other, right]], limits=[])
+    rows = ik.level_rows(cfg)
+    assert calls == {0: 1, 1: 0, 2: 1, 3: 1}  # the orientation task reads the position task's
+    for got, J, b in [
+        (rows[0], *want[0]),
+        (rows[1], *want[1]),
+        (rows[2], np.vstack([want[2][0], want[3][0]]), np.concatenate([want[2][1], want[3][1]])),
+    ]:
+        np.testing.assert_array_equal(got.A, J)
+        np.testing.assert_array_equal(got.lb, b)
+    cfg.update(random_q(rng))  # a new call at a new configuration: evaluated again
+    again = ik.level_rows(cfg)
+    assert calls[0] == 2 and calls[1] == 0
+    np.testing.assert_array_equal(again[1].A, ori.compute_jacobian(cfg)[3:])
+
+
 def test_limits_and_constraints_are_hard_rows() -> None:
     rng = np.random.default_rng(2)
     cfg = configuration(random_q(rng))
