@@ -11,15 +11,26 @@ start pose, ``ConfigurationLimit`` + ``VelocityLimit`` 50 °/s; scene ``clearanc
 3. ``right tool``: the right one's (m) — the preset's right arm yields to the left one,
 4. ``posture``: ``PostureTask`` (rad),
 
-and the limits as hard rows. The weighted calls use the same task objects with their costs
-(1 [1/rad], 1 [1/m], 1e-2 [1/rad]): ``weighted split`` passes those five tasks to
-``mink.solve_ik``; ``weighted 2 frames`` passes what a mink user writes, two pose
-``FrameTask`` s (position and orientation cost 1) and the posture task — the same QP objective.
+and the limits as hard rows. ``strict hqp`` is the same stack solved as a lexicographic
+least-squares hierarchy (``hqp``: DAQP's native hierarchy, ℓ2 regularisation): strict
+priorities with the weighted QP's least-squares measure of each level (what an "IK-HQP" user
+asks for), where ``strict`` minimises each level's ℓ1 violation. The weighted calls use the
+same task objects with their costs (1 [1/rad], 1 [1/m], 1e-2 [1/rad]): ``weighted split``
+passes those five tasks to ``mink.solve_ik``; ``weighted 2 frames`` passes what a mink user
+writes, two pose ``FrameTask`` s (position and orientation cost 1) and the posture task — the
+same QP objective.
 
-Every step (``dt = 0.005`` s) all three are called on the same configuration, interleaved;
-the configuration is then integrated with the strict answer (one closed loop, so the strict
-solver's hot start is the control loop's). Each answer's level violations are evaluated on the
-strict stack's rows (:meth:`StrictIK.violations`, ℓ1 in each level's units).
+The closed loop (``dt = 0.005`` s) is recorded first: a strict stack's answer integrates the
+configuration. Then every method is timed on that recorded sequence of configurations and
+targets, in blocks: ``BLOCK`` consecutive steps of one method, then the same steps of the
+next, and so on through the sequence. Each method so runs as in a user's loop — its call after
+its own previous call, its solver hot-started from the previous step — and all see the same
+states and the same phases of the machine. (Interleaving the four calls step by step instead
+gave ``weighted split`` the cache warmed by ``weighted 2 frames``, the same code on the same
+configuration, and the strict calls a cache filled by the others: it made ``weighted 2
+frames``, the smaller QP, look slower than ``weighted split``.) The timed strict stacks are
+fresh and warmed up on the first ``WARMUP`` steps. Each answer's level violations are then
+evaluated on the strict stack's rows (:meth:`StrictIK.violations`, ℓ1 in each level's units).
 
 Timings (``time.perf_counter``, µs per call; warm-up steps excluded): **call** = the whole
 ``mink.solve_ik`` call (limit check, every task residual and limit row, the dense QP, qpsolvers'
@@ -29,7 +40,7 @@ HiGHS solves incl. verification, result); **solve** = the QP/LP call alone: a se
 identical ``qpsolvers.solve_problem(mink.build_ik(...), "daqp")`` timed around the solve only,
 or ``SolveResult.wall_time_s`` (the whole ``Solver.solve``); **solver** = inside
 ``daqp.solve`` (qpsolvers' ``solve_time`` of that second solve) or
-``SolveResult.solver_time_s`` (inside HiGHS ``run``). Targets, violation evaluation and
+``SolveResult.solver_time_s`` (inside HiGHS ``run`` or DAQP). Targets, violation evaluation and
 integration are outside every timing. The strict / weighted ratio of median calls is printed
 against the target of 2×; timings are never asserted in tests.
 """
@@ -49,10 +60,12 @@ from benchmarks import common
 
 LEVEL_NAMES = ("vertical tools", "left tool", "right tool", "posture")
 LEVEL_UNITS = ("rad", "m", "m", "rad")
-METHODS = ("weighted 2 frames", "weighted split", "strict")
+METHODS = ("weighted 2 frames", "weighted split", "strict", "strict hqp")
+STRICT = ("strict", "strict hqp")
 SCENES = ("free", "clearance")
 DEFAULT_STEPS = 1000
 WARMUP = 20
+BLOCK = 50  # consecutive steps one method is timed on before the next one's turn
 TARGET_RATIO = 2.0  # strict within 2× of mink's weighted call (median)
 
 
@@ -93,59 +106,112 @@ class Trace:
 def run_levels(
     *, steps: int = DEFAULT_STEPS, scene: str = "free", show_progress: bool = True
 ) -> list[Trace]:
-    """One closed loop on ``scene`` (``free`` or ``clearance``), the three methods per step."""
-    import mink
-    import qpsolvers
-
+    """The closed loop on ``scene`` (``free`` or ``clearance``) recorded, then every method
+    timed on it in blocks (module docstring)."""
     from benchmarks.mink_baseline import TS, make_scene
 
     sc = make_scene(collision=scene == "clearance")
     cfg = sc.configuration
-    ik = strict_stack(sc)
-    flat = {"weighted 2 frames": sc.baseline_tasks, "weighted split": split_tasks(sc)}
-    traces = {m: Trace(scene, m) for m in METHODS}
-    for k in common.progress(
-        range(WARMUP + steps), total=WARMUP + steps, desc=scene, enabled=show_progress
-    ):
+    n = WARMUP + steps
+    qs = []
+    loop = strict_stack(sc)  # drives the recorded loop; the timed stacks are fresh
+    for k in common.progress(range(n), total=n, desc=f"{scene} loop", enabled=show_progress):
         sc.set_targets(k * TS)
-        answers: dict[str, np.ndarray | None] = {}
-        timed = k >= WARMUP
-        for m, tasks in flat.items():
-            t0 = time.perf_counter()
-            try:
-                v = mink.solve_ik(cfg, tasks, TS, solver="daqp", limits=sc.limits)
-            except mink.NoSolutionFound:
-                v = None
-            t1 = time.perf_counter()
-            answers[m] = v
-            if timed:
-                problem = mink.build_ik(cfg, tasks, TS, limits=sc.limits)
-                t2 = time.perf_counter()
-                sol = qpsolvers.solve_problem(problem, solver="daqp")
-                traces[m].solve_us.append((time.perf_counter() - t2) * 1e6)
-                traces[m].call_us.append((t1 - t0) * 1e6)
-                traces[m].solver_us.append(float(sol.solve_time) * 1e6)
-        t0 = time.perf_counter()
-        strict = ik.solve(cfg, TS)
-        t1 = time.perf_counter()
-        answers["strict"] = strict.v
-        if timed:
-            traces["strict"].call_us.append((t1 - t0) * 1e6)
-            traces["strict"].solver_us.append(strict.result.solver_time_s * 1e6)
-            traces["strict"].solve_us.append(strict.result.wall_time_s * 1e6)
-            for m, v in answers.items():
-                tr = traces[m]
-                if v is None:
-                    tr.failures += 1
-                    tr.violations.append(np.full(len(LEVEL_NAMES), np.nan))
-                    tr.hard.append(np.nan)
-                else:
-                    tr.violations.append(ik.violations(cfg, v, TS))
-                    tr.hard.append(ik.hard_violation(cfg, v, TS))
-        step = strict.v if strict.v is not None else answers["weighted split"]
-        if step is not None:
-            cfg.integrate_inplace(step, TS)
+        qs.append(cfg.q.copy())
+        sol = loop.solve(cfg, TS)
+        if sol.v is None:
+            raise RuntimeError(f"{scene}: the strict loop failed at step {k} ({sol.status})")
+        cfg.integrate_inplace(sol.v, TS)
+    stacks = {
+        "strict": strict_stack(sc),
+        "strict hqp": strict_stack(sc, method="hqp", regularization="l2"),
+    }
+    flat = {"weighted 2 frames": sc.baseline_tasks, "weighted split": split_tasks(sc)}
+    calls: dict[str, Any] = {m: _mink_call(cfg, tasks, sc.limits) for m, tasks in flat.items()}
+    calls.update({m: _strict_call(cfg, stack) for m, stack in stacks.items()})
+    answers: dict[str, list[np.ndarray | None]] = {m: [] for m in METHODS}
+    traces = {m: Trace(scene, m) for m in METHODS}
+
+    def at(k: int) -> None:
+        sc.set_targets(k * TS)
+        cfg.update(qs[k])
+
+    blocks = list(range(0, n, BLOCK))
+    for b0 in common.progress(blocks, total=len(blocks), desc=scene, enabled=show_progress):
+        for m in METHODS:
+            tr = traces[m]
+            for k in range(b0, min(b0 + BLOCK, n)):
+                at(k)
+                t0 = time.perf_counter()
+                v, solve_us, solver_us = calls[m]()
+                call_us = (time.perf_counter() - t0) * 1e6
+                if k >= WARMUP:
+                    answers[m].append(v)
+                    tr.call_us.append(call_us)
+                    if solve_us is not None:
+                        tr.solve_us.append(solve_us)
+                        tr.solver_us.append(solver_us)
+            if m in flat:  # the QP alone, a second identical solve, after the block
+                for k in range(max(b0, WARMUP), min(b0 + BLOCK, n)):
+                    at(k)
+                    solve_us, solver_us = _mink_qp(cfg, flat[m], sc.limits)
+                    tr.solve_us.append(solve_us)
+                    tr.solver_us.append(solver_us)
+    ref = stacks["strict"]
+    for j, k in enumerate(range(WARMUP, n)):
+        at(k)
+        for m in METHODS:
+            v, tr = answers[m][j], traces[m]
+            if v is None:
+                tr.failures += 1
+                tr.violations.append(np.full(len(LEVEL_NAMES), np.nan))
+                tr.hard.append(np.nan)
+            else:
+                tr.violations.append(ref.violations(cfg, v, TS))
+                tr.hard.append(ref.hard_violation(cfg, v, TS))
     return list(traces.values())
+
+
+_Call = tuple[np.ndarray | None, float | None, float | None]  # v, solve µs, solver µs
+
+
+def _mink_call(cfg: Any, tasks: list[Any], limits: list[Any]) -> Any:
+    """``mink.solve_ik`` on ``tasks`` (its solve times come from :func:`_mink_qp`)."""
+    import mink
+
+    from benchmarks.mink_baseline import TS
+
+    def call() -> _Call:
+        try:
+            return mink.solve_ik(cfg, tasks, TS, solver="daqp", limits=limits), None, None
+        except mink.NoSolutionFound:
+            return None, None, None
+
+    return call
+
+
+def _mink_qp(cfg: Any, tasks: list[Any], limits: list[Any]) -> tuple[float, float]:
+    """The QP of ``mink.solve_ik`` built again and solved once: µs of the solve, inside DAQP."""
+    import mink
+    import qpsolvers
+
+    from benchmarks.mink_baseline import TS
+
+    problem = mink.build_ik(cfg, tasks, TS, limits=limits)
+    t0 = time.perf_counter()
+    sol = qpsolvers.solve_problem(problem, solver="daqp")
+    return (time.perf_counter() - t0) * 1e6, float(sol.solve_time) * 1e6
+
+
+def _strict_call(cfg: Any, stack: Any) -> Any:
+    from benchmarks.mink_baseline import TS
+
+    def call() -> _Call:
+        sol = stack.solve(cfg, TS)
+        r = sol.result
+        return sol.v, r.wall_time_s * 1e6, r.solver_time_s * 1e6
+
+    return call
 
 
 def lex_compare(a: np.ndarray, b: np.ndarray) -> int:
@@ -229,7 +295,7 @@ def plot(traces: Sequence[Trace], path: Path) -> Path:
                         steps,
                         v[:, i] + 1e-16,
                         lw=0.8,
-                        ls="--" if tr.method == "strict" else "-",
+                        ls={"strict": "--", "strict hqp": ":"}.get(tr.method, "-"),
                         color=f"C{i}",
                         label=f"{tr.method}: {LEVEL_NAMES[i]} [{LEVEL_UNITS[i]}]",
                     )
@@ -262,10 +328,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 TITLE = "Strict vs weighted priorities: mink.solve_ik (DAQP) vs the adapter's strict stack"
 WHAT = (
-    "call = the whole mink.solve_ik / StrictIK.solve call (task and limit rows, QP/LP build, "
-    "solve); solve = the QP/LP call alone: qpsolvers.solve_problem (a second, identical "
-    "solve) / Solver.solve (SolveResult.wall_time_s); solver = inside daqp.solve / inside "
-    "HiGHS run. × weighted split = median call / median of mink.solve_ik on the same five "
+    "strict = wlp-adaptive, ℓ1 regularisation; strict hqp = lexicographic least squares "
+    "(DAQP hierarchy), ℓ2 regularisation. call = the whole mink.solve_ik / StrictIK.solve "
+    "call (task and limit rows, QP/LP build, solve); solve = the QP/LP call alone: "
+    "qpsolvers.solve_problem (a second, identical solve) / Solver.solve "
+    "(SolveResult.wall_time_s); solver = inside daqp.solve / inside HiGHS run or DAQP. "
+    "× weighted split = median call / median of mink.solve_ik on the same five "
     "tasks. lex worse/better = steps whose level violations are lexicographically worse/better "
     "than strict's (LEVEL_MATCH tolerances)."
 )
@@ -289,8 +357,8 @@ def run(args: argparse.Namespace) -> int:
         TITLE,
         "=" * len(TITLE),
         f"Dual iiwa14 (15 joints), dt = 0.005 s, {args.steps} steps per scene after {WARMUP} "
-        "warm-up steps; the three calls interleaved on the same configuration, closed loop "
-        f"on the strict answer. Levels: {levels}.",
+        "warm-up steps; the closed loop on the strict answer recorded, then each method timed on "
+        f"it in blocks of {BLOCK} consecutive steps, in turn. Levels: {levels}.",
         WHAT,
         "",
     ]
@@ -310,16 +378,17 @@ def run(args: argparse.Namespace) -> int:
             report,
         )
     for scene in args.scenes:
-        strict = next(r for r in rows if r["scene"] == scene and r["method"] == "strict")
-        for base in ("weighted split", "weighted 2 frames"):
-            w = next(r for r in rows if r["scene"] == scene and r["method"] == base)
-            ratio = strict["median_us"] / w["median_us"]
-            met = "met" if ratio <= TARGET_RATIO else "NOT met"
-            common.emit(
-                f"{scene}: strict / {base} median call = {ratio:.2f}× (target ≤ "
-                f"{TARGET_RATIO:g}×: {met})",
-                report,
-            )
+        for name in STRICT:
+            strict = next(r for r in rows if r["scene"] == scene and r["method"] == name)
+            for base in ("weighted split", "weighted 2 frames"):
+                w = next(r for r in rows if r["scene"] == scene and r["method"] == base)
+                ratio = strict["median_us"] / w["median_us"]
+                met = "met" if ratio <= TARGET_RATIO else "NOT met"
+                common.emit(
+                    f"{scene}: {name} / {base} median call = {ratio:.2f}× (target ≤ "
+                    f"{TARGET_RATIO:g}×: {met})",
+                    report,
+                )
     common.write_csv(out / "mink_levels_summary.csv", rows)
     common.write_csv(out / "mink_levels_steps.csv", _step_rows(traces))
     plot(traces, out / "mink_levels.png")

@@ -31,7 +31,7 @@ def test_every_call_answered_and_strict_is_never_beaten(traces: list[mink_levels
         assert r["lex_better_than_strict"] == 0, r  # no weighted answer beats the strict one
         assert r["max_hard_violation"] <= 1e-6, r
     for r in rows:
-        if r["method"] == "strict":
+        if r["method"] in mink_levels.STRICT:
             assert r["max_vertical_tools"] <= 1e-9, r  # level 1 is feasible: held exactly
         else:
             assert r["lex_worse_than_strict"] == STEPS, r  # the posture weight always trades
@@ -58,6 +58,7 @@ def test_run_writes_the_tables_and_files(tmp_path: Path) -> None:
         assert (tmp_path / name).stat().st_size > 0, name
     report = (tmp_path / "mink_levels.md").read_text(encoding="utf-8")
     assert "| free" in report and "strict / weighted split median call" in report
+    assert "strict hqp / weighted split median call" in report
 
 
 def test_baseline_reports_its_parts() -> None:
