@@ -45,7 +45,7 @@ from __future__ import annotations
 import abc
 import itertools
 from collections import OrderedDict
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
@@ -170,6 +170,7 @@ class LevelStack(abc.ABC):
         self._default: tuple[int, tuple[Any, ...]] | None = None
         self._plans: dict[int, _Plan] = {}  # id(task) → its row plan (the stack holds the task)
         self._frame: _Frame | None = None  # solve's kept buffers, for the last block sizes
+        self._terms: dict[Hashable, tuple[Any, Any]] = {}  # this call's, by _share_key
 
     # --------------------------------------------------------- what a subclass reads
     @abc.abstractmethod
@@ -179,6 +180,12 @@ class LevelStack(abc.ABC):
     @abc.abstractmethod
     def _task_term(self, task: Any, configuration: Any) -> TaskTerm:
         """The task's Jacobian, target −αe and cost at ``configuration``."""
+
+    def _share_key(self, task: Any) -> Hashable | None:
+        """A key equal for tasks whose error and Jacobian are equal at every configuration (a
+        frame task's frame and target), or None: :meth:`_error_and_jacobian` computes them
+        once per call for each key."""
+        return None
 
     @abc.abstractmethod
     def _constraint_rows(self, task: Any, configuration: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -296,7 +303,21 @@ class LevelStack(abc.ABC):
     # ----------------------------------------------------------------------- rows
     def _soft_blocks(self, configuration: Any) -> list[_TaskRows]:
         """Every task's rows, level after level."""
+        self._terms.clear()  # a new call: errors and Jacobians at this configuration
         return [self._task_rows(task, configuration) for lv in self.levels for task in lv]
+
+    def _error_and_jacobian(self, task: Any, configuration: Any) -> tuple[Any, Any]:
+        """``task.compute_error`` and ``task.compute_jacobian`` at ``configuration``, computed
+        once per call for the tasks of one :meth:`_share_key` (a pose split into levels, e.g.
+        position above orientation, is two tasks with one error and one Jacobian that differ
+        only in their cost masks)."""
+        key = self._share_key(task)
+        terms = None if key is None else self._terms.get(key)
+        if terms is None:
+            terms = (task.compute_error(configuration), task.compute_jacobian(configuration))
+            if key is not None:
+                self._terms[key] = terms
+        return terms
 
     def _task_rows(self, task: Any, configuration: Any) -> _TaskRows:
         """A task's ``(J, −αe)`` with the rows to keep and their scale (the weighting's)."""

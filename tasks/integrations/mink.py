@@ -105,31 +105,18 @@ class StrictIK(LevelStack):
                 "a quadratic-only objective cannot be a level of a strict hierarchy)"
             )
 
-    def _soft_blocks(self, configuration: Any) -> list[Any]:
-        self._frames: dict[tuple[Any, ...], tuple[np.ndarray, np.ndarray]] = {}
-        return super()._soft_blocks(configuration)
-
     def _task_term(self, task: Any, configuration: Any) -> TaskTerm:
         if type(task) in _FUSED:
             wJ, we, _ = task.compute_qp_residual(configuration)
             return TaskTerm(wJ, we, cost_vector(task.cost, we.shape[0]), weighted=True)
-        if type(task) is mink.FrameTask and task.transform_target_to_world is not None:
-            e, J = self._frame_terms(task, configuration)
-        else:
-            e = task.compute_error(configuration)
-            J = task.compute_jacobian(configuration)
+        e, J = self._error_and_jacobian(task, configuration)
         return TaskTerm(J, -task.gain * e, cost_vector(task.cost, e.shape[0]))
 
-    def _frame_terms(self, task: Any, configuration: Any) -> tuple[np.ndarray, np.ndarray]:
-        """A ``FrameTask``'s error and Jacobian, computed once per call for each frame and
-        target: a pose split into levels (position above orientation, say) is two tasks with
-        one error and one Jacobian, which differ only in their cost masks."""
-        key = (task.frame_name, task.frame_type, task.transform_target_to_world.wxyz_xyz.tobytes())
-        terms = self._frames.get(key)
-        if terms is None:
-            terms = (task.compute_error(configuration), task.compute_jacobian(configuration))
-            self._frames[key] = terms
-        return terms
+    def _share_key(self, task: Any) -> tuple[Any, ...] | None:
+        target = task.transform_target_to_world if type(task) is mink.FrameTask else None
+        if target is None:
+            return None
+        return (task.frame_name, task.frame_type, target.wxyz_xyz.tobytes())
 
     def _constraint_rows(self, task: Any, configuration: Any) -> tuple[np.ndarray, np.ndarray]:
         J = task.compute_jacobian(configuration)

@@ -81,9 +81,16 @@ class StrictIK(LevelStack):
             raise TypeError(f"{where}: {type(task).__name__} is not a pink Task")
 
     def _task_term(self, task: Any, configuration: Any) -> TaskTerm:
-        e = np.atleast_1d(task.compute_error(configuration))
-        J = np.atleast_2d(task.compute_jacobian(configuration))
+        e, J = self._error_and_jacobian(task, configuration)
+        e, J = np.atleast_1d(e), np.atleast_2d(J)
         return TaskTerm(J, -task.gain * e, cost_vector(task.cost, e.shape[0]))
+
+    def _share_key(self, task: Any) -> tuple[Any, ...] | None:
+        exact = type(task) is pink.tasks.FrameTask
+        target = task.transform_target_to_world if exact else None
+        if target is None:
+            return None
+        return (task.frame, target.homogeneous.tobytes())
 
     def _constraint_rows(self, task: Any, configuration: Any) -> tuple[np.ndarray, np.ndarray]:
         e = np.atleast_1d(task.compute_error(configuration))

@@ -75,6 +75,32 @@ def _error_derivative(task, q: np.ndarray, d: np.ndarray) -> np.ndarray:
     return (e[0] - e[1]) / (2.0 * FD_STEP)
 
 
+def test_a_pose_split_into_levels_shares_its_error_and_jacobian() -> None:
+    rng = np.random.default_rng(9)
+    cfg = _configuration(_random_q(rng))
+    pos = _frame(rng, cfg, "left_tool", 0.2, orientation_cost=0.0)
+    ori = pink.FrameTask("left_tool", position_cost=0.0, orientation_cost=1.0)
+    ori.set_target(pos.transform_target_to_world)
+    other = _frame(rng, cfg, "left_tool", 0.2)
+    want = [
+        (t.compute_jacobian(cfg)[keep], -t.gain * t.compute_error(cfg)[keep])
+        for t, keep in ((pos, slice(0, 3)), (ori, slice(3, 6)), (other, slice(None)))
+    ]
+    calls = [0, 0, 0]
+    for i, t in enumerate((pos, ori, other)):
+
+        def counted(c: pink.Configuration, own=t.compute_error, i=i) -> np.ndarray:
+            calls[i] += 1
+            return own(c)
+
+        t.compute_error = counted  # type: ignore[method-assign]
+    rows = StrictIK([[pos], [ori], [other]], limits=[]).level_rows(cfg)
+    assert calls == [1, 0, 1]  # the orientation task reads the position task's
+    for got, (J, b) in zip(rows, want, strict=True):
+        np.testing.assert_array_equal(got.A, J)
+        np.testing.assert_array_equal(got.lb, b)
+
+
 def test_rows_are_the_tasks_error_and_jacobian() -> None:
     rng = np.random.default_rng(3)
     for _ in range(3):
