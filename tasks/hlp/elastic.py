@@ -136,12 +136,15 @@ class ElasticLP:
         self._off_s = np.flatnonzero(~mask_s[:mp].ravel())
         self._h_single = np.flatnonzero(nnz_h == 1)
         self._h_single_col = np.argmax(mask_h[self._h_single], axis=1)
+        self._h_single_flat = self._h_single * n + self._h_single_col  # into A_h, raveled
+        self._h_single_rows = _run_or_index(self._h_single)
         self._h_zero = np.flatnonzero(nnz_h == 0)
         multi = np.flatnonzero(nnz_h > 1)
         self.hard_row_index = multi  # problem.hard rows that stay rows, in LP row order
         nh, ns, p = multi.size, mask_s.shape[0], len(m_levels)
         self._m_hard_total = A_h.shape[0]
         self._m_levels = list(m_levels[: len(problem.levels)])
+        self.level_sizes = tuple(self._m_levels)  # rows of each problem level (fixed)
         self._mp = mp
         lid = np.repeat(np.arange(p), m_levels)
         self._lid = lid[:mp]
@@ -174,7 +177,8 @@ class ElasticLP:
         self._pos_h = pos[e[0] : e[1]]
         self._pos_s = pos[e[1] : e[2]][prob]
         self._pos_sum = pos[e[4] :][: self._nslack_p]
-        self._h_entry = (multi[hr], hc, hr)  # problem row, column, LP row of each hard entry
+        self._h_multi_rows = _run_or_index(multi)
+        self._h_entry_flat = hr * n + hc  # each hard entry in the raveled _hard_A
         self._s_row = sr[prob]  # soft row of each entry, and its place in the raveled rows
         self._s_flat = sr[prob] * n + sc[prob]
         self._index = cols[order].astype(np.int32)
@@ -286,10 +290,11 @@ class ElasticLP:
             raise zero_row_conflict(int(zero[(lb_h[zero] > 0.0) | (ub_h[zero] < 0.0)][0]))
         single, col = self._h_single, self._h_single_col
         if single.size:
-            a = A_h[single, col]
-            lbs, ubs = lb_h[single], ub_h[single]
-            gone = a == 0.0  # the row vanished at this step: a zero row
-            if gone.any():
+            rows = self._h_single_rows
+            a = A_h.reshape(-1).take(self._h_single_flat)
+            lbs, ubs = lb_h[rows], ub_h[rows]
+            if np.count_nonzero(a) < a.size:  # a row vanished at this step: a zero row
+                gone = a == 0.0
                 bad = gone & ((lbs > 0.0) | (ubs < 0.0))
                 if bad.any():
                     raise zero_row_conflict(int(single[bad][0]))
@@ -305,20 +310,23 @@ class ElasticLP:
         nh = self.n_hard_rows
         if not nh:
             return
-        multi = self.hard_row_index
-        Am = A_h[multi]
+        rows = self._h_multi_rows
+        Am, lb, ub = A_h[rows], lb_h[rows], ub_h[rows]
         nrm = np.sqrt(np.vecdot(Am, Am))
-        lb, ub = lb_h[multi], ub_h[multi]
+        if np.minimum.reduce(nrm) >= ZERO_ROW_NORM:  # (the pattern check keeps the zeros)
+            inv = 1.0 / nrm
+            np.multiply(Am, inv[:, None], out=self._hard_A)
+            np.multiply(lb, inv, out=self._row_lb[:nh])
+            np.multiply(ub, inv, out=self._row_ub[:nh])
+            self._values[self._pos_h] = self._hard_A.reshape(-1).take(self._h_entry_flat)
+            return
         zero = nrm < ZERO_ROW_NORM
-        if zero.any():
-            bad = zero & ((lb > 0.0) | (ub < 0.0))
-            if bad.any():
-                raise zero_row_conflict(int(multi[bad][0]))
+        bad = zero & ((lb > 0.0) | (ub < 0.0))
+        if bad.any():
+            raise zero_row_conflict(int(self.hard_row_index[bad][0]))
         inv = np.where(zero, 0.0, 1.0 / np.where(zero, 1.0, nrm))
-        r, c, lp_row = self._h_entry
-        vals = A_h[r, c] * inv[lp_row]
-        self._values[self._pos_h] = vals
-        self._hard_A[lp_row, c] = vals
+        np.multiply(Am, inv[:, None], out=self._hard_A)
+        self._values[self._pos_h] = self._hard_A.reshape(-1).take(self._h_entry_flat)
         with np.errstate(invalid="ignore"):
             self._row_lb[:nh] = np.where(zero, -np.inf, lb * inv)
             self._row_ub[:nh] = np.where(zero, np.inf, ub * inv)
@@ -487,8 +495,12 @@ class ElasticLP:
         if self._mp:
             A, lb, ub = self._soft
             ax = A @ x
-            v = np.maximum(lb - ax, 0.0)
-            v += np.maximum(ax - ub, 0.0)
+            if lb is ub:  # equality rows (the mink/pink adapters' levels): |a·x − b|
+                ax -= lb
+                v = np.abs(ax, out=ax)
+            else:
+                v = np.maximum(lb - ax, 0.0)
+                v += np.maximum(ax - ub, 0.0)
             if self._keep is not None:
                 v[~self._keep] = 0.0
             out = np.bincount(self._lid, weights=v, minlength=self.p)
@@ -501,12 +513,14 @@ class ElasticLP:
     def hard_violation_at(self, x: np.ndarray) -> float:
         """Largest violation of the hard level at ``x``: folded box (bounds, singleton rows,
         rate bounds; in units of x) and the other hard rows (unit-normalised)."""
-        worst = float(np.maximum(self.x_lb - x, x - self.x_ub).max(initial=0.0))
+        # (a[a.argmax()]: a third of ndarray.max's cost on these short vectors)
+        w = np.maximum(self.x_lb - x, x - self.x_ub)
+        worst = float(w[w.argmax()]) if w.size else 0.0
         nh = self.n_hard_rows
         if nh:
             ax = self._hard_A @ x
-            worst = max(worst, float((self._row_lb[:nh] - ax).max()),
-                        float((ax - self._row_ub[:nh]).max()))  # fmt: skip
+            w = np.maximum(self._row_lb[:nh] - ax, ax - self._row_ub[:nh])
+            worst = max(worst, float(w[w.argmax()]))
         return max(worst, 0.0)
 
     def x_box_radius(self) -> float:
@@ -522,3 +536,10 @@ class ElasticLP:
         H[: self.n, : self.n] = l2_scale * self.Q
         m = self.model
         return LinearModel(c, m.A, m.row_lb, m.row_ub, m.col_lb, m.col_ub, H)
+
+
+def _run_or_index(rows: np.ndarray) -> slice | np.ndarray:
+    """``rows`` (increasing) as a slice when they are one run (a view instead of a gather)."""
+    if rows.size and int(rows[-1]) - int(rows[0]) + 1 == rows.size:
+        return slice(int(rows[0]), int(rows[-1]) + 1)
+    return rows

@@ -182,7 +182,7 @@ class Solver:
         el: ElasticLP | None = None,
     ) -> SolveResult:
         x = out.x if out.status == BackendStatus.OPTIMAL else None
-        if x is not None and not np.isfinite(x).all():
+        if x is not None and np.count_nonzero(np.isfinite(x)) < x.size:
             x, out = None, out._replace(status=BackendStatus.ERROR, message="non-finite x")
         if x is None or el is None:
             viol = tuple(float("nan") for _ in names)

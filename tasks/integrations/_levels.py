@@ -322,8 +322,8 @@ class LevelStack(abc.ABC):
     def _task_rows(self, task: Any, configuration: Any) -> _TaskRows:
         """A task's ``(J, −αe)`` with the rows to keep and their scale (the weighting's)."""
         J, b, c, weighted = self._task_term(task, configuration)
-        _, _, keep, scale = self._plan(task, c, weighted)
-        return J, b, keep, scale, b.shape[0] if keep is None else keep.size
+        _, _, keep, scale, m = self._plan(task, c, weighted)
+        return J, b, keep, scale, b.shape[0] if m is None else m
 
     def _fill(self, configuration: Any, dt: float) -> HierarchicalProblem:
         """:meth:`build` written into kept buffers: the same problem object every call while
@@ -346,8 +346,12 @@ class LevelStack(abc.ABC):
         if plan is not None and plan[0] == key and plan[1] == weighted:
             return plan
         kept = c > 0.0
-        keep = None if kept.all() else np.flatnonzero(kept)
-        ck = c if keep is None else c[keep]
+        rows = np.flatnonzero(kept)
+        keep: np.ndarray | slice | None = None  # None: every row
+        if rows.size < c.size:  # a mask: kept rows in one run (e.g. a frame's position) slice
+            one_run = rows.size and rows[-1] - rows[0] + 1 == rows.size
+            keep = slice(int(rows[0]), int(rows[-1]) + 1) if one_run else rows
+        ck = c[kept]
         scale = None
         if weighted and self.weighting == "mask":  # diag(c)·J → J
             scale = 1.0 / ck
@@ -355,11 +359,13 @@ class LevelStack(abc.ABC):
             scale = ck.copy()
         if scale is not None and np.all(scale == 1.0):
             scale = None
-        plan = self._plans[id(task)] = (key, weighted, keep, scale)
+        m = None if keep is None else rows.size
+        plan = self._plans[id(task)] = (key, weighted, keep, scale, m)
         return plan
 
 
-_Plan = tuple[bytes, bool, np.ndarray | None, np.ndarray | None]
+# (cost bytes, weighted, the rows kept: all / a slice / indices, their scale, how many or None)
+_Plan = tuple[bytes, bool, np.ndarray | slice | None, np.ndarray | None, int | None]
 _Block = tuple[np.ndarray, np.ndarray]
 # (J, −αe, the rows kept or None for all, their scale or None, how many are kept)
 _TaskRows = tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, int]
@@ -399,28 +405,22 @@ class _Frame:
         )  # fmt: skip
 
     def write(self, soft: list[_TaskRows], eq: list[_Block], ineq: list[_Block]) -> None:
+        """The blocks' rows into the buffers, each stacked in one pass (a cost-masked task's
+        kept rows: a view when they are one run, as a frame's position or orientation)."""
         A, b = self._A, self._b
-        for (J, r, keep, scale, _), sl in zip(soft, self._soft, strict=True):
-            if keep is None:
-                A[sl] = J
-                b[sl] = r
-            else:
-                if J.dtype == np.float64:  # the kept rows straight into the buffer
-                    J.take(keep, axis=0, out=A[sl])
-                else:
-                    A[sl] = J[keep]
-                b[sl] = r[keep]
+        np.concatenate([J if keep is None else J[keep] for J, _, keep, _, _ in soft],
+                       axis=0, out=A)  # fmt: skip
+        np.concatenate([r if keep is None else r[keep] for _, r, keep, _, _ in soft], out=b)
+        for (_, _, _, scale, _), sl in zip(soft, self._soft, strict=True):
             if scale is not None:
                 A[sl] *= scale[:, None]
                 b[sl] *= scale
-        Ah, lb, ub = self._Ah, self._lb_h, self._ub_h
-        for (J, r), sl in zip(eq, self._hard, strict=False):
-            Ah[sl] = J
-            lb[sl] = r
-            ub[sl] = r
-        for (G, h), sl in zip(ineq, self._hard[self._n_eq :], strict=True):
-            Ah[sl] = G
-            ub[sl] = h
+        if not self.sizes[len(soft) :]:
+            return
+        np.concatenate([J for J, _ in eq] + [G for G, _ in ineq], axis=0, out=self._Ah)
+        np.concatenate([r for _, r in eq] + [h for _, h in ineq], out=self._ub_h)
+        if eq:
+            np.concatenate([r for _, r in eq], out=self._lb_h[: self._hard[self._n_eq - 1].stop])
 
 
 def _check_dt(dt: float) -> None:

@@ -190,7 +190,8 @@ class HighsLP:
         self._bounds = (np.zeros(0), np.zeros(0))  # (lb, ub) of [columns | rows], own copies
         self._lbub = np.zeros(1)  # the buffer they are views of, [lb | ub | 0]
         self._in_range = False
-        self._pattern: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        # (starts, index, flat positions of the entries, the dense buffer)
+        self._pattern: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
 
     @property
     def shape(self) -> tuple[int, int] | None:
@@ -437,14 +438,17 @@ class HighsLP:
         return kept
 
     def _dense_matrix(self, lp: RowwiseLP) -> np.ndarray:
-        """``A`` of the row-wise LP, dense (the entries' row indices kept per pattern)."""
+        """``A`` of the row-wise LP, dense: one buffer per pattern, its entries rewritten (the
+        zeros stay; the same memory every step). It holds the last loaded LP's values."""
         pat = self._pattern
-        if pat is None or pat[0] is not lp.starts or pat[1] is not lp.index:
+        if pat is None or pat[0] is not lp.starts or pat[1] is not lp.index \
+                or pat[3].shape != lp.shape:  # fmt: skip
             counts = np.diff(np.append(lp.starts, lp.values.size))
             rows = np.repeat(np.arange(lp.shape[0]), counts)
-            pat = (lp.starts, lp.index, rows * lp.shape[1] + lp.index)  # flat positions
+            flat = rows * lp.shape[1] + lp.index  # the entries' flat positions
+            pat = (lp.starts, lp.index, flat, np.zeros(lp.shape))
             self._pattern = pat
-        A = np.zeros(lp.shape)
+        A = pat[3]
         A.put(pat[2], lp.values)
         return A
 

@@ -220,7 +220,7 @@ def _kept_basis_proof(
     else:
         for k in quiet_above:
             w[blocks[k].slack_cols] = 0.0
-    if w.min(initial=np.inf) < -tol:
+    if w.size and w[w.argmin()] < -tol:
         return False
     free = kept.free  # free nonbasic variables: never fixed, never a slack
     if free.size and np.abs(d.take(free)).max() > tol:
@@ -256,7 +256,8 @@ def _tol(el: ElasticLP, k: int) -> float:
     """The dual tolerance of level ``k``'s objective: ``ADAPT_BASIS_DUAL_TOL`` of its largest
     cost."""
     cost = el.blocks[k].slack_cost
-    return ADAPT_BASIS_DUAL_TOL * max(float(cost.max(initial=0.0)), 1e-300)
+    top = float(cost[cost.argmax()]) if cost.size else 0.0
+    return ADAPT_BASIS_DUAL_TOL * max(top, 1e-300)
 
 
 def _duals(

@@ -172,12 +172,12 @@ class LexLeastSquares:
         its structure holds (level sizes, which rows are short, damping); the general build
         where a level is empty or a row has no direction this step."""
         st = el.soft_rows_shared()
-        sizes = tuple(lv.rows.A.shape[0] for lv in el.problem.levels)
-        total = sum(sizes)
-        if not total or st.A.shape[0] != total or 0 in sizes:
+        sizes = el.level_sizes
+        total = st.A.shape[0]
+        if not total or 0 in sizes:
             return build_hierarchy(el, damping)
         norms = el.soft_norms
-        if norms.min() < ZERO_ROW_NORM:  # left out of the hierarchy: the general build
+        if norms[norms.argmin()] < ZERO_ROW_NORM:  # left out of the hierarchy: the general build
             return build_hierarchy(el, damping)
         lay = self._layout
         if lay is None or lay.el is not el or lay.sizes != sizes:
