@@ -393,6 +393,7 @@ class _Layout:
         self.h = Hierarchy(M, lower, upper, n_hard, level_rows, np.zeros(lower.size, np.intc),
                            np.cumsum([first, *level_rows], dtype=np.intc))  # fmt: skip
         self._idx, self._rh, self._first = idx, rh, first
+        self._rel, self._tmp = np.zeros(m_t + n_d), np.zeros(m_t + n_d)
         self._key = (short.tobytes(), damped)
 
     def fill(
@@ -412,13 +413,17 @@ class _Layout:
         M[:nh, :n] = hard_A
         S = M[n_hard:]
         np.multiply(soft.A, inv[:, None], out=S[:m_t, :n])
-        S[:m_t, -1] = np.sqrt(np.maximum(1.0 - rel * rel, 0.0))
+        r, t = self._rel, self._tmp  # every soft row's scaled norm, then the pad 1 − r²
+        r[:m_t] = rel
         if damping is not None:
             D, d_norms = damping
-            last = float(inv[-1])
+            last = inv[-1]
             np.multiply(D, last, out=S[m_t:, :n])
-            d_rel = d_norms * last
-            S[m_t:, -1] = np.sqrt(np.maximum(1.0 - d_rel * d_rel, 0.0))
+            np.multiply(d_norms, last, out=r[m_t:])
+        np.multiply(r, r, out=t)
+        np.subtract(1.0, t, out=t)
+        np.maximum(t, 0.0, out=t)
+        np.sqrt(t, out=S[:, -1])
         lower[:n], upper[:n] = el.x_lb, el.x_ub
         lower[ncol : ncol + nh], upper[ncol : ncol + nh] = hard_lb, hard_ub
         s0 = ncol + n_hard
