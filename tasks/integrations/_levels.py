@@ -367,8 +367,8 @@ class LevelStack(abc.ABC):
 # (cost bytes, weighted, the rows kept: all / a slice / indices, their scale, how many or None)
 _Plan = tuple[bytes, bool, np.ndarray | slice | None, np.ndarray | None, int | None]
 _Block = tuple[np.ndarray, np.ndarray]
-# (J, −αe, the rows kept or None for all, their scale or None, how many are kept)
-_TaskRows = tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, int]
+# (J, −αe, the rows kept: None for all / a slice / indices, their scale or None, how many)
+_TaskRows = tuple[np.ndarray, np.ndarray, np.ndarray | slice | None, np.ndarray | None, int]
 
 
 def _sizes(soft: list[_TaskRows], hard: list[_Block]) -> tuple[int, ...]:
