@@ -2,7 +2,9 @@
 
 ``mink.solve_ik`` minimises Σ cost²·‖J·Δq + α·e‖² over all tasks: a high-priority task keeps
 only its weight, so the QP pays some of it for a lower one. The strict stack of the same task
-objects (``tasks.integrations.mink.StrictIK``) never does. Two cases, the stack of example 1:
+objects (``tasks.integrations.mink.StrictIK``) never does — neither with its default
+``wlp-adaptive`` (each level's ℓ1 violation minimised in turn) nor with ``method="hqp"`` (each
+level's squared error minimised in turn, mink's own measure). Two cases, the stack of example 1:
 
 1. One call at the start pose: the tools are vertical, the left target is 0.3 m away, so the
    velocity limits bind. Weighted, the tools tilt to move the left tool a little further.
@@ -93,8 +95,12 @@ tool["left"].set_target(mink.SE3.from_translation(np.array([0.3, 0.0, 0.0])) @ p
 ik = StrictIK(levels, limits=limits, names=NAMES)
 v_w = weighted(cfg, levels, limits)
 v_s = ik.solve(cfg, DT).v
+v_h = (
+    StrictIK(levels, limits=limits, names=NAMES, method="hqp", regularization="l2").solve(cfg, DT).v
+)
 print("1. one call at the start pose, left target 0.3 m away (level violations):")
-table({"weighted": ik.violations(cfg, v_w, DT), "strict": ik.violations(cfg, v_s, DT)})
+table({"weighted": ik.violations(cfg, v_w, DT), "strict": ik.violations(cfg, v_s, DT),
+       "strict hqp": ik.violations(cfg, v_h, DT)})  # fmt: skip
 # The same weighted QP with the tools' orientation rows held (equalities): what the left tool
 # gets without tilting. mink's own `constraints=` would hold all 6 rows of those tasks.
 held = mink.build_ik(cfg, [t for lv in levels[1:] for t in lv], DT, limits=limits)
@@ -119,15 +125,19 @@ print(
 # 2. The assembly run, once per solver from the same start.
 paths = preset_paths()
 runs = {}
-for label in ("weighted", "strict"):
+for label in ("weighted", "strict", "strict hqp"):
     cfg, levels, tool, limits = scene(clearance=True)
     ik = StrictIK(levels, limits=limits, names=NAMES)
+    hqp = StrictIK(levels, limits=limits, names=NAMES, method="hqp", regularization="l2")
     total = np.zeros(len(NAMES))
     steps = round(DURATION / DT)
     for k in range(steps):
         for s, (a, b, rate) in paths.items():
             tool[s].set_target(mink.SE3.from_translation(a + min(1.0, rate * k * DT) * (b - a)))
-        v = weighted(cfg, levels, limits) if label == "weighted" else ik.solve(cfg, DT).v
+        if label == "weighted":
+            v = weighted(cfg, levels, limits)
+        else:
+            v = (ik if label == "strict" else hqp).solve(cfg, DT).v
         total += ik.violations(cfg, v, DT)
         cfg.integrate_inplace(v, DT)
     off = [1e3 * np.linalg.norm(tool[s].compute_error(cfg)[:3]) for s in SIDES]
@@ -138,8 +148,10 @@ table({label: r[0] for label, r in runs.items()})
 print("\n   at the end:  tilt left/right [deg]   left tool off its end point [mm]   right [mm]")
 for label, (_, tilt, off) in runs.items():
     print(
-        f"   {label:>8}:  {tilt[0]:6.3f} / {tilt[1]:6.3f}"
+        f"   {label:>10}:  {tilt[0]:6.3f} / {tilt[1]:6.3f}"
         f"          {off[0]:8.1f}                        {off[1]:8.1f}"
     )
 print("   weighted: the left tool (level 2) gives up ground to the right one (level 3);")
-print("   strict: the left tool reaches its end point, the right one stops at the clearance.")
+print(
+    "   strict (both): the left tool reaches its end point, the right one stops at the clearance."
+)
