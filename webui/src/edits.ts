@@ -61,8 +61,21 @@ export class Editor {
     });
   }
 
-  /** Put the document in force before the last recorded edit back, whole. */
-  async undo(): Promise<boolean> {
+  /** Put the document in force before the last recorded edit back, whole. Undos run one after
+   *  the other: a second click while one is in flight undoes the edit before it (started at
+   *  once, it would put the same document back again and drop two entries). */
+  undo(): Promise<boolean> {
+    const next = this.undoing.then(
+      () => this.undoNewest(),
+      () => this.undoNewest(),
+    );
+    this.undoing = next;
+    return next;
+  }
+
+  private undoing: Promise<boolean> = Promise.resolve(true);
+
+  private async undoNewest(): Promise<boolean> {
     const entry = this.history.peek();
     if (!entry) return false;
     const ok = await this.stack(`undo ${entry.label}`, () => api.putStack(entry.before), { undoable: false });

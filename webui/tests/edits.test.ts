@@ -80,6 +80,29 @@ describe("Editor: the server is the authority", () => {
     expect(sent.filter(([k]) => k === "PUT /api/stack").map(([, b]) => b)).toEqual([doc(["x"]), doc(["x"])]);
   });
 
+  it("two undos clicked at once undo two edits, one after the other", async () => {
+    const { store, editor } = setup(view(1, ["x"]));
+    const { api } = await import("../src/api");
+    let version = 1;
+    const sent = server({
+      "POST /api/stack/tasks": (body) => {
+        const names = (store.state.view?.document.levels[1].tasks ?? []).map((t) => t.name);
+        return [200, view(++version, [...names, (body as { task: { name: string } }).task.name])];
+      },
+      "PUT /api/stack": (body) => [200, { ...view(++version, []), document: body }],
+      "GET /api/stack": () => [200, store.state.view],
+      "GET /api/solver": () => [200, solver],
+    });
+    await editor.stack("add y", () => api.addTask(1, { name: "y", type: "regularization" }));
+    await editor.stack("add z", () => api.addTask(1, { name: "z", type: "regularization" }));
+    expect(editor.history.size).toBe(2);
+    const both = await Promise.all([editor.undo(), editor.undo()]); // the second before the first's reply
+    expect(both).toEqual([true, true]);
+    expect(sent.filter(([k]) => k === "PUT /api/stack").map(([, b]) => b)).toEqual([doc(["x", "y"]), doc(["x"])]);
+    expect(store.state.view?.document).toEqual(doc(["x"]));
+    expect(editor.history.size).toBe(0);
+  });
+
   it("an older reply does not replace a newer stack", () => {
     const { store, editor } = setup(view(5, ["new"]));
     editor.takeStack(view(4, ["old"]));
