@@ -38,7 +38,11 @@ export class Editor {
   }
 
   /** A stack edit; `busy` marks what it touches as pending until the reply. true: taken. */
-  async stack(label: string, request: () => Promise<StackView>, opts: { busy?: string; undoable?: boolean } = {}): Promise<boolean> {
+  stack(label: string, request: () => Promise<StackView>, opts: { busy?: string; undoable?: boolean } = {}): Promise<boolean> {
+    return this.enqueue(() => this.stackNow(label, request, opts));
+  }
+
+  private stackNow(label: string, request: () => Promise<StackView>, opts: { busy?: string; undoable?: boolean }): Promise<boolean> {
     return this.run(async () => {
       const before = this.store.state.view?.document;
       const reply = await this.store.pending(opts.busy, request);
@@ -49,8 +53,8 @@ export class Editor {
   }
 
   /** A solver edit (the settings live in the stack document: it is undoable too). */
-  async solver(label: string, fields: SolverUpdate): Promise<boolean> {
-    return this.run(async () => {
+  solver(label: string, fields: SolverUpdate): Promise<boolean> {
+    return this.enqueue(() => this.run(async () => {
       const before = this.store.state.view?.document;
       const s = await api.putSolver(fields);
       const v = await api.stack();
@@ -58,33 +62,35 @@ export class Editor {
       this.takeStack(v);
       if (before) this.history.record(label, before, v.document);
       return true;
-    });
+    }));
   }
 
-  /** Put the document in force before the last recorded edit back, whole. Undos run one after
-   *  the other: a second click while one is in flight undoes the edit before it (started at
-   *  once, it would put the same document back again and drop two entries). */
+  /** Put the document in force before the last recorded edit back, whole. */
   undo(): Promise<boolean> {
-    const next = this.undoing.then(
-      () => this.undoNewest(),
-      () => this.undoNewest(),
-    );
-    this.undoing = next;
-    return next;
+    return this.enqueue(() => this.undoNewest());
   }
-
-  private undoing: Promise<boolean> = Promise.resolve(true);
 
   private async undoNewest(): Promise<boolean> {
     const entry = this.history.peek();
     if (!entry) return false;
-    const ok = await this.stack(`undo ${entry.label}`, () => api.putStack(entry.before), { undoable: false });
+    const ok = await this.stackNow(`undo ${entry.label}`, () => api.putStack(entry.before), { undoable: false });
     if (ok) {
       this.history.drop();
       await this.refresh().catch(() => undefined); // the solver settings came back too
     }
     return ok;
   }
+
+  /** Edits and undos run one after the other, in the order asked for: each starts from the
+   *  reply of the one before (its undo entry records the document that reply put in force; an
+   *  undo clicked while another is in flight undoes the edit before, not the same one again). */
+  private enqueue(job: () => Promise<boolean>): Promise<boolean> {
+    const next = this.queue.then(job, job);
+    this.queue = next.catch(() => false);
+    return next;
+  }
+
+  private queue: Promise<boolean> = Promise.resolve(true);
 
   private async run(work: () => Promise<boolean>): Promise<boolean> {
     if (!this.store.state.serverUp) {

@@ -103,6 +103,26 @@ describe("Editor: the server is the authority", () => {
     expect(editor.history.size).toBe(0);
   });
 
+  it("edits run in order: each one's undo entry is the document the one before put in force", async () => {
+    const { store, editor } = setup(view(1, ["x"]));
+    const { api } = await import("../src/api");
+    let version = 1;
+    const sent = server({
+      "POST /api/stack/tasks": (body) => {
+        const names = (store.state.view?.document.levels[1].tasks ?? []).map((t) => t.name);
+        return [200, view(++version, [...names, (body as { task: { name: string } }).task.name])];
+      },
+    });
+    const both = await Promise.all([
+      editor.stack("add y", () => api.addTask(1, { name: "y", type: "regularization" })),
+      editor.stack("add z", () => api.addTask(1, { name: "z", type: "regularization" })), // sent at once
+    ]);
+    expect(both).toEqual([true, true]);
+    expect(sent.map(([k]) => k)).toEqual(["POST /api/stack/tasks", "POST /api/stack/tasks"]);
+    expect(store.state.view?.document).toEqual(doc(["x", "y", "z"]));
+    expect(editor.history.peek()).toEqual({ label: "add z", before: doc(["x", "y"]) });
+  });
+
   it("an older reply does not replace a newer stack", () => {
     const { store, editor } = setup(view(5, ["new"]));
     editor.takeStack(view(4, ["old"]));
