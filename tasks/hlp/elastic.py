@@ -143,8 +143,7 @@ class ElasticLP:
         self.hard_row_index = multi  # problem.hard rows that stay rows, in LP row order
         nh, ns, p = multi.size, mask_s.shape[0], len(m_levels)
         self._m_hard_total = A_h.shape[0]
-        self._m_levels = list(m_levels[: len(problem.levels)])
-        self.level_sizes = tuple(self._m_levels)  # rows of each problem level (fixed)
+        self.level_sizes = tuple(m_levels[: len(problem.levels)])  # rows of each level (fixed)
         self._mp = mp
         lid = np.repeat(np.arange(p), m_levels)
         self._lid = lid[:mp]
@@ -243,7 +242,7 @@ class ElasticLP:
         # A problem object is frozen: its sizes were checked when it was first seen.
         if problem is not self.problem and (
             problem.n != self.n or A_h.shape[0] != self._m_hard_total
-            or [lv.rows.A.shape[0] for lv in levels] != self._m_levels
+            or tuple(lv.rows.A.shape[0] for lv in levels) != self.level_sizes
         ):  # fmt: skip
             return False
         if self._off_h.size and np.count_nonzero(A_h.reshape(-1).take(self._off_h)):
@@ -378,7 +377,7 @@ class ElasticLP:
         self.slack_cost[:nsp] = cost
         values[self._pos_sum] = cost
         norm_sum = np.add.reduceat(eff, start).tolist()
-        m_kept = self._m_levels if keep_all else np.add.reduceat(keep.astype(int), start)
+        m_kept = self.level_sizes if keep_all else np.add.reduceat(keep.astype(int), start)
         blocks = self.blocks
         for j, k in enumerate(seg.tolist()):
             b = blocks[k]

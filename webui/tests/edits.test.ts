@@ -26,6 +26,15 @@ function server(routes: Record<string, (body: unknown) => [number, unknown]>) {
   return sent;
 }
 
+/** The fake server's POST /api/stack/tasks: the task added to the stack the store shows. */
+function addTo(store: Store) {
+  return (body: unknown): [number, unknown] => {
+    const cur = store.state.view;
+    const names = (cur?.document.levels[1].tasks ?? []).map((t) => t.name);
+    return [200, view((cur?.version ?? 0) + 1, [...names, (body as { task: { name: string } }).task.name])];
+  };
+}
+
 function setup(v: StackView) {
   const store = new Store();
   store.set({ view: v, solver: solver as never });
@@ -83,13 +92,9 @@ describe("Editor: the server is the authority", () => {
   it("two undos clicked at once undo two edits, one after the other", async () => {
     const { store, editor } = setup(view(1, ["x"]));
     const { api } = await import("../src/api");
-    let version = 1;
     const sent = server({
-      "POST /api/stack/tasks": (body) => {
-        const names = (store.state.view?.document.levels[1].tasks ?? []).map((t) => t.name);
-        return [200, view(++version, [...names, (body as { task: { name: string } }).task.name])];
-      },
-      "PUT /api/stack": (body) => [200, { ...view(++version, []), document: body }],
+      "POST /api/stack/tasks": addTo(store),
+      "PUT /api/stack": (body) => [200, { ...view((store.state.view?.version ?? 0) + 1, []), document: body }],
       "GET /api/stack": () => [200, store.state.view],
       "GET /api/solver": () => [200, solver],
     });
@@ -106,12 +111,8 @@ describe("Editor: the server is the authority", () => {
   it("edits run in order: each one's undo entry is the document the one before put in force", async () => {
     const { store, editor } = setup(view(1, ["x"]));
     const { api } = await import("../src/api");
-    let version = 1;
     const sent = server({
-      "POST /api/stack/tasks": (body) => {
-        const names = (store.state.view?.document.levels[1].tasks ?? []).map((t) => t.name);
-        return [200, view(++version, [...names, (body as { task: { name: string } }).task.name])];
-      },
+      "POST /api/stack/tasks": addTo(store),
     });
     const both = await Promise.all([
       editor.stack("add y", () => api.addTask(1, { name: "y", type: "regularization" })),
