@@ -103,6 +103,7 @@ class ElasticLP:
             # A copy (never written: QP backends take it as is): the plan's Q, and what is
             # derived from it, is fixed with the plan.
             self.Q = np.eye(self.n) if l2_Q is None else np.array(l2_Q, dtype=float)
+        self._Q_identity = self.Q is not None and l2_Q is None  # ½xᵀQx is ½‖x‖²: one dot
         # ‖Q‖₂ (an SVD): the ℓ2 term's gradient bound per unit of x, fixed with the plan.
         self.Q_norm = 0.0 if self.Q is None else float(np.linalg.norm(self.Q, 2))
         self._compile(problem, grow_from)
@@ -195,6 +196,7 @@ class ElasticLP:
         self._col_lb = self._lb_all[:ncol]
         self._col_ub = self._ub_all[:ncol]
         self.x_lb, self.x_ub = self._col_lb[:n], self._col_ub[:n]  # views, folded per step
+        self._hard_shared = Rows(self._hard_A, self._row_lb[:nh], self._row_ub[:nh])  # views
         self._no_zero_rows = np.zeros(p)
         self._keep: np.ndarray | None = None  # None: every soft row has a direction
         self.soft_norms = np.zeros(mp)  # refreshed with the soft rows
@@ -255,11 +257,12 @@ class ElasticLP:
                 np.concatenate([lv.rows.A for lv in levels], axis=0, out=soft.A)
                 np.concatenate([lv.rows.lb for lv in levels], out=soft.lb)
                 np.concatenate([lv.rows.ub for lv in levels], out=soft.ub)
-        if mp and (
+        # Without the LP's numbers (hqp) the soft rows' pattern is never read: not checked.
+        if mp and self.lp_values and (
             (self._off_s.size and np.count_nonzero(soft.A.reshape(-1).take(self._off_s)))
             or np.isfinite(soft.lb).tobytes() != self._has_p
             or np.isfinite(soft.ub).tobytes() != self._has_q
-        ):
+        ):  # fmt: skip
             return False
         self._soft = soft
         self._fold(problem, rate_bounds)
@@ -317,7 +320,8 @@ class ElasticLP:
             np.multiply(Am, inv[:, None], out=self._hard_A)
             np.multiply(lb, inv, out=self._row_lb[:nh])
             np.multiply(ub, inv, out=self._row_ub[:nh])
-            self._values[self._pos_h] = self._hard_A.reshape(-1).take(self._h_entry_flat)
+            if self.lp_values:
+                self._values[self._pos_h] = self._hard_A.reshape(-1).take(self._h_entry_flat)
             return
         zero = nrm < ZERO_ROW_NORM
         bad = zero & ((lb > 0.0) | (ub < 0.0))
@@ -455,8 +459,7 @@ class ElasticLP:
     def hard_rows_shared(self) -> Rows:
         """:meth:`hard_rows` without the copies (shared arrays, refreshed in place: do not
         write, do not keep past the next refresh)."""
-        nh = self.n_hard_rows
-        return Rows(self._hard_A, self._row_lb[:nh], self._row_ub[:nh])
+        return self._hard_shared
 
     def hard_rows(self) -> Rows:
         """The hard rows that stay rows, unit-normalised (x columns only)."""
@@ -521,6 +524,12 @@ class ElasticLP:
             w = np.maximum(self._row_lb[:nh] - ax, ax - self._row_ub[:nh])
             worst = max(worst, float(w[w.argmax()]))
         return max(worst, 0.0)
+
+    def l2_value(self, x: np.ndarray) -> float:
+        """The ℓ2 term ``½ xᵀQx`` at ``x`` (0 without ℓ2)."""
+        if self.Q is None:
+            return 0.0
+        return 0.5 * float(x @ x if self._Q_identity else x @ self.Q @ x)
 
     def x_box_radius(self) -> float:
         """‖x‖₂ bound implied by finite column bounds (1 where unbounded)."""

@@ -191,8 +191,7 @@ class Solver:
             # The elastic LP holds every level's rows already: one pass.
             v = el.violations_at(x).tolist()
             if self.regularization == Regularization.L2:
-                Q = el.Q if el.Q is not None else np.eye(problem.n)
-                v.append(float(0.5 * x @ Q @ x))
+                v.append(el.l2_value(x))
             viol = tuple(v)
             hard = out.hard_violation
             if hard is None:

@@ -73,6 +73,7 @@ from tasks.hlp.elastic import ElasticLP
 from tasks.hlp.methods.common import Outcome, Tally, failed
 from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
 from tasks.hlp.problem import Rows, row_norms
+from tasks.hlp.settings import Regularization
 from tasks.tolerances import (
     HQP_DAMPING,
     HQP_DAQP_ATTEMPTS,
@@ -127,7 +128,7 @@ class LexLeastSquares:
         if left <= 0.0:
             return Outcome(BackendStatus.TIME_LIMIT, None, "HQP: time budget used up")
         damping = None
-        if el.regularization.value != "none":
+        if el.regularization is not Regularization.NONE:
             damping = self._damping_rows(el)
         h = self._hierarchy(el, damping)
         if h is None:  # no relaxable rows: the Q-norm-minimal point of the hard level
