@@ -110,7 +110,7 @@ class Robot:
         self.name = name
         self.model = model
         self.data = model.createData()
-        self._q_data: np.ndarray | None = None  # the configuration data hold (update)
+        self._q_data: bytes | None = None  # the bits of the configuration data hold (update)
         nv = model.nv
         self.joint_names: list[str] = []
         self._joint_v: dict[str, int] = {}
@@ -253,9 +253,12 @@ class Robot:
         if q.shape != (self.model.nq,):
             raise ValueError(f"q has shape {q.shape}, expected ({self.model.nq},)")
         self.q = q.copy()
-        if self._q_data is not None and np.array_equal(q, self._q_data):
-            return  # the data already hold this configuration (only update writes them)
-        self._q_data = q.copy()  # private: robot.q may be written by a caller
+        # The same bits: the data already hold this configuration (only update writes them).
+        # (A bytes comparison: np.array_equal costs 2.6 µs, twice a step.)
+        bits = q.tobytes()
+        if bits == self._q_data:
+            return
+        self._q_data = bits  # private: robot.q may be written by a caller
         pin.computeJointJacobians(self.model, self.data, self.q)  # includes forward kinematics
         pin.updateFramePlacements(self.model, self.data)
         self._jac_cache.clear()
