@@ -29,7 +29,9 @@ states), the headless real-time factor of the 5 s preset run (physics, exact met
 telemetry included), and — when mink is installed (``pip install taskstack[mink]``) — what a
 user would pick instead: ``mink.solve_ik`` (daqp) on the same model with the two tool frame
 tasks, a posture task and configuration/velocity limits (see ``benchmarks.mink_baseline``).
-Writes ``step.csv``, ``step_phases.csv`` and ``step.png`` to ``--out``.
+The run ends with the control step's targets (``TARGET_*``) judged on its own figures, met or
+not — printed and in ``step_targets.csv``, never asserted (timings depend on the machine).
+Writes ``step.csv``, ``step_phases.csv``, ``step_targets.csv`` and ``step.png`` to ``--out``.
 """
 
 from __future__ import annotations
@@ -54,6 +56,16 @@ from tasks.presets import load_preset
 PRESET = "dual_arm_assembly"
 DEFAULT_STEPS = 5000
 DEFAULT_BLOCK = 50  # steps a configuration runs in a row before the next one takes its turn
+# The control step's targets (from the issue that asked for this benchmark), checked and
+# printed on every run (never asserted: timings depend on the machine).
+TARGET_CONTROL_MEDIAN_US = 300.0  # wlp-ℓ1 control step, at most
+TARGET_CONTROL_P99_US = 1000.0
+TARGET_SOLVE_MEDIAN_US = 150.0  # wlp-ℓ1 Solver.solve, at most
+TARGET_RUN_MEDIAN_US = 60.0  # HiGHS run() where the kept-basis check fails, at most
+TARGET_HEADLESS_RTF = 10.0  # headless 5 s run, real-time factor, at least
+TARGET_ADAPTIVE_RATIO = 1.3  # wlp-adaptive / wlp per call, at most
+TARGET_HQP_MEDIAN_US = 100.0  # hqp (daqp) Solver.solve, at most (and 0 failures)
+RUN_PHASE = "HiGHS run() + solution (check failed)"
 
 
 @dataclass(frozen=True)
@@ -305,10 +317,57 @@ def run(args: argparse.Namespace) -> int:
     print(f"\nHeadless 5 s dual-arm wlp-ℓ1 run (physics, exact metrics, telemetry): {wall:.3f} s "
           f"wall, real-time factor {rtf:.1f}× (best of 3)")  # fmt: skip
     _mink(args.mink_steps, by)
+    targets = target_rows(by, ph, rtf)
+    common.write_csv(out / "step_targets.csv", targets)
+    print("\nTargets (this run, this machine):")
+    print(common.format_table(["target", "measured", "met"],
+                              [[t["target"], t["measured"], "yes" if t["met"] else "NO"]
+                               for t in targets]))  # fmt: skip
     _plot(series, out / "step.png", ts)
-    print(f"\nwrote {out / 'step.csv'}, {out / 'step_phases.csv'}, {out / 'step.png'} "
-          f"({time.perf_counter() - t0:.0f} s)")  # fmt: skip
+    print(f"\nwrote {out / 'step.csv'}, {out / 'step_phases.csv'}, {out / 'step_targets.csv'}, "
+          f"{out / 'step.png'} ({time.perf_counter() - t0:.0f} s)")  # fmt: skip
     return 0
+
+
+def target_rows(
+    by: dict[str, dict[str, Any]], ph: dict[str, tuple[float, int]], rtf: float
+) -> list[dict[str, Any]]:
+    """Each target of the control step against this run's figures (a row per target; a
+    configuration missing from ``by`` is left out)."""
+    rows: list[dict[str, Any]] = []
+
+    def add(target: str, measured: float, met: bool, unit: str = " µs") -> None:
+        digits = 2 if unit == "×" else 0
+        rows.append({"target": target, "measured": f"{measured:.{digits}f}{unit}", "met": met})
+
+    wlp, ad, hqp = by.get("wlp-l1"), by.get("wlp-adaptive-l1"), by.get("hqp-l2 (daqp)")
+    if wlp:
+        c_med, c_p99 = wlp["control_median_us"], wlp["control_p99_us"]
+        s_med = wlp["solve_median_us"]
+        add(f"wlp-ℓ1 control step median ≤ {TARGET_CONTROL_MEDIAN_US:g} µs", c_med,
+            c_med <= TARGET_CONTROL_MEDIAN_US)  # fmt: skip
+        add(f"wlp-ℓ1 control step p99 ≤ {TARGET_CONTROL_P99_US:g} µs", c_p99,
+            c_p99 <= TARGET_CONTROL_P99_US)  # fmt: skip
+        add(f"wlp-ℓ1 Solver.solve median ≤ {TARGET_SOLVE_MEDIAN_US:g} µs", s_med,
+            s_med <= TARGET_SOLVE_MEDIAN_US)  # fmt: skip
+    if RUN_PHASE in ph:
+        run_us, n = ph[RUN_PHASE]
+        add(f"HiGHS run() median ≤ {TARGET_RUN_MEDIAN_US:g} µs (the {n} phase-run steps the "
+            "kept-basis check did not answer)", run_us, run_us <= TARGET_RUN_MEDIAN_US)  # fmt: skip
+    add(f"headless 5 s run ≥ {TARGET_HEADLESS_RTF:g}× real time", rtf, rtf >= TARGET_HEADLESS_RTF,
+        "×")  # fmt: skip
+    if wlp and ad:
+        ratio = ad["solve_median_us"] / wlp["solve_median_us"]
+        add(f"wlp-adaptive / wlp per call ≤ {TARGET_ADAPTIVE_RATIO:g}×", ratio,
+            ratio <= TARGET_ADAPTIVE_RATIO, "×")  # fmt: skip
+    if hqp:
+        h_med = hqp["solve_median_us"]
+        add(f"hqp (daqp) Solver.solve median ≤ {TARGET_HQP_MEDIAN_US:g} µs, 0 failures "
+            f"({hqp['failures']})", h_med,
+            h_med <= TARGET_HQP_MEDIAN_US and hqp["failures"] == 0)  # fmt: skip
+    over = sum(int(r["steps_over_Ts"]) for r in by.values())
+    add(f"no step over Ts, every configuration ({len(by)})", over, over == 0, " steps")
+    return rows
 
 
 def _ratios(by: dict[str, dict[str, Any]]) -> None:

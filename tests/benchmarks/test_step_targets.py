@@ -1,0 +1,56 @@
+"""`taskstack bench step`'s target lines: each target judged on the run's own figures."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from benchmarks.step import (
+    RUN_PHASE,
+    TARGET_ADAPTIVE_RATIO,
+    TARGET_CONTROL_MEDIAN_US,
+    TARGET_CONTROL_P99_US,
+    TARGET_HEADLESS_RTF,
+    TARGET_HQP_MEDIAN_US,
+    TARGET_RUN_MEDIAN_US,
+    TARGET_SOLVE_MEDIAN_US,
+    target_rows,
+)
+
+Figures = tuple[dict[str, dict[str, Any]], dict[str, tuple[float, int]], float]
+
+
+def figures(*, slack: float) -> Figures:
+    """Rows of ``bench step`` at every target ± ``slack`` (> 0: met, < 0: missed)."""
+    f = 1.0 - slack  # at most: below the target by the slack
+    wlp = {"control_median_us": TARGET_CONTROL_MEDIAN_US * f,
+           "control_p99_us": TARGET_CONTROL_P99_US * f,
+           "solve_median_us": TARGET_SOLVE_MEDIAN_US * f, "failures": 0,
+           "steps_over_Ts": 0}  # fmt: skip
+    adaptive = {"solve_median_us": wlp["solve_median_us"] * TARGET_ADAPTIVE_RATIO * f,
+                "failures": 3, "steps_over_Ts": 0}  # fmt: skip
+    hqp = {"solve_median_us": TARGET_HQP_MEDIAN_US * f, "failures": 0, "steps_over_Ts": 0}
+    by = {"wlp-l1": wlp, "wlp-adaptive-l1": adaptive, "hqp-l2 (daqp)": hqp}
+    return by, {RUN_PHASE: (TARGET_RUN_MEDIAN_US * f, 107)}, TARGET_HEADLESS_RTF * (1.0 + slack)
+
+
+def test_every_target_is_met_just_inside_and_missed_just_outside() -> None:
+    met = target_rows(*figures(slack=0.01))
+    assert len(met) == 8 and all(r["met"] for r in met), met
+    missed = target_rows(*figures(slack=-0.01))
+    # (the last, no step over Ts, is still met)
+    assert [r["met"] for r in missed] == [False] * 7 + [True], missed
+
+
+def test_a_step_over_ts_or_an_hqp_failure_misses_its_target() -> None:
+    by, ph, rtf = figures(slack=0.01)
+    by["wlp-adaptive-l1"]["steps_over_Ts"] = 1
+    by["hqp-l2 (daqp)"]["failures"] = 1
+    rows = {r["target"].split(" ")[0]: r for r in target_rows(by, ph, rtf)}
+    assert not rows["no"]["met"] and rows["no"]["measured"] == "1 steps"
+    assert not rows["hqp"]["met"]
+
+
+def test_configurations_not_run_are_left_out() -> None:
+    rows = target_rows({}, {}, 12.0)
+    assert [r["target"].split(" ")[0] for r in rows] == ["headless", "no"]
+    assert all(r["met"] for r in rows)
