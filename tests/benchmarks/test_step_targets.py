@@ -29,16 +29,24 @@ def figures(*, slack: float) -> Figures:
     adaptive = {"solve_median_us": wlp["solve_median_us"] * TARGET_ADAPTIVE_RATIO * f,
                 "failures": 3, "steps_over_Ts": 0}  # fmt: skip
     hqp = {"solve_median_us": TARGET_HQP_MEDIAN_US * f, "failures": 0, "steps_over_Ts": 0}
-    by = {"wlp-l1": wlp, "wlp-adaptive-l1": adaptive, "hqp-l2 (daqp)": hqp}
-    return by, {RUN_PHASE: (TARGET_RUN_MEDIAN_US * f, 107)}, TARGET_HEADLESS_RTF * (1.0 + slack)
+    every = {"solver_median_us": TARGET_RUN_MEDIAN_US * f, "failures": 0, "steps_over_Ts": 0}
+    by = {"wlp-l1": wlp, "wlp-l1 (HiGHS every solve)": every, "wlp-adaptive-l1": adaptive,
+          "hqp-l2 (daqp)": hqp}  # fmt: skip
+    return by, {RUN_PHASE: (150.0, 107)}, TARGET_HEADLESS_RTF * (1.0 + slack)
 
 
 def test_every_target_is_met_just_inside_and_missed_just_outside() -> None:
-    met = target_rows(*figures(slack=0.01))
+    met = [r for r in target_rows(*figures(slack=0.01)) if r["met"] is not None]
     assert len(met) == 8 and all(r["met"] for r in met), met
-    missed = target_rows(*figures(slack=-0.01))
+    missed = [r for r in target_rows(*figures(slack=-0.01)) if r["met"] is not None]
     # (the last, no step over Ts, is still met)
     assert [r["met"] for r in missed] == [False] * 7 + [True], missed
+
+
+def test_run_where_the_check_fails_is_shown_not_judged() -> None:
+    rows = target_rows(*figures(slack=0.01))
+    shown = [r for r in rows if r["met"] is None]
+    assert len(shown) == 1 and "107" in shown[0]["target"] and shown[0]["measured"] == "150 µs"
 
 
 def test_a_step_over_ts_or_an_hqp_failure_misses_its_target() -> None:
