@@ -378,7 +378,8 @@ def target_rows(
             f"({hqp['failures']})", h_med,
             h_med <= TARGET_HQP_MEDIAN_US and hqp["failures"] == 0)  # fmt: skip
     over = sum(int(r["steps_over_Ts"]) for r in by.values())
-    add(f"no step over Ts, every configuration ({len(by)})", over, over == 0, " steps")
+    add(f"no step over Ts, every configuration ({len(by)})", over, over == 0,
+        " step" if over == 1 else " steps")  # fmt: skip
     return rows
 
 

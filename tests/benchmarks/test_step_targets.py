@@ -54,7 +54,7 @@ def test_a_step_over_ts_or_an_hqp_failure_misses_its_target() -> None:
     by["wlp-adaptive-l1"]["steps_over_Ts"] = 1
     by["hqp-l2 (daqp)"]["failures"] = 1
     rows = {r["target"].split(" ")[0]: r for r in target_rows(by, ph, rtf)}
-    assert not rows["no"]["met"] and rows["no"]["measured"] == "1 steps"
+    assert not rows["no"]["met"] and rows["no"]["measured"] == "1 step"
     assert not rows["hqp"]["met"]
 
 
