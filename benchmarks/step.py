@@ -65,7 +65,7 @@ TARGET_RUN_MEDIAN_US = 60.0  # HiGHS run() of a step, at most (wlp-ℓ1, HiGHS e
 TARGET_HEADLESS_RTF = 10.0  # headless 5 s run, real-time factor, at least
 TARGET_ADAPTIVE_RATIO = 1.3  # wlp-adaptive / wlp per call, at most
 TARGET_HQP_MEDIAN_US = 100.0  # hqp (daqp) Solver.solve, at most (and 0 failures)
-RUN_PHASE = "HiGHS run() + solution (check failed)"
+RUN_PHASE = "HiGHS run() + solution (check failed)"  # the phase timer's label
 
 
 @dataclass(frozen=True)
@@ -225,7 +225,7 @@ def phases(states: list, steps: int) -> dict[str, tuple[float, int]]:
     timers.wrap(lp, "load", "HighsLP.load (copies, range checks)")
     timers.wrap(lp, "_check", "kept-basis check")
     timers.wrap(lp, "_sync", "HiGHS passModel + setBasis (check failed)")
-    timers.wrap(lp, "_run", "HiGHS run() + solution (check failed)")
+    timers.wrap(lp, "_run", RUN_PHASE)
     timers.wrap(solver, "solve", "Solver.solve (whole)")
     timers.wrap(session, "_record", "telemetry record")
     step_fn = mujoco.mj_step

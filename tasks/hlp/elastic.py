@@ -274,7 +274,7 @@ class ElasticLP:
                 b.name, b.gamma = lv.name, lv.gamma
             self.problem = problem
         self._dense: LinearModel | None = None
-        self._hard_dense: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._hard_dense: Rows | None = None
         return True
 
     def _fold(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None) -> None:
@@ -464,9 +464,7 @@ class ElasticLP:
     def hard_rows(self) -> Rows:
         """The hard rows that stay rows, unit-normalised (x columns only)."""
         if self._hard_dense is None:
-            nh = self.n_hard_rows
-            self._hard_dense = (self._hard_A.copy(), self._row_lb[:nh].copy(),
-                                self._row_ub[:nh].copy())  # fmt: skip
+            self._hard_dense = Rows(*(a.copy() for a in self._hard_shared))
         return Rows(*self._hard_dense)
 
     def level_costs(self, k: int) -> np.ndarray:
