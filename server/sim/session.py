@@ -193,8 +193,9 @@ class Session:
             iv.append(robot.joint_velocity_index(name))
         self._qadr, self._dadr, self._act = (np.array(a, dtype=int) for a in (qadr, dadr, act))
         self._iq, self._iv = np.array(iq, dtype=int), np.array(iv, dtype=int)
-        self._finite_lo = np.isfinite(robot.q_min)
-        self._finite_hi = np.isfinite(robot.q_max)
+        # Joint ranges with ±inf where a side is open (the joint-limit excess needs no mask).
+        self._q_lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.inf)
+        self._q_hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.inf)
 
     # ----------------------------------------------------------------- stacks
     def compile(self, doc: StackDocument | dict[str, Any]) -> Plan:
@@ -488,6 +489,8 @@ class Session:
         plan = self._plan
         layout, ts = plan.stack.layout, plan.stack.ts
         q, v = self.read_state()
+        q.setflags(write=False)  # the record keeps them as they are (no frozen copies)
+        v.setflags(write=False)
         problem, res, message = None, None, ""
         try:
             problem = plan.stack.fill(StackState(q, self._qdot_prev, self._s, self._t))
@@ -508,11 +511,15 @@ class Session:
         qdot = x[: layout.nv]
         self.mj_data.ctrl[self._act] = qdot[self._iv]
         t_control = time.perf_counter() - t0
-        hard = plan.stack.hard_violation(x) if problem is not None else 0.0
+        # Headless runs measure every step: the derived figures go into the one record (the
+        # hard violation is then the largest per task; the state they read is the step's).
+        derived = self._derived(q, x, qdot, v) if self.measure_every_step and problem else {}
+        if derived:
+            hard = max(derived["hard_violation_by_task"].values(), default=0.0)
+        else:
+            hard = plan.stack.hard_violation(x) if problem is not None else 0.0
         for _ in range(plan.substeps):
             mujoco.mj_step(self.mj_model, self.mj_data)
-        # Headless runs measure every step: the derived figures go into the one record.
-        derived = self._derived(q, x, qdot, v) if self.measure_every_step and problem else {}
         rec = self._record(res, q, v, x, t_control, t0, events, hard, message, derived)
         if problem is not None:
             self._last = (rec, q, x)
@@ -586,9 +593,8 @@ class Session:
             J = robot.frame_jacobian(fid)[:3]
             v_cmd[name] = tuple((J @ qdot).tolist())
             v_meas[name] = tuple((J @ v).tolist())
-        lo = np.where(self._finite_lo, robot.q_min - q, 0.0)
-        hi = np.where(self._finite_hi, q - robot.q_max, 0.0)
-        jl = float(max(0.0, lo.max(initial=0.0), hi.max(initial=0.0)))
+        jl = max(0.0, float(np.maximum.reduce(np.maximum(self._q_lo - q, q - self._q_hi),
+                                              initial=0.0)))  # fmt: skip
         return {
             "distances": dist, "frame_velocity_cmd": v_cmd, "frame_velocity_meas": v_meas,
             "hard_violation_by_task": plan.stack.hard_violation_by_task(x),

@@ -47,12 +47,23 @@ REGULARIZATION_LEVEL = "regularization"
 __all__ = ["REGULARIZATION_LEVEL", "ElasticLP", "HardInfeasible", "LevelBlock"]
 
 
+class LevelStats:
+    """Per-level figures of the step an LP was last refreshed for, one list entry per level
+    (plain lists: the weights read them every step as floats)."""
+
+    def __init__(self, m: list[int], norm_sum: list[float], norm_min: list[float]) -> None:
+        self.m = m  # non-zero rows per level
+        self.norm_sum = norm_sum  # Σ_j ‖a_j‖ over a level's non-zero rows (letter eq. 8)
+        self.norm_min = norm_min  # min_j ‖a_j‖ over them (1 for a level without rows)
+
+
 @dataclass
 class LevelBlock:
     """Where one relaxable level sits in the elastic LP.
 
     The structural fields are fixed when the LP is compiled; ``m``, ``norm_sum``,
-    ``norm_min``, ``name`` and ``gamma`` are those of the step the LP was last refreshed for.
+    ``norm_min`` (read from the LP's :class:`LevelStats`), ``name`` and ``gamma`` are those of
+    the step the LP was last refreshed for.
     """
 
     name: str
@@ -61,9 +72,23 @@ class LevelBlock:
     rows: slice  # its rows among the LP's rows
     sum_row: int  # index of its sum row
     gamma: float | None  # γ from the document, if any
-    m: int = 0  # number of non-zero rows (this step)
-    norm_sum: float = 0.0  # Σ_j ‖a_j‖ over its non-zero rows (letter eq. 8)
-    norm_min: float = 1.0  # min_j ‖a_j‖ over its non-zero rows
+    stats: LevelStats
+    index: int  # its place in ``stats``
+
+    @property
+    def m(self) -> int:
+        """Number of non-zero rows (this step)."""
+        return self.stats.m[self.index]
+
+    @property
+    def norm_sum(self) -> float:
+        """Σ_j ‖a_j‖ over its non-zero rows (letter eq. 8)."""
+        return self.stats.norm_sum[self.index]
+
+    @property
+    def norm_min(self) -> float:
+        """min_j ‖a_j‖ over its non-zero rows."""
+        return self.stats.norm_min[self.index]
 
 
 class ElasticLP:
@@ -187,6 +212,7 @@ class ElasticLP:
         # Bounds of [columns | rows] in one buffer each (views below): the basis proof
         # (tasks/hlp/methods/basis_proof.py) reads both at once.
         self._shape = (int(nrow), int(ncol))
+        self.lp_size = (int(nrow), int(ncol), int(self._values.size))  # rows, columns, entries
         self._lb_all = np.concatenate([np.zeros(ncol), np.full(nrow, -np.inf)])
         self._ub_all = np.full(ncol + nrow, np.inf)
         self._row_lb = self._lb_all[ncol:]
@@ -209,6 +235,11 @@ class ElasticLP:
         self.sum_rows = np.arange(nh + ns, nrow, dtype=np.int32)
         bounds = n + np.searchsorted(self.slack_level, np.arange(p + 1))
         row_start = nh + np.cumsum([0, *m_levels])
+        nlev = len(problem.levels)
+        # The ℓ1 level's figures are constant (n unit rows); the problem's are refreshed.
+        nreg = p - nlev
+        self.stats = LevelStats([0] * nlev + [n] * nreg, [0.0] * nlev + [float(n)] * nreg,
+                                [1.0] * p)  # fmt: skip
         self.blocks: list[LevelBlock] = [
             LevelBlock(
                 name=REGULARIZATION_LEVEL,
@@ -217,16 +248,17 @@ class ElasticLP:
                 rows=slice(int(row_start[k]), int(row_start[k + 1])),
                 sum_row=nh + ns + k,
                 gamma=None,
-                m=n,
-                norm_sum=float(n),
+                stats=self.stats,
+                index=k,
             )
             for k in range(p)
         ]
-        for b in self.blocks[: len(problem.levels)]:
-            b.m, b.norm_sum = 0, 0.0  # refreshed for the levels with rows
         m_prob = np.asarray(m_levels[: len(problem.levels)], dtype=int)
         self._seg = np.flatnonzero(m_prob > 0)  # the problem's levels with rows
         self._seg_start = (row_start[:-1] - nh)[self._seg]
+        self._seg_all = self._seg.size == nlev  # every level of the problem has rows
+        self._seg_list = self._seg.tolist()
+        self._stats_kept_all = False  # stats.m holds level_sizes (no zero row last step)
 
     # ----------------------------------------------------------------- per step
     def refresh(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None = None) -> bool:
@@ -343,7 +375,7 @@ class ElasticLP:
         if not self.lp_values:
             self._refresh_zero_rows(soft, nrm)
             return
-        seg, start = self._seg, self._seg_start
+        start = self._seg_start
         mins = np.minimum.reduceat(nrm, start).tolist()
         keep_all = min(mins) >= ZERO_ROW_NORM
         sl = slice(nh, nh + mp)
@@ -381,12 +413,19 @@ class ElasticLP:
         self.slack_cost[:nsp] = cost
         values[self._pos_sum] = cost
         norm_sum = np.add.reduceat(eff, start).tolist()
+        st = self.stats
+        if keep_all and self._seg_all:  # the control loop's case: whole lists at once
+            j = len(norm_sum)
+            st.norm_sum[:j], st.norm_min[:j] = norm_sum, mins
+            if not self._stats_kept_all:
+                st.m[:j] = self.level_sizes
+                self._stats_kept_all = True
+            return
         m_kept = self.level_sizes if keep_all else np.add.reduceat(keep.astype(int), start)
-        blocks = self.blocks
-        for j, k in enumerate(seg.tolist()):
-            b = blocks[k]
-            b.m = int(m_kept[k] if keep_all else m_kept[j])
-            b.norm_sum, b.norm_min = norm_sum[j], mins[j]
+        for j, k in enumerate(self._seg_list):
+            st.m[k] = int(m_kept[k] if keep_all else m_kept[j])
+            st.norm_sum[k], st.norm_min[k] = norm_sum[j], mins[j]
+        self._stats_kept_all = False
 
     def _refresh_zero_rows(self, soft: Rows, nrm: np.ndarray) -> None:
         """Without the LP's numbers: only which soft rows have no direction this step (their

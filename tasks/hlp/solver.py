@@ -82,6 +82,7 @@ class Solver:
         self.method = Method(method)
         self.regularization = Regularization(regularization)
         self.qp_backend = QPBackend(qp_backend)
+        self._labels = (self.method.value, self.regularization.value)  # (enum .value: ~1 µs)
         self.l2_Q = l2_Q
         self.time_limit_s = time_limit_s
         self.plan_builds = 0  # compilations of the elastic LP (1 when the structure holds)
@@ -198,8 +199,8 @@ class Solver:
                 hard = el.hard_violation_at(x)
         return SolveResult(
             status=_STATUS[out.status],
-            method=self.method.value,
-            regularization=self.regularization.value,
+            method=self._labels[0],
+            regularization=self._labels[1],
             x=x,
             level_names=names,
             violations=viol,

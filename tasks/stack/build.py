@@ -115,6 +115,11 @@ class CompiledStack:
         ).astype(int)
         self._bound_lo = np.zeros(self._bound_cols.size)
         self._bound_hi = np.zeros(self._bound_cols.size)
+        # Each bound task's worst entry in one reduceat (it needs every task to own entries).
+        self._bound_names = [t.name for t in self._bound_tasks]
+        sizes = [sl.stop - sl.start for sl in self._bound_slices]
+        self._bound_starts = np.array([sl.start for sl in self._bound_slices], dtype=np.intp)
+        self._bound_reduce = bool(sizes) and min(sizes) > 0
         levels, start = [], 0
         for lvl in self.levels:
             sl = slice(start, start + lvl.m)
@@ -198,31 +203,39 @@ class CompiledStack:
 
     def hard_violation(self, x: np.ndarray) -> float:
         """Largest violation of the hard level at ``x`` (as :meth:`hard_violation_by_task`)."""
-        xc = x[self._bound_cols]
-        worst = float(np.maximum(self._bound_lo - xc, xc - self._bound_hi).max(initial=0.0))
+        xc = x.take(self._bound_cols)
+        # (ufunc reductions called directly: ndarray.max's Python wrapper costs as much)
+        worst = float(_MAX(np.maximum(self._bound_lo - xc, xc - self._bound_hi), initial=0.0))
         if self._hard_rows.tasks:
             A, lb, ub = self._hard_rows.rows
             ax = A @ x
             with np.errstate(invalid="ignore"):
-                worst = max(worst, float(np.maximum(lb - ax, ax - ub).max()))
+                worst = max(worst, float(_MAX(np.maximum(lb - ax, ax - ub))))
         return max(worst, 0.0)
 
     def hard_violation_by_task(self, x: np.ndarray) -> dict[str, float]:
         """Largest violation of each hard task at ``x``, for the step of the last :meth:`fill`:
         bound tasks in units of x (rad/s, 1/s), row tasks in their row units."""
-        out: dict[str, float] = {}
-        xc = x[self._bound_cols]
+        xc = x.take(self._bound_cols)
         worst = np.maximum(self._bound_lo - xc, xc - self._bound_hi)
-        for task, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
-            out[task.name] = max(float(worst[sl].max(initial=0.0)), 0.0)
+        if self._bound_reduce:
+            per_task = np.maximum(np.maximum.reduceat(worst, self._bound_starts), 0.0)
+            out = dict(zip(self._bound_names, per_task.tolist(), strict=True))
+        else:
+            out = {}
+            for task, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
+                out[task.name] = max(float(_MAX(worst[sl], initial=0.0)), 0.0)
         buf = self._hard_rows
         for task, sl in zip(buf.tasks, buf.slices, strict=True):
             A, lb, ub = buf.view(sl)
             ax = A @ x
             with np.errstate(invalid="ignore"):
                 v = np.maximum(0.0, np.maximum(lb - ax, ax - ub))
-            out[task.name] = float(v.max(initial=0.0))
+            out[task.name] = float(_MAX(v, initial=0.0))
         return out
+
+
+_MAX = np.maximum.reduce
 
 
 def _stack(blocks: list[Rows], n: int) -> Rows:

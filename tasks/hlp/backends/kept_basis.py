@@ -146,8 +146,6 @@ class KeptBasis:
         if bounds is None:
             bounds = np.concatenate([lb, ub, _ZERO])
         u = bounds.take(self._src)  # nonbasic values, basic 0
-        if not u @ u < _HUGE**2:
-            return None  # a bound a nonbasic variable sits on is infinite (HiGHS: ≥ 1e20)
         z = u[:ncol]
         target = u.take(self._row_vars)  # the bounds the nonbasic rows sit on
         M = A.take(self._square).reshape(k, k)  # (A is C-contiguous: flat indices)
@@ -157,8 +155,10 @@ class KeptBasis:
         zb, _ = lapack.dgetrs(lu, piv, target - (A @ z).take(rows))
         z[bc] = zb
         np.dot(A, z, out=u[ncol:])
+        # One test for every value HiGHS would read as infinite (≥ 1e20), NaN included: an
+        # infinite bound a nonbasic variable sits on reaches u through the solve.
         if not u @ u < _HUGE**2:
-            return None  # a basic value is beyond what HiGHS counts as finite
+            return None
         out = np.maximum(lb - u, u - ub)  # primal infeasibility of every variable
         res = np.abs(u.take(self._row_vars) - target)  # nonbasic rows off their bound
         if out[out.argmax()] > ptol or res[res.argmax()] > ptol:

@@ -105,7 +105,7 @@ class AdaptiveWLP:
         gam = self._gammas(el)
         eps = level_weights(el, gam)
         lp.load(el.rowwise(el.weighted_costs(eps)))
-        tally.lp_size = (*el.shape, el.nnz)
+        tally.lp_size = el.lp_size
         pinned: np.ndarray | None = None  # sum-row bounds once a failure pinned levels
         verification = Verification.VERIFIED
         for _ in range(self.max_iter):

@@ -45,7 +45,7 @@ class SequentialLP:
         lp = self._lp
         shape = el.shape
         lp.load(el.rowwise(np.zeros(shape[1])), basis=self._bank.get(0, shape))  # type: ignore[arg-type]
-        tally.lp_size = (*shape, el.nnz)
+        tally.lp_size = el.lp_size
         kept_ub = np.full(el.p, np.inf)
         sol = None
         active = [k for k, b in enumerate(el.blocks) if b.m > 0]

@@ -30,9 +30,8 @@ def level_weights(el: ElasticLP, gammas: np.ndarray) -> np.ndarray:
     below = 0.0
     if el.Q is not None:
         below = el.Q_norm * el.x_box_radius()
-    blocks = el.blocks
-    return heuristic_weights(gammas.tolist(), [b.norm_sum for b in blocks],
-                             [b.norm_min for b in blocks], below_last=below)  # fmt: skip
+    st = el.stats
+    return heuristic_weights(gammas.tolist(), st.norm_sum, st.norm_min, below_last=below)
 
 
 def default_gammas(el: ElasticLP, gamma: float) -> np.ndarray:
@@ -66,11 +65,11 @@ class WeightedLP:
     def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
         gammas = self._gammas(el)
         eps = level_weights(el, gammas)
-        if eps.max(initial=1.0) > WLP_MAX_WEIGHT:
+        if np.maximum.reduce(eps, initial=1.0) > WLP_MAX_WEIGHT:
             msg = (f"WLP weights reach {eps.max():.1e} > {WLP_MAX_WEIGHT:.0e}: HiGHS would treat "
                    "them as infinite; lower γ or use wlp-adaptive")  # fmt: skip
             return Outcome(BackendStatus.ERROR, None, msg, weights=eps, gammas=gammas)
-        tally.lp_size = (*el.shape, el.nnz)
+        tally.lp_size = el.lp_size
         self._lp.load(el.rowwise(el.weighted_costs(eps, out=self._c_buffer(el))))
         sol = tally.add(self._lp.solve(time_limit_s=tally.remaining()))
         if sol.status != BackendStatus.OPTIMAL:
