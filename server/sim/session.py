@@ -193,6 +193,10 @@ class Session:
             iv.append(robot.joint_velocity_index(name))
         self._qadr, self._dadr, self._act = (np.array(a, dtype=int) for a in (qadr, dadr, act))
         self._iq, self._iv = np.array(iq, dtype=int), np.array(iv, dtype=int)
+        # Every joint is mapped (1-DoF each): iq, iv are permutations, so the state reads as
+        # one gather per vector, in the robot's order.
+        self._qpos_of_q = self._qadr[np.argsort(self._iq)]
+        self._qvel_of_v = self._dadr[np.argsort(self._iv)]
         # Joint ranges with ±inf where a side is open (the joint-limit excess needs no mask).
         self._q_lo = np.where(np.isfinite(robot.q_min), robot.q_min, -np.inf)
         self._q_hi = np.where(np.isfinite(robot.q_max), robot.q_max, np.inf)
@@ -467,11 +471,7 @@ class Session:
 
     def read_state(self) -> tuple[np.ndarray, np.ndarray]:
         """``(q [rad], q̇ [rad/s])`` from MuJoCo, in the robot's order."""
-        q = np.zeros(self.robot.nq)
-        v = np.zeros(self.robot.nv)
-        q[self._iq] = self.mj_data.qpos[self._qadr]
-        v[self._iv] = self.mj_data.qvel[self._dadr]
-        return q, v
+        return self.mj_data.qpos.take(self._qpos_of_q), self.mj_data.qvel.take(self._qvel_of_v)
 
     def _state(self) -> StackState:
         q, _ = self.read_state()
