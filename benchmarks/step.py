@@ -20,8 +20,12 @@ within ``SOLVE_BUDGET × Ts`` (an overrun is the status ``time_limit`` and count
 *solver*: time inside the HiGHS ``run`` / QP ``solve`` calls, or in the kept-basis check
 that answered an LP solve instead. *step*: the control step plus telemetry and the physics
 (``mj_step`` × Ts/timestep); the live loop computes derived telemetry only for what it
-publishes, so it is not in *step*. The rows *(HiGHS every solve)* are the same solvers with
-``Solver(kept_basis=False)``: what the kept-basis check buys, in the same run.
+publishes, so it is not in *step*. Each step's *CPU time* (``time.process_time`` around it)
+is kept too: a step over Ts is listed with its wall and CPU time, and a step whose CPU time
+stayed under Ts was long only because the process was stopped (this VM stalls by itself: an
+idle loop reading both clocks saw 4 ms gaps with 0.04 ms of CPU time). The rows *(HiGHS every
+solve)* are the same solvers with ``Solver(kept_basis=False)``: what the kept-basis check buys,
+in the same run.
 
 **Also in the same run:** the phase breakdown of a wlp-ℓ1 step (timers around each phase:
 ~0.3 µs of overhead each), WLP against SLP per call and inside HiGHS (same build, same
@@ -110,14 +114,18 @@ class Series:
     solve: list[float] = field(default_factory=list)
     solver: list[float] = field(default_factory=list)
     step: list[float] = field(default_factory=list)
+    # the process's CPU time over the same step (time.process_time): far below the wall time,
+    # the process was not running (the VM or the OS stopped it), not computing
+    cpu: list[float] = field(default_factory=list)
     solves: list[int] = field(default_factory=list)
     statuses: dict[str, int] = field(default_factory=dict)
 
-    def add(self, rec: StepRecord) -> None:
+    def add(self, rec: StepRecord, cpu_s: float = float("nan")) -> None:
         self.control.append(rec.control_time_s)
         self.solve.append(rec.solve_wall_time_s)
         self.solver.append(rec.solver_time_s)
         self.step.append(rec.step_time_s)
+        self.cpu.append(cpu_s)
         self.solves.append(rec.solves)
         if not rec.ok:
             self.statuses[rec.status] = self.statuses.get(rec.status, 0) + 1
@@ -140,7 +148,11 @@ class Series:
             "failures": sum(self.statuses.values()),
             "failure_statuses": " ".join(f"{k}:{v}" for k, v in self.statuses.items()),
             "steps_over_Ts": int(np.count_nonzero(np.asarray(self.step) > ts)),
-        }
+            "steps_over_Ts_cpu": int(np.count_nonzero(np.asarray(self.cpu) > ts)),
+            # each step over Ts: its wall and CPU time [ms]
+            "over_Ts": " ".join(f"{w * 1e3:.1f}/{c * 1e3:.1f}ms"
+                                for w, c in zip(self.step, self.cpu, strict=True) if w > ts),
+        }  # fmt: skip
 
 
 def record_sequence(steps: int) -> list[tuple[np.ndarray, np.ndarray, dict[str, float], float]]:
@@ -178,7 +190,9 @@ def replay(
         for session, ser in zip(sessions, series, strict=True):
             for q, qdot, s, t in chunk:
                 session.set_state(q, qdot, s, t)
-                ser.add(session.step())
+                c0 = time.process_time()
+                rec = session.step()
+                ser.add(rec, time.process_time() - c0)
     return series
 
 
@@ -305,6 +319,7 @@ def run(args: argparse.Namespace) -> int:
               r["solves_per_step"], r["failures"], r["steps_over_Ts"]] for r in rows]  # fmt: skip
     print(common.format_table(headers, table))
     by = {r["config"]: r for r in rows}
+    _over_ts(by, ts)
     _ratios(by)
     ph = phases(states, min(args.phase_steps, len(states)))
     phase_rows = [{"phase": k, "median_us": v, "steps": c} for k, (v, c) in ph.items()]
@@ -380,7 +395,21 @@ def target_rows(
     over = sum(int(r["steps_over_Ts"]) for r in by.values())
     add(f"no step over Ts, every configuration ({len(by)})", over, over == 0,
         " step" if over == 1 else " steps")  # fmt: skip
+    if over:  # shown beside it: how many of them the process itself spent over Ts computing
+        cpu = sum(int(r.get("steps_over_Ts_cpu", 0)) for r in by.values())
+        add("(of them, steps whose own CPU time exceeded Ts)", cpu, None,
+            " step" if cpu == 1 else " steps")  # fmt: skip
     return rows
+
+
+def _over_ts(by: dict[str, dict[str, Any]], ts: float) -> None:
+    """Each step over Ts with its wall and CPU time: a step whose CPU time stays under Ts took
+    longer only because the process was stopped (this VM stalls by itself)."""
+    over = {k: r["over_Ts"] for k, r in by.items() if r["over_Ts"]}
+    if not over:
+        return
+    print(f"\nSteps over Ts = {ts * 1e3:g} ms (wall / CPU time of the process, ms): "
+          + "; ".join(f"{k}: {v}" for k, v in over.items()))  # fmt: skip
 
 
 def _ratios(by: dict[str, dict[str, Any]]) -> None:

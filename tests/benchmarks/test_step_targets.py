@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from typing import Any
 
 from benchmarks.step import (
+    CONFIGS,
     RUN_PHASE,
     TARGET_ADAPTIVE_RATIO,
     TARGET_CONTROL_MEDIAN_US,
@@ -13,6 +15,7 @@ from benchmarks.step import (
     TARGET_HQP_MEDIAN_US,
     TARGET_RUN_MEDIAN_US,
     TARGET_SOLVE_MEDIAN_US,
+    Series,
     target_rows,
 )
 
@@ -62,3 +65,27 @@ def test_configurations_not_run_are_left_out() -> None:
     rows = target_rows({}, {}, 12.0)
     assert [r["target"].split(" ")[0] for r in rows] == ["headless", "no"]
     assert all(r["met"] for r in rows)
+
+
+def test_steps_over_ts_are_counted_by_wall_time_and_listed_with_their_cpu_time() -> None:
+    ts = 0.005
+    ser = Series(CONFIGS[0])
+    # (step wall time, its CPU time) [s]: in time; stopped from outside; computing too long
+    for wall, cpu in ((0.001, 0.001), (0.0062, 0.0014), (0.0071, 0.0069)):
+        rec = SimpleNamespace(control_time_s=wall, solve_wall_time_s=wall, solver_time_s=wall,
+                              step_time_s=wall, solves=1, ok=True, status="optimal")  # fmt: skip
+        ser.add(rec, cpu)  # type: ignore[arg-type]
+    row = ser.row(ts)
+    assert row["steps_over_Ts"] == 2 and row["steps_over_Ts_cpu"] == 1
+    assert row["over_Ts"] == "6.2/1.4ms 7.1/6.9ms"
+    by, ph, rtf = figures(slack=0.01)
+    by["wlp-l1"].update(steps_over_Ts=2, steps_over_Ts_cpu=1)
+    rows = target_rows(by, ph, rtf)
+    judged, shown = rows[-2], rows[-1]
+    assert judged["met"] is False and judged["measured"] == "2 steps"
+    assert shown["met"] is None and shown["measured"] == "1 step" and "CPU" in shown["target"]
+
+
+def test_the_cpu_row_is_left_out_when_no_step_is_over_ts() -> None:
+    rows = target_rows(*figures(slack=0.01))
+    assert not any("CPU" in r["target"] for r in rows)
