@@ -178,6 +178,89 @@ def make_scene(*, collision: bool = False, velocity_limit: float = VELOCITY_LIMI
     return scene
 
 
+class MinkLoop:
+    """The closed loop of :func:`time_mink_solve_ik`, a few steps at a time (``bench step``
+    runs it between its configurations' turns, so that the machine's drift hits both alike).
+
+    Args:
+        dt: control period [s].
+        collision: with the tool-clearance ``CollisionAvoidanceLimit``.
+        solver: qpsolvers backend of ``mink.solve_ik``.
+        warmup: untimed steps first (imports, caches).
+        scene: a scene to use (reset first); default :func:`make_scene`.
+    """
+
+    def __init__(
+        self,
+        *,
+        dt: float = TS,
+        collision: bool = False,
+        solver: str = "daqp",
+        warmup: int = 20,
+        scene: Scene | None = None,
+    ) -> None:
+        self.scene = scene if scene is not None else make_scene(collision=collision)
+        self.scene.reset()
+        self.dt, self.collision, self.solver, self.warmup = dt, collision, solver, warmup
+        self.k = 0  # steps run
+        self.call: list[float] = []  # [µs] per timed step (module docstring)
+        self.build: list[float] = []
+        self.qp: list[float] = []
+        self.inside: list[float] = []
+        self.failures = 0
+
+    def run(self, steps: int) -> None:
+        """``steps`` more closed-loop steps (the first ``warmup`` of all untimed)."""
+        sc, dt, solver = self.scene, self.dt, self.solver
+        cfg, tasks, limits = sc.configuration, sc.baseline_tasks, sc.limits
+        for _ in range(steps):
+            sc.set_targets(self.k * dt)
+            t0 = time.perf_counter()
+            try:
+                v = mink.solve_ik(cfg, tasks, dt, solver=solver, limits=limits)
+            except mink.NoSolutionFound:
+                v = None
+            t1 = time.perf_counter()
+            problem = mink.build_ik(cfg, tasks, dt, limits=limits)
+            t2 = time.perf_counter()
+            sol = qpsolvers.solve_problem(problem, solver=solver)
+            t3 = time.perf_counter()
+            if self.k >= self.warmup:
+                self.call.append((t1 - t0) * 1e6)
+                self.build.append((t2 - t1) * 1e6)
+                self.qp.append((t3 - t2) * 1e6)
+                self.inside.append(float(getattr(sol, "solve_time", float("nan"))) * 1e6)
+                self.failures += v is None
+            if v is not None:
+                cfg.integrate_inplace(v, dt)
+            self.k += 1
+
+    def summary(self) -> dict[str, Any]:
+        """What :func:`time_mink_solve_ik` returns, over the timed steps so far."""
+        sc = self.scene
+        return {
+            "tool": f"mink {version('mink')}",
+            "solver": self.solver,
+            "collision": self.collision,
+            "steps": len(self.call),
+            "dt": self.dt,
+            "nv": int(sc.model.nv),
+            "tasks": [type(t).__name__ for t in sc.baseline_tasks],
+            "limits": [type(lim).__name__ for lim in sc.limits],
+            "median_us": float(np.median(self.call)),
+            "p99_us": float(np.percentile(self.call, 99)),
+            "mean_us": float(np.mean(self.call)),
+            "median_build_us": float(np.median(self.build)),
+            "median_qp_us": float(np.median(self.qp)),
+            "median_solver_us": float(np.median(self.inside)),
+            "failures": self.failures,
+            "call_us": self.call,
+            "build_us": self.build,
+            "qp_us": self.qp,
+            "solver_us": self.inside,
+        }
+
+
 def time_mink_solve_ik(
     steps: int = 1000,
     *,
@@ -203,52 +286,9 @@ def time_mink_solve_ik(
         the per-step samples ``call_us``, ``build_us``, ``qp_us``, ``solver_us`` (see the
         module docstring for what each includes).
     """
-    sc = scene if scene is not None else make_scene(collision=collision)
-    sc.reset()
-    cfg, tasks, limits = sc.configuration, sc.baseline_tasks, sc.limits
-    call, build, qp, inside = [], [], [], []
-    failures = 0
-    for k in range(warmup + steps):
-        sc.set_targets(k * dt)
-        t0 = time.perf_counter()
-        try:
-            v = mink.solve_ik(cfg, tasks, dt, solver=solver, limits=limits)
-        except mink.NoSolutionFound:
-            v = None
-        t1 = time.perf_counter()
-        problem = mink.build_ik(cfg, tasks, dt, limits=limits)
-        t2 = time.perf_counter()
-        sol = qpsolvers.solve_problem(problem, solver=solver)
-        t3 = time.perf_counter()
-        if k >= warmup:
-            call.append((t1 - t0) * 1e6)
-            build.append((t2 - t1) * 1e6)
-            qp.append((t3 - t2) * 1e6)
-            inside.append(float(getattr(sol, "solve_time", float("nan"))) * 1e6)
-            failures += v is None
-        if v is not None:
-            cfg.integrate_inplace(v, dt)
-    return {
-        "tool": f"mink {version('mink')}",
-        "solver": solver,
-        "collision": collision,
-        "steps": steps,
-        "dt": dt,
-        "nv": int(sc.model.nv),
-        "tasks": [type(t).__name__ for t in tasks],
-        "limits": [type(lim).__name__ for lim in limits],
-        "median_us": float(np.median(call)),
-        "p99_us": float(np.percentile(call, 99)),
-        "mean_us": float(np.mean(call)),
-        "median_build_us": float(np.median(build)),
-        "median_qp_us": float(np.median(qp)),
-        "median_solver_us": float(np.median(inside)),
-        "failures": failures,
-        "call_us": call,
-        "build_us": build,
-        "qp_us": qp,
-        "solver_us": inside,
-    }
+    loop = MinkLoop(dt=dt, collision=collision, solver=solver, warmup=warmup, scene=scene)
+    loop.run(warmup + steps)
+    return loop.summary()
 
 
 if __name__ == "__main__":

@@ -32,10 +32,14 @@ in the same run.
 states), the headless real-time factor of the 5 s preset run (physics, exact metrics and
 telemetry included), and — when mink is installed (``pip install taskstack[mink]``) — what a
 user would pick instead: ``mink.solve_ik`` (daqp) on the same model with the two tool frame
-tasks, a posture task and configuration/velocity limits (see ``benchmarks.mink_baseline``).
+tasks, a posture task and configuration/velocity limits (see ``benchmarks.mink_baseline``),
+its calls spread over the replay as one more turn after the configurations'.
 The run ends with the control step's targets (``TARGET_*``) judged on its own figures, met or
-not — printed and in ``step_targets.csv``, never asserted (timings depend on the machine).
-Writes ``step.csv``, ``step_phases.csv``, ``step_targets.csv`` and ``step.png`` to ``--out``.
+not — printed and in ``step_targets.csv``, never asserted (timings depend on the machine) —
+and, with mink, the same µs targets as multiples of ``mink.solve_ik`` in the same run (each
+target over ``MINK_REFERENCE_US``, what mink took where the targets were set): the machine's
+Python speed taken out (``step_targets_mink.csv``). Writes ``step.csv``, ``step_phases.csv``,
+the targets and ``step.png`` to ``--out``.
 """
 
 from __future__ import annotations
@@ -45,7 +49,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -56,6 +60,9 @@ from server.sim.session import SOLVE_BUDGET, Session, SolverConfig
 from server.sim.telemetry import StepRecord
 from tasks.hlp.solver import Solver
 from tasks.presets import load_preset
+
+if TYPE_CHECKING:
+    from benchmarks.mink_baseline import MinkLoop
 
 PRESET = "dual_arm_assembly"
 DEFAULT_STEPS = 5000
@@ -70,6 +77,9 @@ TARGET_HEADLESS_RTF = 10.0  # headless 5 s run, real-time factor, at least
 TARGET_ADAPTIVE_RATIO = 1.3  # wlp-adaptive / wlp per call, at most
 TARGET_HQP_MEDIAN_US = 100.0  # hqp (daqp) Solver.solve, at most (and 0 failures)
 RUN_PHASE = "HiGHS run() + solution (check failed)"  # the phase timer's label
+# mink.solve_ik per call on the machine the targets were set on (the issue quotes 99–125 µs):
+# the slowest, so that the targets read as multiples of it are the strictest.
+MINK_REFERENCE_US = 125.0
 
 
 @dataclass(frozen=True)
@@ -167,10 +177,16 @@ def record_sequence(steps: int) -> list[tuple[np.ndarray, np.ndarray, dict[str, 
 
 
 def replay(
-    states: list, configs: tuple[Config, ...], *, block: int = DEFAULT_BLOCK, progress: bool
+    states: list,
+    configs: tuple[Config, ...],
+    *,
+    block: int = DEFAULT_BLOCK,
+    progress: bool,
+    turn: Callable[[], None] | None = None,
 ) -> list[Series]:
     """Every configuration on every recorded state: ``block`` consecutive steps per
-    configuration, the configurations in turn (``block = 1``: interleaved step by step)."""
+    configuration, the configurations in turn (``block = 1``: interleaved step by step);
+    ``turn``, if given, takes one more turn after theirs (the mink baseline's steps)."""
     preset = load_preset(PRESET)
     sessions = []
     for c in configs:
@@ -193,6 +209,8 @@ def replay(
                 c0 = time.process_time()
                 rec = session.step()
                 ser.add(rec, time.process_time() - c0)
+        if turn is not None:
+            turn()
     return series
 
 
@@ -287,7 +305,8 @@ def headless_rtf(repeat: int = 3) -> tuple[float, float]:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--steps", type=int, default=DEFAULT_STEPS, help="length of the sequence")
     p.add_argument("--phase-steps", type=int, default=1000, help="steps of the phase breakdown")
-    p.add_argument("--mink-steps", type=int, default=2000, help="calls of the mink baseline")
+    p.add_argument("--mink-steps", type=int, default=2000,
+                   help="calls of the mink baseline (in turns with the replay's)")  # fmt: skip
     p.add_argument(
         "--block",
         type=int,
@@ -309,7 +328,13 @@ def run(args: argparse.Namespace) -> int:
     ]))  # fmt: skip
     t0 = time.perf_counter()
     states = record_sequence(args.steps)
-    series = replay(states, CONFIGS, block=args.block, progress=not args.no_progress)
+    mink = _mink_loop()
+    turn = None
+    if mink is not None:  # its steps spread over the replay's turns: the same machine phases
+        turns = -(-len(states) // max(1, args.block))
+        per_turn = -(-(mink.warmup + args.mink_steps) // turns)
+        turn = lambda: mink.run(per_turn)  # noqa: E731
+    series = replay(states, CONFIGS, block=args.block, progress=not args.no_progress, turn=turn)
     rows = [s.row(ts) for s in series]
     common.write_csv(out / "step.csv", rows)
     cols = ("control", "solve", "solver")
@@ -331,13 +356,19 @@ def run(args: argparse.Namespace) -> int:
     rtf, wall = headless_rtf()
     print(f"\nHeadless 5 s dual-arm wlp-ℓ1 run (physics, exact metrics, telemetry): {wall:.3f} s "
           f"wall, real-time factor {rtf:.1f}× (best of 3)")  # fmt: skip
-    _mink(args.mink_steps, by)
+    mink_res = _mink(mink, by)
     targets = target_rows(by, ph, rtf)
     common.write_csv(out / "step_targets.csv", targets)
     print("\nTargets (this run, this machine):")
-    print(common.format_table(["target", "measured", "met"],
-                              [[t["target"], t["measured"], _verdict(t["met"])]
-                               for t in targets]))  # fmt: skip
+    _print_targets(targets)
+    if mink_res is not None:
+        relative = relative_rows(by, mink_res["median_us"])
+        common.write_csv(out / "step_targets_mink.csv", relative)
+        print(f"\nThe same µs targets as multiples of mink.solve_ik in this run "
+              f"({mink_res['median_us']:.0f} µs; they were set where it took "
+              f"{MINK_REFERENCE_US:g}): "
+              "what the code costs against a Python IK step on the same machine")  # fmt: skip
+        _print_targets(relative)
     _plot(series, out / "step.png", ts)
     print(f"\nwrote {out / 'step.csv'}, {out / 'step_phases.csv'}, {out / 'step_targets.csv'}, "
           f"{out / 'step.png'} ({time.perf_counter() - t0:.0f} s)")  # fmt: skip
@@ -346,6 +377,35 @@ def run(args: argparse.Namespace) -> int:
 
 def _verdict(met: bool | None) -> str:
     return "—" if met is None else "yes" if met else "NO"
+
+
+def _print_targets(rows: list[dict[str, Any]]) -> None:
+    print(common.format_table(["target", "measured", "met"],
+                              [[t["target"], t["measured"], _verdict(t["met"])]
+                               for t in rows]))  # fmt: skip
+
+
+def relative_rows(by: dict[str, dict[str, Any]], mink_us: float) -> list[dict[str, Any]]:
+    """The µs targets of the control step as multiples of ``mink.solve_ik``'s median call
+    (``target / MINK_REFERENCE_US``), against this run's figures divided by this run's mink
+    median ``mink_us``: the targets with the machine's Python speed taken out. (HiGHS's
+    ``run()`` and the headless run, mostly C++ and MuJoCo, are left out.)"""
+    wlp, hqp = "wlp-l1", "hqp-l2 (daqp)"
+    figures = [(wlp, "control_median_us", "wlp-ℓ1 control step median", TARGET_CONTROL_MEDIAN_US),
+               (wlp, "control_p99_us", "wlp-ℓ1 control step p99", TARGET_CONTROL_P99_US),
+               (wlp, "solve_median_us", "wlp-ℓ1 Solver.solve median", TARGET_SOLVE_MEDIAN_US),
+               (hqp, "solve_median_us", "hqp (daqp) Solver.solve median",
+                TARGET_HQP_MEDIAN_US)]  # fmt: skip
+    rows: list[dict[str, Any]] = []
+    for config, key, name, target_us in figures:
+        r = by.get(config)
+        if r is None:
+            continue
+        bound, ratio = target_us / MINK_REFERENCE_US, r[key] / mink_us
+        target = f"{name} ≤ {bound:.2f}× mink ({target_us:g} µs at {MINK_REFERENCE_US:g})"
+        measured = f"{ratio:.2f}× ({r[key]:.0f} µs)"
+        rows.append({"target": target, "measured": measured, "met": ratio <= bound})
+    return rows
 
 
 def target_rows(
@@ -439,13 +499,22 @@ def _ratios(by: dict[str, dict[str, Any]]) -> None:
         )
 
 
-def _mink(steps: int, by: dict[str, dict[str, Any]]) -> None:
+def _mink_loop() -> MinkLoop | None:
+    """The mink baseline's closed loop (None without mink, a benchmark extra)."""
     try:
-        from benchmarks.mink_baseline import time_mink_solve_ik
-    except ImportError as err:  # mink is a benchmark extra
+        from benchmarks.mink_baseline import MinkLoop
+    except ImportError as err:
         print(f"\nmink baseline skipped: {err} (pip install taskstack[mink])")
-        return
-    res = time_mink_solve_ik(steps=steps)
+        return None
+    return MinkLoop()
+
+
+def _mink(loop: MinkLoop | None, by: dict[str, dict[str, Any]]) -> dict[str, Any] | None:
+    """``mink.solve_ik`` on the same model, timed in turns with the replay (None without
+    mink)."""
+    if loop is None or not loop.call:
+        return None
+    res = loop.summary()
     print(f"\n{res['tool']} solve_ik ({res['solver']}), dual iiwa, {', '.join(res['tasks'])}; "
           f"{', '.join(res['limits'])}: {res['median_us']:.0f} µs median per call (p99 "
           f"{res['p99_us']:.0f}; QP build {res['median_build_us']:.0f}, inside the solver "
@@ -455,6 +524,7 @@ def _mink(steps: int, by: dict[str, dict[str, Any]]) -> None:
         print(f"strict wlp-ℓ1 control step / mink call: "
               f"{wlp['control_median_us'] / res['median_us']:.2f}×; Solver.solve / mink call: "
               f"{wlp['solve_median_us'] / res['median_us']:.2f}×")  # fmt: skip
+    return res
 
 
 def _plot(series: list[Series], path: Path, ts: float) -> None:

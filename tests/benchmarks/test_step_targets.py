@@ -7,6 +7,7 @@ from typing import Any
 
 from benchmarks.step import (
     CONFIGS,
+    MINK_REFERENCE_US,
     RUN_PHASE,
     TARGET_ADAPTIVE_RATIO,
     TARGET_CONTROL_MEDIAN_US,
@@ -16,6 +17,7 @@ from benchmarks.step import (
     TARGET_RUN_MEDIAN_US,
     TARGET_SOLVE_MEDIAN_US,
     Series,
+    relative_rows,
     target_rows,
 )
 
@@ -89,3 +91,16 @@ def test_steps_over_ts_are_counted_by_wall_time_and_listed_with_their_cpu_time()
 def test_the_cpu_row_is_left_out_when_no_step_is_over_ts() -> None:
     rows = target_rows(*figures(slack=0.01))
     assert not any("CPU" in r["target"] for r in rows)
+
+
+def test_targets_relative_to_mink_scale_with_the_machine() -> None:
+    by, _, _ = figures(slack=0.01)  # every µs figure 1 % inside its target
+    for speed in (1.0, 1.6):  # mink (and every figure) as on the reference machine, 1.6× slower
+        scaled = {k: {q: v * speed if q.endswith("_us") else v for q, v in r.items()}
+                  for k, r in by.items()}  # fmt: skip
+        rows = relative_rows(scaled, MINK_REFERENCE_US * speed)
+        assert len(rows) == 4 and all(r["met"] for r in rows), rows
+        # the same figures against a mink 2 % faster than that: every ratio over its bound
+        rows = relative_rows(scaled, MINK_REFERENCE_US * speed * 0.98)
+        assert not any(r["met"] for r in rows), rows
+    assert relative_rows({}, MINK_REFERENCE_US) == []
