@@ -370,8 +370,9 @@ def run(args: argparse.Namespace) -> int:
               "what the code costs against a Python IK step on the same machine")  # fmt: skip
         _print_targets(relative)
     _plot(series, out / "step.png", ts)
+    targets_mink = f"{out / 'step_targets_mink.csv'}, " if mink_res is not None else ""
     print(f"\nwrote {out / 'step.csv'}, {out / 'step_phases.csv'}, {out / 'step_targets.csv'}, "
-          f"{out / 'step.png'} ({time.perf_counter() - t0:.0f} s)")  # fmt: skip
+          f"{targets_mink}{out / 'step.png'} ({time.perf_counter() - t0:.0f} s)")  # fmt: skip
     return 0
 
 
@@ -453,13 +454,15 @@ def target_rows(
             f"({hqp['failures']})", h_med,
             h_med <= TARGET_HQP_MEDIAN_US and hqp["failures"] == 0)  # fmt: skip
     over = sum(int(r["steps_over_Ts"]) for r in by.values())
-    add(f"no step over Ts, every configuration ({len(by)})", over, over == 0,
-        " step" if over == 1 else " steps")  # fmt: skip
+    add(f"no step over Ts, every configuration ({len(by)})", over, over == 0, _steps(over))
     if over:  # shown beside it: how many of them the process itself spent over Ts computing
         cpu = sum(int(r.get("steps_over_Ts_cpu", 0)) for r in by.values())
-        add("(of them, steps whose own CPU time exceeded Ts)", cpu, None,
-            " step" if cpu == 1 else " steps")  # fmt: skip
+        add("(of them, steps whose own CPU time exceeded Ts)", cpu, None, _steps(cpu))
     return rows
+
+
+def _steps(n: int) -> str:
+    return " step" if n == 1 else " steps"
 
 
 def _over_ts(by: dict[str, dict[str, Any]], ts: float) -> None:

@@ -258,7 +258,6 @@ class ElasticLP:
         self._seg_start = (row_start[:-1] - nh)[self._seg]
         self._seg_all = self._seg.size == nlev  # every level of the problem has rows
         self._seg_list = self._seg.tolist()
-        self._stats_kept_all = False  # stats.m holds level_sizes (no zero row last step)
 
     # ----------------------------------------------------------------- per step
     def refresh(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None = None) -> bool:
@@ -416,16 +415,12 @@ class ElasticLP:
         st = self.stats
         if keep_all and self._seg_all:  # the control loop's case: whole lists at once
             j = len(norm_sum)
-            st.norm_sum[:j], st.norm_min[:j] = norm_sum, mins
-            if not self._stats_kept_all:
-                st.m[:j] = self.level_sizes
-                self._stats_kept_all = True
+            st.m[:j], st.norm_sum[:j], st.norm_min[:j] = self.level_sizes, norm_sum, mins
             return
         m_kept = self.level_sizes if keep_all else np.add.reduceat(keep.astype(int), start)
         for j, k in enumerate(self._seg_list):
             st.m[k] = int(m_kept[k] if keep_all else m_kept[j])
             st.norm_sum[k], st.norm_min[k] = norm_sum[j], mins[j]
-        self._stats_kept_all = False
 
     def _refresh_zero_rows(self, soft: Rows, nrm: np.ndarray) -> None:
         """Without the LP's numbers: only which soft rows have no direction this step (their

@@ -115,11 +115,16 @@ class CompiledStack:
         ).astype(int)
         self._bound_lo = np.zeros(self._bound_cols.size)
         self._bound_hi = np.zeros(self._bound_cols.size)
-        # Each bound task's worst entry in one reduceat (it needs every task to own entries).
+        # Each bound task's worst entry in one reduceat over the tasks that own entries (a task
+        # without any reports 0).
         self._bound_names = [t.name for t in self._bound_tasks]
-        sizes = [sl.stop - sl.start for sl in self._bound_slices]
-        self._bound_starts = np.array([sl.start for sl in self._bound_slices], dtype=np.intp)
-        self._bound_reduce = bool(sizes) and min(sizes) > 0
+        owning = [
+            (t.name, sl.start)
+            for t, sl in zip(self._bound_tasks, self._bound_slices, strict=True)
+            if sl.stop > sl.start
+        ]
+        self._bound_owners = [name for name, _ in owning]
+        self._bound_starts = np.array([start for _, start in owning], dtype=np.intp)
         levels, start = [], 0
         for lvl in self.levels:
             sl = slice(start, start + lvl.m)
@@ -218,13 +223,10 @@ class CompiledStack:
         bound tasks in units of x (rad/s, 1/s), row tasks in their row units."""
         xc = x.take(self._bound_cols)
         worst = np.maximum(self._bound_lo - xc, xc - self._bound_hi)
-        if self._bound_reduce:
+        out = dict.fromkeys(self._bound_names, 0.0)
+        if self._bound_starts.size:
             per_task = np.maximum(np.maximum.reduceat(worst, self._bound_starts), 0.0)
-            out = dict(zip(self._bound_names, per_task.tolist(), strict=True))
-        else:
-            out = {}
-            for task, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
-                out[task.name] = max(float(_MAX(worst[sl], initial=0.0)), 0.0)
+            out.update(zip(self._bound_owners, per_task.tolist(), strict=True))
         buf = self._hard_rows
         for task, sl in zip(buf.tasks, buf.slices, strict=True):
             A, lb, ub = buf.view(sl)
