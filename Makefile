@@ -54,7 +54,7 @@ soak: install
 
 # The letter's robot experiments (dual-arm, didactical): markdown report + plots.
 reproduce: install
-	$(PY) -m benchmarks.reproduce
+	$(PY) -m taskstack.benchmarks.reproduce
 
 clean:
 	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis benchmarks/out webui/node_modules webui/dist

@@ -18,13 +18,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from benchmarks import common
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.result import SolveResult, Verification
-from tasks.hlp.solver import Solver
-from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
-from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
+from taskstack.benchmarks import common
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.result import SolveResult, Verification
+from taskstack.hlp.solver import Solver
+from taskstack.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
+from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
 LEVELS = tuple(range(2, 11))
 DEFAULT_PROBLEMS = 300
@@ -347,7 +346,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.accuracy", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m taskstack.benchmarks.accuracy", description=__doc__)
     add_arguments(p)
     return run(p.parse_args(argv))
 

@@ -11,7 +11,7 @@ import argparse
 from collections.abc import Callable
 from types import ModuleType
 
-from benchmarks import (
+from taskstack.benchmarks import (
     accuracy,
     dt_vs_slp,
     highs_options,

@@ -19,10 +19,9 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
-
-from tasks.hlp.compare import levels_match
-from tasks.hlp.result import SolveResult
-from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
+from taskstack.hlp.compare import levels_match
+from taskstack.hlp.result import SolveResult
+from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
 T = TypeVar("T")
 M = TypeVar("M")
@@ -133,7 +132,7 @@ def level_errors(res: SolveResult, ref: SolveResult) -> np.ndarray:
 
 def matches(res: SolveResult, ref: SolveResult, *, abs_tol: float = LEVEL_MATCH_ABS,
             rel_tol: float = LEVEL_MATCH_REL) -> bool:  # fmt: skip
-    """Level-wise match (``tasks.hlp.compare``); a non-optimal ``res`` never matches."""
+    """Level-wise match (``taskstack.hlp.compare``); a non-optimal ``res`` never matches."""
     if not (res.ok and ref.ok) or len(res.violations) != len(ref.violations):
         return False
     return levels_match(res.violations, ref.violations, abs_tol=abs_tol, rel_tol=rel_tol)

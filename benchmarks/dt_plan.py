@@ -1,8 +1,9 @@
-"""Compiled duality-trick LP against the former per-call build (``python -m benchmarks.dt_plan``).
+"""Compiled duality-trick LP against the former per-call build
+(``python -m taskstack.benchmarks.dt_plan``).
 
 *old* is the former DT (the folded LP rebuilt with scipy.sparse on every call; kept as
 ``LegacyDualityTrickLP`` in tests/hlp/test_dt_plan.py), *new* the compiled
-:class:`tasks.hlp.methods.dt.DualityTrickLP` (the folded LP compiled once per elastic
+:class:`taskstack.hlp.methods.dt.DualityTrickLP` (the folded LP compiled once per elastic
 structure and key, its numbers gathered per call; x bounds ``|b| ≥ DT_BOX_RELAX`` left out and
 checked; an SLP answer when the folded LP fails numerically), *new LP* the same without that
 fallback (what the folded LP alone achieves).
@@ -35,14 +36,15 @@ from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
 
-from benchmarks import common
-from tasks.hlp.compare import level_mismatch
-from tasks.hlp.methods.dt import REFUSED, DualityTrickLP, problem_folded_size
-from tasks.hlp.problem import HierarchicalProblem
-from tasks.hlp.random_family import feasible_hierarchy, random_problem
-from tasks.hlp.result import SolveResult, Verification
-from tasks.hlp.solver import Solver, solve
-from tasks.tolerances import DT_BOX_RELAX, DT_MAX_NNZ, DT_MAX_ROWS
+from taskstack.benchmarks import common
+from taskstack.hlp.compare import level_mismatch
+from taskstack.hlp.methods.dt import REFUSED, DualityTrickLP, problem_folded_size
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.random_family import feasible_hierarchy, random_problem
+from taskstack.hlp.result import SolveResult, Verification
+from taskstack.hlp.solver import Solver, solve
+from taskstack.tolerances import DT_BOX_RELAX, DT_MAX_NNZ, DT_MAX_ROWS
+
 from tests.hlp.strategies import make_hierarchy
 from tests.hlp.test_dt_plan import LegacyDualityTrickLP
 
@@ -177,8 +179,8 @@ LOOP_COLUMNS = (
 
 def run_loop(preset: str, steps: int, show: bool) -> list[dict[str, Any]]:
     """Old and new DT sessions of ``preset``, stepped alternately."""
-    from server.sim.session import Session, SolverConfig
-    from tasks.presets import load_preset
+    from taskstack.presets import load_preset
+    from taskstack.server.sim.session import Session, SolverConfig
 
     sessions = {}
     for impl in ("old", "new"):
@@ -215,7 +217,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the three parts; print tables, write CSV and a markdown report."""
-    from benchmarks.dt_vs_slp import problem_rng
+    from taskstack.benchmarks.dt_vs_slp import problem_rng
 
     out = common.out_dir(args.out)
     report = out / "dt_plan.md"
@@ -275,7 +277,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.dt_plan", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m taskstack.benchmarks.dt_plan", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     add_arguments(p)
     return run(p.parse_args(argv))

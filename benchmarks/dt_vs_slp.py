@@ -17,12 +17,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from benchmarks import common
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.result import SolveResult
-from tasks.hlp.solver import Solver
-from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
+from taskstack.benchmarks import common
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.result import SolveResult
+from taskstack.hlp.solver import Solver
+from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
 LEVELS = tuple(range(2, 9))
 DEFAULT_PROBLEMS = 300
@@ -215,7 +214,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.dt_vs_slp", description=__doc__)
+    p = argparse.ArgumentParser(
+        prog="python -m taskstack.benchmarks.dt_vs_slp", description=__doc__
+    )
     add_arguments(p)
     return run(p.parse_args(argv))
 

@@ -11,7 +11,7 @@ option set: the median / p99 time of HiGHS ``run()`` (``SolveResult.solver_time_
 retry included), the whole ``Solver.solve`` call, simplex iterations per call, and how many
 first runs ended in an error status ("Not Set", "Unknown": the hot start failed and the cold
 primal retry answered), and failed calls (with a budget: time limits).
-``tasks.hlp.backends.highs.HIGHS_OPTIONS`` holds the chosen set (``LARGE_LP_OPTIONS`` on top of
+``taskstack.hlp.backends.highs.HIGHS_OPTIONS`` holds the chosen set (``LARGE_LP_OPTIONS`` on top of
 it for DT); the others are the alternatives tried. Writes ``highs_options.csv``.
 """
 
@@ -21,15 +21,14 @@ import argparse
 from typing import Any
 
 import numpy as np
-
-from benchmarks import common, hotstart
-from benchmarks.step import PRESET, record_sequence
-from server.sim.session import SOLVE_BUDGET
-from tasks.hlp.backends.highs import HIGHS_OPTIONS, LARGE_LP_OPTIONS
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.solver import Solver
-from tasks.presets import load_preset
-from tasks.stack import StackState, compile_stack
+from taskstack.benchmarks import common, hotstart
+from taskstack.benchmarks.step import PRESET, record_sequence
+from taskstack.hlp.backends.highs import HIGHS_OPTIONS, LARGE_LP_OPTIONS
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.solver import Solver
+from taskstack.presets import load_preset
+from taskstack.server.sim.session import SOLVE_BUDGET
+from taskstack.stack import StackState, compile_stack
 
 OPTION_SETS: dict[str, dict[str, object]] = {
     "chosen (HIGHS_OPTIONS)": {},

@@ -28,12 +28,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from benchmarks import common
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.result import SolveResult, Verification
-from tasks.hlp.solver import Solver
-from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
+from taskstack.benchmarks import common
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.result import SolveResult, Verification
+from taskstack.hlp.solver import Solver
+from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
 N = 17
 LEFT, RIGHT = np.arange(0, 7), np.arange(7, 14)
@@ -354,7 +353,7 @@ def _step_rows(traces: Sequence[Trace]) -> list[dict[str, Any]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.hotstart", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m taskstack.benchmarks.hotstart", description=__doc__)
     add_arguments(p)
     return run(p.parse_args(argv))
 

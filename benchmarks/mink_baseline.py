@@ -35,8 +35,7 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
-
-from tasks.robot.models import VELOCITY_LIMIT, dual_iiwa_path
+from taskstack.robot.models import VELOCITY_LIMIT, dual_iiwa_path
 
 TS = 0.005  # [s] the preset's control period
 CLEARANCE = 0.3  # [m] the preset's tool clearance d_min (two spheres of radius d_min / 2)
@@ -72,7 +71,7 @@ def dual_iiwa_model(clearance: float | None = None) -> mujoco.MjModel:
 
 def preset_start(model: mujoco.MjModel) -> np.ndarray:
     """The preset's start configuration in the model's ``qpos`` order (tool tips at ``A``)."""
-    from tasks.presets import load_preset
+    from taskstack.presets import load_preset
 
     q0 = load_preset(PRESET).initial_state.q
     q = np.zeros(model.nq)
@@ -83,7 +82,7 @@ def preset_start(model: mujoco.MjModel) -> np.ndarray:
 
 def preset_paths() -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
     """``side → (A, B, rate)``: the preset's tool paths [m] and progress rates [1/s]."""
-    from tasks.presets import load_preset
+    from taskstack.presets import load_preset
 
     tasks = {t.name: t for lv in load_preset(PRESET).stack.levels for t in lv.tasks}
     out = {}

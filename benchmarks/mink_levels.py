@@ -1,10 +1,10 @@
 """Strict vs weighted priorities on the dual iiwa14: ``mink.solve_ik`` (DAQP) and the adapter.
 
-The scene is :mod:`benchmarks.mink_baseline`'s (the ``dual_arm_assembly`` preset with mink
+The scene is :mod:`taskstack.benchmarks.mink_baseline`'s (the ``dual_arm_assembly`` preset with mink
 objects: tool targets moving along the preset's paths, tools pointing down, posture to the
 start pose, ``ConfigurationLimit`` + ``VelocityLimit`` 50 °/s; scene ``clearance`` adds the
 0.3 m tool-clearance ``CollisionAvoidanceLimit``). The strict stack
-(:class:`tasks.integrations.mink.StrictIK`, ``wlp-adaptive``, ℓ1 regularisation) has the levels
+(:class:`taskstack.integrations.mink.StrictIK`, ``wlp-adaptive``, ℓ1 regularisation) has the levels
 
 1. ``vertical tools``: two orientation-only ``FrameTask`` s (rows in rad),
 2. ``left tool``: the left tool tip's position ``FrameTask`` (m),
@@ -55,8 +55,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-from benchmarks import common
+from taskstack.benchmarks import common
 
 LEVEL_NAMES = ("vertical tools", "left tool", "right tool", "posture")
 LEVEL_UNITS = ("rad", "m", "m", "rad")
@@ -71,7 +70,7 @@ TARGET_RATIO = 2.0  # strict within 2× of mink's weighted call (median)
 
 def strict_stack(scene: Any, *, method: str = "wlp-adaptive", regularization: str = "l1") -> Any:
     """The strict stack of the scene's split tasks (see the module docstring)."""
-    from tasks.integrations.mink import StrictIK
+    from taskstack.integrations.mink import StrictIK
 
     o, p = scene.orientations, scene.positions
     return StrictIK(
@@ -108,7 +107,7 @@ def run_levels(
 ) -> list[Trace]:
     """The closed loop on ``scene`` (``free`` or ``clearance``) recorded, then every method
     timed on it in blocks (module docstring)."""
-    from benchmarks.mink_baseline import TS, make_scene
+    from taskstack.benchmarks.mink_baseline import TS, make_scene
 
     sc = make_scene(collision=scene == "clearance")
     cfg = sc.configuration
@@ -179,8 +178,7 @@ _Call = tuple[np.ndarray | None, float | None, float | None]  # v, solve µs, so
 def _mink_call(cfg: Any, tasks: list[Any], limits: list[Any]) -> Any:
     """``mink.solve_ik`` on ``tasks`` (its solve times come from :func:`_mink_qp`)."""
     import mink
-
-    from benchmarks.mink_baseline import TS
+    from taskstack.benchmarks.mink_baseline import TS
 
     def call() -> _Call:
         try:
@@ -195,8 +193,7 @@ def _mink_qp(cfg: Any, tasks: list[Any], limits: list[Any]) -> tuple[float, floa
     """The QP of ``mink.solve_ik`` built again and solved once: µs of the solve, inside DAQP."""
     import mink
     import qpsolvers
-
-    from benchmarks.mink_baseline import TS
+    from taskstack.benchmarks.mink_baseline import TS
 
     problem = mink.build_ik(cfg, tasks, TS, limits=limits)
     t0 = time.perf_counter()
@@ -205,7 +202,7 @@ def _mink_qp(cfg: Any, tasks: list[Any], limits: list[Any]) -> tuple[float, floa
 
 
 def _strict_call(cfg: Any, stack: Any) -> Any:
-    from benchmarks.mink_baseline import TS
+    from taskstack.benchmarks.mink_baseline import TS
 
     def call() -> _Call:
         sol = stack.solve(cfg, TS)
@@ -217,7 +214,7 @@ def _strict_call(cfg: Any, stack: Any) -> Any:
 
 def lex_compare(a: np.ndarray, b: np.ndarray) -> int:
     """+1 when ``a`` is lexicographically worse than ``b`` (LEVEL_MATCH tolerances), −1 better."""
-    from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
+    from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
     for x, y in zip(a, b, strict=True):
         if abs(x - y) > LEVEL_MATCH_ABS + LEVEL_MATCH_REL * abs(y):
@@ -420,7 +417,7 @@ def _step_rows(traces: Sequence[Trace]) -> list[dict[str, Any]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(
-        prog="python -m benchmarks.mink_levels",
+        prog="python -m taskstack.benchmarks.mink_levels",
         description=__doc__,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )

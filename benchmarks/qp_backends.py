@@ -4,9 +4,9 @@ Three measurements, one persistent method object per backend (as a ``Solver`` ke
 
 1. **hqp, random family** (letter Table I family: n = 25, 2–10 levels, ``--problems`` each,
    ``l2`` regularisation = HQP's Tikhonov step): per call of ``LexLeastSquares.solve``.
-2. **hqp, dual-arm sequence** (``benchmarks.hotstart``: the recorded ``--steps``-step
+2. **hqp, dual-arm sequence** (``taskstack.benchmarks.hotstart``: the recorded ``--steps``-step
    control-loop sequence, 17 variables): per call, the same objects across steps.
-3. **ℓ2 step, dual-arm sequence**: ``tasks.hlp.methods.l2.l2_step`` with the step's SLP
+3. **ℓ2 step, dual-arm sequence**: ``taskstack.hlp.methods.l2.l2_step`` with the step's SLP
    optima and SLP's x as the seed, per backend; ``|Δx|`` is the largest difference between
    the two backends' answers.
 
@@ -28,17 +28,16 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from benchmarks import common
-from benchmarks.hotstart import record_sequence
-from tasks.hlp.backends.qp import QP_BACKENDS, make_qp
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Tally
-from tasks.hlp.methods.hqp import LexLeastSquares
-from tasks.hlp.methods.l2 import l2_step
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.solver import Solver
+from taskstack.benchmarks import common
+from taskstack.benchmarks.hotstart import record_sequence
+from taskstack.hlp.backends.qp import QP_BACKENDS, make_qp
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import Tally
+from taskstack.hlp.methods.hqp import LexLeastSquares
+from taskstack.hlp.methods.l2 import l2_step
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.solver import Solver
 
 LEVELS = tuple(range(2, 11))
 DEFAULT_PROBLEMS = 100
@@ -176,7 +175,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m benchmarks.qp_backends", description=__doc__)
+    p = argparse.ArgumentParser(
+        prog="python -m taskstack.benchmarks.qp_backends", description=__doc__
+    )
     add_arguments(p)
     return run(p.parse_args(argv))
 

@@ -39,8 +39,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
-
-from benchmarks import common
+from taskstack.benchmarks import common
 
 ROOT = Path(__file__).resolve().parents[1]
 PRESETS = ("dual_arm_assembly", "interactive")
@@ -263,7 +262,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     out = common.out_dir(args.out)
-    cmd = [sys.executable, "-m", "server.serve", "--port", "0", "--viser-port", "0"]
+    cmd = [sys.executable, "-m", "taskstack.server.serve", "--port", "0", "--viser-port", "0"]
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)  # fmt: skip
@@ -366,7 +365,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.soak", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m taskstack.benchmarks.soak", description=__doc__
+    )
     add_arguments(parser)
     return run(parser.parse_args(argv))
 

@@ -32,7 +32,8 @@ in the same run.
 states), the headless real-time factor of the 5 s preset run (physics, exact metrics and
 telemetry included), and — when mink is installed (``pip install taskstack[mink]``) — what a
 user would pick instead: ``mink.solve_ik`` (daqp) on the same model with the two tool frame
-tasks, a posture task and configuration/velocity limits (see ``benchmarks.mink_baseline``),
+tasks, a posture task and configuration/velocity limits
+(see ``taskstack.benchmarks.mink_baseline``),
 its calls spread over the replay as one more turn after the configurations'.
 The run ends with the control step's targets (``TARGET_*``) judged on its own figures, met or
 not — printed and in ``step_targets.csv``, never asserted (timings depend on the machine) —
@@ -52,17 +53,16 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-
-from benchmarks import common
-from server.sim.headless import run_preset
-from server.sim.heap import settle_heap
-from server.sim.session import SOLVE_BUDGET, Session, SolverConfig
-from server.sim.telemetry import StepRecord
-from tasks.hlp.solver import Solver
-from tasks.presets import load_preset
+from taskstack.benchmarks import common
+from taskstack.hlp.solver import Solver
+from taskstack.presets import load_preset
+from taskstack.server.sim.headless import run_preset
+from taskstack.server.sim.heap import settle_heap
+from taskstack.server.sim.session import SOLVE_BUDGET, Session, SolverConfig
+from taskstack.server.sim.telemetry import StepRecord
 
 if TYPE_CHECKING:
-    from benchmarks.mink_baseline import MinkLoop
+    from taskstack.benchmarks.mink_baseline import MinkLoop
 
 PRESET = "dual_arm_assembly"
 DEFAULT_STEPS = 5000
@@ -505,7 +505,7 @@ def _ratios(by: dict[str, dict[str, Any]]) -> None:
 def _mink_loop() -> MinkLoop | None:
     """The mink baseline's closed loop (None without mink, a benchmark extra)."""
     try:
-        from benchmarks.mink_baseline import MinkLoop
+        from taskstack.benchmarks.mink_baseline import MinkLoop
     except ImportError as err:
         print(f"\nmink baseline skipped: {err} (pip install taskstack[mink])")
         return None

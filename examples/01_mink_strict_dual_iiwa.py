@@ -22,9 +22,8 @@ import time
 
 import mink
 import numpy as np
-
-from benchmarks.mink_baseline import dual_iiwa_model, preset_paths, preset_start
-from tasks.integrations.mink import StrictIK
+from taskstack.benchmarks.mink_baseline import dual_iiwa_model, preset_paths, preset_start
+from taskstack.integrations.mink import StrictIK
 
 DT = 0.005  # [s]
 DURATION = 5.0  # [s]

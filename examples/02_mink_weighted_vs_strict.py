@@ -2,7 +2,7 @@
 
 ``mink.solve_ik`` minimises Σ cost²·‖J·Δq + α·e‖² over all tasks: a high-priority task keeps
 only its weight, so the QP pays some of it for a lower one. The strict stack of the same task
-objects (``tasks.integrations.mink.StrictIK``) never does — neither with its default
+objects (``taskstack.integrations.mink.StrictIK``) never does — neither with its default
 ``wlp-adaptive`` (each level's ℓ1 violation minimised in turn) nor with ``method="hqp"`` (each
 level's squared error minimised in turn, mink's own measure). Two cases, the stack of example 1:
 
@@ -23,9 +23,8 @@ from __future__ import annotations
 import mink
 import numpy as np
 import qpsolvers
-
-from benchmarks.mink_baseline import dual_iiwa_model, preset_paths, preset_start
-from tasks.integrations.mink import StrictIK
+from taskstack.benchmarks.mink_baseline import dual_iiwa_model, preset_paths, preset_start
+from taskstack.integrations.mink import StrictIK
 
 DT = 0.005  # [s]
 DURATION = 5.0  # [s]

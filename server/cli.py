@@ -12,10 +12,16 @@ import sys
 from collections.abc import Sequence
 from importlib.metadata import entry_points
 
-from server.cli_args import EXIT_OK, EXIT_USAGE, documents_or_report, positive_float, read_json
-from tasks.hlp.methods.dt import dt_refusal
-from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.hlp.solver import Solver
+from taskstack.hlp.methods.dt import dt_refusal
+from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.hlp.solver import Solver
+from taskstack.server.cli_args import (
+    EXIT_OK,
+    EXIT_USAGE,
+    documents_or_report,
+    positive_float,
+    read_json,
+)
 
 COMMANDS_GROUP = "taskstack.commands"  # entry points adding sub-commands (parsers → func)
 
@@ -38,12 +44,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--indent", type=int, default=None, help="pretty-print the JSON output")
     p.add_argument("--certificate", action="store_true",
                    help="add a checkable optimality certificate to each result")  # fmt: skip
-    from server.serve import add_serve_parser
-    from server.sim.cli import add_run_parser
+    from taskstack.server.serve import add_serve_parser
+    from taskstack.server.sim.cli import add_run_parser
 
     add_run_parser(sub)
     add_serve_parser(sub)
-    from server.verify_cli import add_verify_parser
+    from taskstack.server.verify_cli import add_verify_parser
 
     add_verify_parser(sub)
     for ep in entry_points(group=COMMANDS_GROUP):  # e.g. `bench` (benchmarks/cli.py)
@@ -76,7 +82,7 @@ def cmd_solve(args: argparse.Namespace) -> int:
         prob, rb = d.to_problem(), d.to_rate_bounds()
         res = solver.solve(prob, rate_bounds=rb)
         if args.certificate:
-            from tasks.hlp.certificate import certify_result
+            from taskstack.hlp.certificate import certify_result
 
             results.append(certify_result(prob, res, rate_bounds=rb))
         else:
@@ -92,15 +98,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command == "solve":
         return cmd_solve(args)
     if args.command == "verify":
-        from server.verify_cli import run_verify
+        from taskstack.server.verify_cli import run_verify
 
         return run_verify(args)
     if args.command == "serve":
-        from server.serve import run_serve
+        from taskstack.server.serve import run_serve
 
         return run_serve(args)
     if args.command == "run":
-        from server.sim.cli import run_headless
+        from taskstack.server.sim.cli import run_headless
 
         return run_headless(args)
     if hasattr(args, "func"):  # a command of another package (an entry point)

@@ -7,7 +7,7 @@ import json
 import sys
 from typing import Any
 
-from tasks.hlp.document import DocumentError, ProblemDocument, parse_documents
+from taskstack.hlp.document import DocumentError, ProblemDocument, parse_documents
 
 EXIT_OK = 0
 EXIT_USAGE = 2  # bad input: a message names what is wrong

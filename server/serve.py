@@ -8,7 +8,7 @@
 The API port is bound here, before uvicorn starts, so a busy port is an error (exit 1) and
 ``--port 0`` picks a free one; Viser silently moves to the next free port, so its real port is
 read back. Both URLs are printed once the API answers (the line ``ready`` follows them).
-The simulation loop runs in a child process (``server.live.loop``). SIGINT/SIGTERM stop
+The simulation loop runs in a child process (``taskstack.server.live.loop``). SIGINT/SIGTERM stop
 uvicorn, then the scene, Viser and the loop process (asked to stop, terminated if it does not
 within a second); the ports are free when the process exits.
 """
@@ -24,7 +24,7 @@ import threading
 import time
 from typing import Any
 
-from tasks.presets import list_presets
+from taskstack.presets import list_presets
 
 EXIT_OK = 0
 EXIT_ERROR = 1
@@ -96,10 +96,9 @@ def run_serve(args: argparse.Namespace) -> int:
 def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
     import uvicorn
     import viser
-
-    from server.api import create_app
-    from server.live import LiveClient, LoopError
-    from server.scene import LiveScene
+    from taskstack.server.api import create_app
+    from taskstack.server.live import LiveClient, LoopError
+    from taskstack.server.scene import LiveScene
 
     try:
         sock = _bind(args.host, args.port)
@@ -159,7 +158,7 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m server.serve`` (the same options as ``taskstack serve``)."""
+    """``python -m taskstack.server.serve`` (the same options as ``taskstack serve``)."""
     parser = argparse.ArgumentParser(prog="taskstack")
     add_serve_parser(parser.add_subparsers(dest="command", required=True))
     return run_serve(parser.parse_args(["serve", *(argv if argv is not None else sys.argv[1:])]))

@@ -12,8 +12,8 @@ import json
 import sys
 from typing import Any
 
-from server.cli_args import EXIT_OK, EXIT_USAGE, documents_or_report, read_json
-from tasks.hlp.certificate import CertificateError, VerifyReport, verify_result
+from taskstack.hlp.certificate import CertificateError, VerifyReport, verify_result
+from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, documents_or_report, read_json
 
 EXIT_NOT_VERIFIED = 1
 

@@ -2,10 +2,10 @@
 
 The public surface::
 
-    from tasks import HierarchicalProblem, Solver, solve
+    from taskstack import HierarchicalProblem, Solver, solve
 """
 
-from tasks.hlp import (
+from taskstack.hlp import (
     HierarchicalProblem,
     Level,
     Method,
@@ -18,7 +18,7 @@ from tasks.hlp import (
     Verification,
     solve,
 )
-from tasks.hlp.certificate import Certificate, VerifyReport, certify, verify
+from taskstack.hlp.certificate import Certificate, VerifyReport, certify, verify
 
 __all__ = [
     "Certificate",

@@ -1,7 +1,7 @@
 """Every input limit of Taskstack, named, in one place.
 
 What a document, an edit or a request may hold. The problem document
-(:mod:`tasks.hlp.document`), the stack document and its edits, the API and the CLI all read
+(:mod:`taskstack.hlp.document`), the stack document and its edits, the API and the CLI all read
 these, so one refusal reads the same everywhere.
 """
 

@@ -10,13 +10,12 @@ from fastapi import FastAPI
 from fastapi.openapi.utils import get_openapi
 from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
-
-from server.api import routes_debug, routes_session, routes_solve, routes_stack
-from server.api.errors import BodyGuard, install_error_handlers
-from server.api.solve_pool import SolvePool
-from server.api.ws_models import message_schemas
-from server.live import LiveClient
-from tasks.hlp.document import ProblemDocument
+from taskstack.hlp.document import ProblemDocument
+from taskstack.server.api import routes_debug, routes_session, routes_solve, routes_stack
+from taskstack.server.api.errors import BodyGuard, install_error_handlers
+from taskstack.server.api.solve_pool import SolvePool
+from taskstack.server.api.ws_models import message_schemas
+from taskstack.server.live import LiveClient
 
 REPO_WEBUI_DIST = Path(__file__).resolve().parents[2] / "webui" / "dist"
 WEBUI_ENV = "TASKSTACK_WEBUI_DIST"

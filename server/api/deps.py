@@ -6,9 +6,8 @@ import dataclasses
 from typing import Any
 
 from fastapi import Request
-
-from server.api.models import ErrorResponse, SimStatusModel, StackResponse
-from server.live import LiveClient, SimStatus, StackView
+from taskstack.server.api.models import ErrorResponse, SimStatusModel, StackResponse
+from taskstack.server.live import LiveClient, SimStatus, StackView
 
 
 def get_live(request: Request) -> LiveClient:

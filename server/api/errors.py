@@ -31,11 +31,10 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
-
-from server.live import LoopError
-from tasks.errors import error_fields
-from tasks.hlp.document import DocumentError
-from tasks.stack.edits import EditError, EditErrorKind
+from taskstack.errors import error_fields
+from taskstack.hlp.document import DocumentError
+from taskstack.server.live import LoopError
+from taskstack.stack.edits import EditError, EditErrorKind
 
 MAX_BODY_BYTES = 1 << 20  # 1 MiB: stack documents and edits
 MAX_SOLVE_BODY_BYTES = 4 << 20  # 4 MiB: POST /api/solve

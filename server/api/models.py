@@ -1,9 +1,10 @@
 """Pydantic models of every request body and reply of the REST API.
 
 Units: time [s], joint positions [rad], velocities [rad/s], distances [m], progress [–],
-violations in each level's own units (see :mod:`server.sim.telemetry`). Numbers that may be
+violations in each level's own units (see
+:mod:`taskstack.server.sim.telemetry`). Numbers that may be
 non-finite in the simulation (a failed solve) are sent as ``null``. Method, regularisation and
-QP backend are the library's own enums (:mod:`tasks.hlp.settings`): the names below are theirs.
+QP backend are the library's own enums (:mod:`taskstack.hlp.settings`): the names below are theirs.
 """
 
 from __future__ import annotations
@@ -11,10 +12,9 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, RootModel
-
-from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.limits import MAX_LEVELS, MAX_STEPS_PER_CALL, MAX_TS
-from tasks.stack import StackDocument
+from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.limits import MAX_LEVELS, MAX_STEPS_PER_CALL, MAX_TS
+from taskstack.stack import StackDocument
 
 Num = float | None
 PositiveFinite = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
@@ -45,7 +45,7 @@ class ConflictRow(BaseModel):
 
 
 class ErrorResponse(BaseModel):
-    """Every 4xx/5xx reply (see :mod:`server.api.errors` for which status means what)."""
+    """Every 4xx/5xx reply (see :mod:`taskstack.server.api.errors` for which status means what)."""
 
     message: str
     detail: list[ErrorItem]
@@ -238,7 +238,7 @@ class LPPattern(BaseModel):
 
 # --------------------------------------------------------------------- telemetry
 class TelemetryRecord(BaseModel):
-    """One control step (see :class:`server.sim.telemetry.StepRecord`; newer fields pass)."""
+    """One control step (:class:`taskstack.server.sim.telemetry.StepRecord`; newer fields pass)."""
 
     model_config = ConfigDict(extra="allow")
 

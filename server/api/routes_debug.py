@@ -6,10 +6,9 @@ from typing import Annotated
 
 from fastapi import APIRouter, Depends
 from pydantic import BaseModel, ConfigDict, Field
-
-from server.api.deps import get_live, status_reply
-from server.api.models import SimStatusModel
-from server.live import LiveClient
+from taskstack.server.api.deps import get_live, status_reply
+from taskstack.server.api.models import SimStatusModel
+from taskstack.server.live import LiveClient
 
 router = APIRouter(tags=["debug"], include_in_schema=False)
 

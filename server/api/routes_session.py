@@ -8,10 +8,10 @@ import functools
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Depends, Query, Request, WebSocket
-
-from server.api.deps import BODY_ERRORS, errors, get_live, status_reply
-from server.api.errors import ApiError, from_loop
-from server.api.models import (
+from taskstack.presets import list_presets, load_preset
+from taskstack.server.api.deps import BODY_ERRORS, errors, get_live, status_reply
+from taskstack.server.api.errors import ApiError, from_loop
+from taskstack.server.api.models import (
     GhostRequest,
     GhostState,
     Health,
@@ -25,9 +25,8 @@ from server.api.models import (
     TelemetryRecord,
     TelemetryResponse,
 )
-from server.live import GHOST, MAIN, GhostSettings, LiveClient, LoopError
-from server.live.client import HISTORY
-from tasks.presets import list_presets, load_preset
+from taskstack.server.live import GHOST, MAIN, GhostSettings, LiveClient, LoopError
+from taskstack.server.live.client import HISTORY
 
 MAX_TELEMETRY = 2_000  # ≈ 10 s at ts = 5 ms; ~4 MB of JSON
 

@@ -7,15 +7,14 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import JSONResponse
-
-from server.api.deps import errors
-from server.api.errors import error_response, from_document, non_finite_path
-from server.api.models import PositiveFinite, SolveResponse
-from server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
-from tasks.hlp.document import DocumentError, parse_documents
-from tasks.hlp.methods.dt import dt_refusal
-from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.limits import MAX_BATCH, MAX_ROWS, MAX_VARIABLES
+from taskstack.hlp.document import DocumentError, parse_documents
+from taskstack.hlp.methods.dt import dt_refusal
+from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.limits import MAX_BATCH, MAX_ROWS, MAX_VARIABLES
+from taskstack.server.api.deps import errors
+from taskstack.server.api.errors import error_response, from_document, non_finite_path
+from taskstack.server.api.models import PositiveFinite, SolveResponse
+from taskstack.server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
 
 router = APIRouter(tags=["solve"])
 

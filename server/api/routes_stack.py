@@ -6,10 +6,11 @@ from collections.abc import Callable
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Path
-
-from server.api.deps import EDIT_ERRORS, get_live, stack_reply
-from server.api.errors import from_edit, from_loop
-from server.api.models import (
+from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.limits import MAX_LEVELS
+from taskstack.server.api.deps import EDIT_ERRORS, get_live, stack_reply
+from taskstack.server.api.errors import from_edit, from_loop
+from taskstack.server.api.models import (
     LevelPatch,
     MoveLevel,
     MoveTask,
@@ -23,12 +24,10 @@ from server.api.models import (
     TaskPatch,
     TaskType,
 )
-from server.live import LiveClient, LoopError, StackView
-from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.limits import MAX_LEVELS
-from tasks.stack import StackDocument, edits
-from tasks.stack.document import TASK_TYPES
-from tasks.stack.edits import EditError
+from taskstack.server.live import LiveClient, LoopError, StackView
+from taskstack.stack import StackDocument, edits
+from taskstack.stack.document import TASK_TYPES
+from taskstack.stack.edits import EditError
 
 router = APIRouter(tags=["stack"])
 Live = Annotated[LiveClient, Depends(get_live)]

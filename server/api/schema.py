@@ -1,6 +1,7 @@
 """The OpenAPI schema of the REST API, without a running simulation.
 
-``python -m server.api.schema webui/openapi.json`` writes it; the web UI's TypeScript types
+``python -m taskstack.server.api.schema webui/openapi.json`` writes it;
+ the web UI's TypeScript types
 are generated from that file (``npm run gen:api``), and a test checks it is current.
 """
 
@@ -14,7 +15,7 @@ from typing import Any
 
 def openapi_schema() -> dict[str, Any]:
     """The schema ``taskstack serve`` publishes at ``/openapi.json`` (test hooks excluded)."""
-    from server.api.app import create_app
+    from taskstack.server.api.app import create_app
 
     return create_app(live=None).openapi()  # type: ignore[arg-type]
 

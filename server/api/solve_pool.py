@@ -55,10 +55,10 @@ class PoolTimeout(Exception):
 
 def solve_job(job: SolveJob, deadline: float) -> list[dict[str, Any]]:
     """The results of ``job`` (what ``taskstack solve`` prints), within ``deadline``."""
-    from server.jsonable import finite_json
-    from tasks.hlp.certificate import certify_result
-    from tasks.hlp.document import ProblemDocument
-    from tasks.hlp.solver import Solver
+    from taskstack.hlp.certificate import certify_result
+    from taskstack.hlp.document import ProblemDocument
+    from taskstack.hlp.solver import Solver
+    from taskstack.server.jsonable import finite_json
 
     if job.stall_s > 0.0:
         time.sleep(job.stall_s)
@@ -82,8 +82,8 @@ def _worker(conn: Connection) -> None:
     import signal
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the API process stops its workers
-    import tasks.hlp.certificate  # imported before the first job's clock starts
-    import tasks.hlp.solver  # noqa: F401
+    import taskstack.hlp.certificate  # imported before the first job's clock starts
+    import taskstack.hlp.solver  # noqa: F401
 
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICE)

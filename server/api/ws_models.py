@@ -1,7 +1,7 @@
 """The WebSocket telemetry message (``WS /ws/telemetry``) as schema components.
 
 FastAPI leaves WebSocket routes out of OpenAPI, so these models are added to the published
-schema's components by :func:`server.api.app.create_app` (``TelemetryMessage``,
+schema's components by :func:`taskstack.server.api.app.create_app` (``TelemetryMessage``,
 ``StepMessage``, ``GhostStepMessage``); ``tests/server/api`` validates live messages against
 them with extra fields forbidden, so the schema cannot drift from what the server sends.
 
@@ -14,10 +14,9 @@ from __future__ import annotations
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
+from taskstack.server.api.models import Num  # a non-finite number is sent as null
 
-from server.api.models import Num  # a non-finite number is sent as null
-
-# One control step of a robot, as sent (server.live.client._record_message).
+# One control step of a robot, as sent (taskstack.server.live.client._record_message).
 _STEP_FIELDS: dict[str, Any] = {
     "step": int,
     "t": float,  # [s] simulated

@@ -2,16 +2,17 @@
 
 ::
 
-    from server.live import LiveClient
+    from taskstack.server.live import LiveClient
     live = LiveClient("dual_arm_assembly")      # starts the loop process
     live.edit(lambda doc: edits.move_level(doc, 1, 2))
     live.stop()
 
-See :mod:`server.live.loop` (the loop process), :mod:`server.live.client` (the handle in the
-API process), :mod:`server.live.protocol` (the typed channel between them).
+See :mod:`taskstack.server.live.loop` (the loop process),
+:mod:`taskstack.server.live.client` (the handle in the
+API process), :mod:`taskstack.server.live.protocol` (the typed channel between them).
 """
 
-from server.live.client import LiveClient, LoopError
-from server.live.protocol import GHOST, MAIN, GhostSettings, SimStatus, StackView
+from taskstack.server.live.client import LiveClient, LoopError
+from taskstack.server.live.protocol import GHOST, MAIN, GhostSettings, SimStatus, StackView
 
 __all__ = ["GHOST", "MAIN", "GhostSettings", "LiveClient", "LoopError", "SimStatus", "StackView"]

@@ -1,6 +1,6 @@
 """The API process's handle on the live loop: :class:`LiveClient`.
 
-It starts the loop process (:func:`server.live.loop.run_loop`), sends it commands one at a
+It starts the loop process (:func:`taskstack.server.live.loop.run_loop`), sends it commands one at a
 time and waits for each reply no longer than a timeout, and reads its telemetry batches on a
 thread of its own: the latest status, the last records of each robot (a long history kept
 here, not in the loop), the robots' poses for the scene. A publisher thread sends one
@@ -8,7 +8,7 @@ WebSocket message every 1/30 s from that state whatever the loop does — when n
 for ``LATE_AFTER`` it says so (``loop_late``, ``late_s``) — so a stuck loop cannot silence the
 telemetry, the REST reads or the scene.
 
-Stack edits are pure document transforms (:mod:`tasks.stack.edits`) applied here to the stack
+Stack edits are pure document transforms (:mod:`taskstack.stack.edits`) applied here to the stack
 in force; the result goes to the loop as one ``Install`` with the version it was made from.
 If the loop changed the stack meanwhile (a timeline segment), the edit is made again on the
 new stack.
@@ -28,13 +28,12 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-
-from server.jsonable import finite_json
-from server.live import protocol as p
-from server.live.hub import TelemetryHub
-from server.live.loop import STEP_CALL_BUDGET, TELEMETRY_RATE, LoopConfig, run_loop
-from server.sim.telemetry import StepRecord
-from tasks.stack import StackDocument
+from taskstack.server.jsonable import finite_json
+from taskstack.server.live import protocol as p
+from taskstack.server.live.hub import TelemetryHub
+from taskstack.server.live.loop import STEP_CALL_BUDGET, TELEMETRY_RATE, LoopConfig, run_loop
+from taskstack.server.sim.telemetry import StepRecord
+from taskstack.stack import StackDocument
 
 COMMAND_TIMEOUT = 2.0  # [s] a command the loop has not answered by then: "busy"
 PRESET_TIMEOUT = 30.0  # [s] a preset switch loads models
@@ -153,7 +152,7 @@ class LiveClient:
     def edit(self, change: Callable[[StackDocument], StackDocument]) -> p.StackView:
         """Install ``change(stack in force)``; the new view (its version is in force).
 
-        ``change`` is a pure edit (:mod:`tasks.stack.edits`): it raises ``EditError`` for an
+        ``change`` is a pure edit (:mod:`taskstack.stack.edits`): it raises ``EditError`` for an
         invalid edit, which propagates unchanged.
         """
         with self._edit_lock:

@@ -24,19 +24,18 @@ from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
-
-from server.live import protocol as p
-from server.sim.heap import settle_heap
-from server.sim.session import (
+from taskstack.errors import error_fields
+from taskstack.limits import MAX_STEPS_PER_CALL
+from taskstack.presets import Preset, list_presets, load_preset
+from taskstack.server.live import protocol as p
+from taskstack.server.sim.heap import settle_heap
+from taskstack.server.sim.session import (
     SOLVE_BUDGET,
     Session,
     SessionError,
     SolverConfig,
     StackRefused,
 )
-from tasks.errors import error_fields
-from tasks.limits import MAX_STEPS_PER_CALL
-from tasks.presets import Preset, list_presets, load_preset
 
 TELEMETRY_RATE = 30.0  # [Hz] batches to the API process (≥ 20 Hz with margin)
 RT_WINDOW = 1.0  # [s] of wall time the real-time factor is measured over

@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-from server.sim.telemetry import StepRecord
-from tasks.stack import StackDocument
+from taskstack.server.sim.telemetry import StepRecord
+from taskstack.stack import StackDocument
 
 MAIN = "main"  # the robot the stack edits drive
 GHOST = "ghost"  # a second robot running another method on the same stack (when on)
@@ -172,7 +172,7 @@ class Stop(Command):
 @dataclass(frozen=True)
 class Reply:
     """``ok`` with a ``value``, or refused with ``errors`` (``(field, message)``) of a
-    ``kind`` (see :mod:`server.api.errors`)."""
+    ``kind`` (see :mod:`taskstack.server.api.errors`)."""
 
     id: int
     ok: bool

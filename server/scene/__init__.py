@@ -1,5 +1,5 @@
 """The Viser 3D scene of ``taskstack serve`` (:class:`LiveScene`), drawn with ``mjviser``."""
 
-from server.scene.scene import SCENE_RATE, LiveScene
+from taskstack.server.scene.scene import SCENE_RATE, LiveScene
 
 __all__ = ["SCENE_RATE", "LiveScene"]

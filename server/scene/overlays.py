@@ -1,7 +1,7 @@
 """What the scene draws on top of the robot: each task's drawables, handles as gizmos.
 
 Built from the stack in force (rebuilt when its version changes): the task types say what they
-show (:mod:`tasks.stack.drawing`) — paths with a progress marker, clearances, targets — and
+show (:mod:`taskstack.stack.drawing`) — paths with a progress marker, clearances, targets — and
 this module only renders shapes. A handle is a transform gizmo; a drag that ends becomes the
 edit of that task field through the live session, the same path as a REST edit (a refused edit
 snaps the gizmo back). Programmatic pose changes are guarded so they never echo back as edits.
@@ -16,13 +16,12 @@ from typing import Any
 
 import numpy as np
 import viser
-
-from server.live import LiveClient, LoopError
-from server.sim.telemetry import StepRecord
-from tasks.robot.robot import Robot
-from tasks.stack import StackDocument, edits
-from tasks.stack.drawing import Clearance, Drawable, Segment, Target
-from tasks.stack.edits import EditError
+from taskstack.robot.robot import Robot
+from taskstack.server.live import LiveClient, LoopError
+from taskstack.server.sim.telemetry import StepRecord
+from taskstack.stack import StackDocument, edits
+from taskstack.stack.drawing import Clearance, Drawable, Segment, Target
+from taskstack.stack.edits import EditError
 
 log = logging.getLogger(__name__)
 

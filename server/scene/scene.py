@@ -5,7 +5,8 @@ reads the latest robot pose and step record the loop process sent (no lock on th
 a wait), runs ``mj_kinematics`` on a private ``MjData`` and sends every pose of the frame in one
 ``server.atomic()`` batch (mjviser batches the bodies' meshes). A preset switch (new
 generation) rebuilds the robot; a new stack version rebuilds the overlays; while the ghost
-robot runs it is drawn translucent over the first (:mod:`server.scene.ghost`). The page has
+robot runs it is drawn translucent over the first
+(:mod:`taskstack.server.scene.ghost`). The page has
 the simulation controls: the scene shows no panel of its own.
 """
 
@@ -19,12 +20,11 @@ from collections import deque
 import mujoco
 import viser
 from mjviser import ViserMujocoScene
-
-from server.live import GHOST, LiveClient
-from server.scene.ghost import Ghost
-from server.scene.overlays import Overlays
-from tasks.robot import models
-from tasks.robot.robot import Robot
+from taskstack.robot import models
+from taskstack.robot.robot import Robot
+from taskstack.server.live import GHOST, LiveClient
+from taskstack.server.scene.ghost import Ghost
+from taskstack.server.scene.overlays import Overlays
 
 log = logging.getLogger(__name__)
 

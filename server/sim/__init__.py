@@ -1,18 +1,19 @@
 """Simulation: a MuJoCo session closed by the task-stack controller, telemetry, metrics, plots.
 
-    from server.sim import Session, run_preset, load_target
+    from taskstack.server.sim import Session, run_preset, load_target
     run = run_preset(load_target("dual_arm_assembly"), method="wlp", regularization="l1")
     run.metrics.to_json()
 
-Modules: :mod:`~server.sim.session` (the control loop), :mod:`~server.sim.telemetry` (per-step
-records, ring buffer), :mod:`~server.sim.metrics`, :mod:`~server.sim.plots`,
-:mod:`~server.sim.headless`, :mod:`~server.sim.cli` (``taskstack run``).
+Modules: :mod:`~taskstack.server.sim.session` (the control loop),
+:mod:`~taskstack.server.sim.telemetry` (per-step
+records, ring buffer), :mod:`~taskstack.server.sim.metrics`, :mod:`~taskstack.server.sim.plots`,
+:mod:`~taskstack.server.sim.headless`, :mod:`~taskstack.server.sim.cli` (``taskstack run``).
 """
 
-from server.sim.headless import HeadlessRun, TargetError, load_target, run_preset
-from server.sim.metrics import Metrics, compute_metrics
-from server.sim.session import Session, SessionError, SessionEvent, SolverConfig
-from server.sim.telemetry import StepRecord, TelemetryBuffer
+from taskstack.server.sim.headless import HeadlessRun, TargetError, load_target, run_preset
+from taskstack.server.sim.metrics import Metrics, compute_metrics
+from taskstack.server.sim.session import Session, SessionError, SessionEvent, SolverConfig
+from taskstack.server.sim.telemetry import StepRecord, TelemetryBuffer
 
 __all__ = [
     "HeadlessRun",

@@ -18,8 +18,8 @@ import json
 import sys
 from pathlib import Path
 
-from server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
-from tasks.hlp.settings import Method, Regularization
+from taskstack.hlp.settings import Method, Regularization
+from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
 
 
 def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -68,7 +68,7 @@ def run_headless(args: argparse.Namespace) -> int:
         print("taskstack run: use --headless (to watch a run live: taskstack serve --preset "
               "NAME)", file=sys.stderr)  # fmt: skip
         return EXIT_USAGE
-    from server.sim.headless import (
+    from taskstack.server.sim.headless import (
         SessionError,
         TargetError,
         clearance_of,
@@ -105,7 +105,7 @@ def run_headless(args: argparse.Namespace) -> int:
             print(f"taskstack run: cannot write {out}: {err.strerror}", file=sys.stderr)
             return EXIT_USAGE
     if args.plots:
-        from server.sim.plots import write_plots
+        from taskstack.server.sim.plots import write_plots
 
         try:
             write_plots(run.records, run.joint_names, args.plots,
@@ -118,7 +118,7 @@ def run_headless(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Stand-alone entry: ``python -m server.sim.cli run PRESET --headless …``."""
+    """Stand-alone entry: ``python -m taskstack.server.sim.cli run PRESET --headless …``."""
     parser = argparse.ArgumentParser(prog="taskstack")
     sub = parser.add_subparsers(dest="command", required=True)
     add_run_parser(sub)

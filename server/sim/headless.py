@@ -10,14 +10,13 @@ from pathlib import Path
 
 import yaml
 from pydantic import ValidationError
-
-from server.sim.heap import settle_heap
-from server.sim.metrics import Metrics, compute_metrics
-from server.sim.session import Session, SessionError, SessionEvent, SolverConfig
-from server.sim.telemetry import StepRecord
-from tasks.presets import Preset, list_presets, load_preset
-from tasks.stack import InitialState, StackDocument
-from tasks.stack.drawing import Clearance
+from taskstack.presets import Preset, list_presets, load_preset
+from taskstack.server.sim.heap import settle_heap
+from taskstack.server.sim.metrics import Metrics, compute_metrics
+from taskstack.server.sim.session import Session, SessionError, SessionEvent, SolverConfig
+from taskstack.server.sim.telemetry import StepRecord
+from taskstack.stack import InitialState, StackDocument
+from taskstack.stack.drawing import Clearance
 
 DEFAULT_DURATION = 5.0  # [s] when neither the caller nor the preset gives one
 

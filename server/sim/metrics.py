@@ -18,9 +18,8 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-
-from server.sim.session import EXCEPTION_STATUS
-from server.sim.telemetry import StepRecord
+from taskstack.server.sim.session import EXCEPTION_STATUS
+from taskstack.server.sim.telemetry import StepRecord
 
 
 @dataclass(frozen=True)

@@ -14,8 +14,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
-
-from server.sim.telemetry import StepRecord
+from taskstack.server.sim.telemetry import StepRecord
 
 DPI = 110
 

@@ -7,7 +7,7 @@ Each control step (period ``ts`` from the stack's solver settings)::
 
 **Why velocity actuators** (and not integrated position targets): the controller's decision
 variable *is* the joint velocity (letter eq. 1, ``q ← q + Ts·q̇``), and every scene of
-:mod:`tasks.robot.models` has a MuJoCo ``velocity`` actuator per joint (``ctrl`` = desired q̇
+:mod:`taskstack.robot.models` has a MuJoCo ``velocity`` actuator per joint (``ctrl`` = desired q̇
 [rad/s], torque ``kv·(ctrl − q̇)``, bodies gravity-compensated). Commanding q̇ directly is one
 number per joint, with no integrator state in the session that could drift from the plant, and
 an "all zeros" command is a well-defined stop (the safe state). A position servo fed with
@@ -39,22 +39,21 @@ from typing import Any
 import mujoco
 import numpy as np
 from pydantic import ValidationError
-
-from server.sim.telemetry import StepRecord, TelemetryBuffer
-from tasks.hlp.diagnose import conflicting_set
-from tasks.hlp.methods.dt import dt_refusal
-from tasks.hlp.problem import HierarchicalProblem
-from tasks.hlp.result import SolveResult
-from tasks.hlp.rows import Block
-from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.hlp.solver import Solver
-from tasks.limits import MAX_MAGNITUDE, MAX_TS
-from tasks.presets import Preset
-from tasks.robot import models
-from tasks.stack import CompiledStack, StackDocument, StackState, compile_stack
-from tasks.stack.build import TaskRow
-from tasks.stack.edits import validation_errors
-from tasks.tolerances import JOINT_ACTUATED, ROW_TIGHT_TOL
+from taskstack.hlp.diagnose import conflicting_set
+from taskstack.hlp.methods.dt import dt_refusal
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.result import SolveResult
+from taskstack.hlp.rows import Block
+from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.hlp.solver import Solver
+from taskstack.limits import MAX_MAGNITUDE, MAX_TS
+from taskstack.presets import Preset
+from taskstack.robot import models
+from taskstack.server.sim.telemetry import StepRecord, TelemetryBuffer
+from taskstack.stack import CompiledStack, StackDocument, StackState, compile_stack
+from taskstack.stack.build import TaskRow
+from taskstack.stack.edits import validation_errors
+from taskstack.tolerances import JOINT_ACTUATED, ROW_TIGHT_TOL
 
 EXCEPTION_STATUS = "exception"  # a solve (or row build) raised
 DEFAULT_EXCLUDED_JOINTS = ("turntable",)  # not "arm joints" for the joints-actuated count

@@ -37,7 +37,7 @@ the first-order (KKT) condition of the QP over the lexicographic optimum set.
 ``certify`` computes the multipliers post hoc (one HiGHS LP per violated level, hot-started
 from the previous level) and projects them onto the sign conditions exactly; ``verify``
 checks primal feasibility, signs, stationarity and gap from the numbers alone with the
-``CERT_*`` tolerances of :mod:`tasks.tolerances`. What a pass proves, up to the stationarity
+``CERT_*`` tolerances of :mod:`taskstack.tolerances`. What a pass proves, up to the stationarity
 residual: every x that satisfies the hard rows and the box with a margin δ (a distance, δ =
 ``CERT_GAP_DISTANCE``) and has ``v_i(x) ≤ v_i(x*) − δ N_i`` for ``i < k`` (``N_i = Σ_j ‖a_ij‖``)
 has ``v_k(x) ≥ v_k(x*) − (CERT_GAP_ABS + CERT_GAP_REL·S_k + δ N_k)``: the margin adds
@@ -55,11 +55,10 @@ from typing import Any, NamedTuple
 
 import highspy
 import numpy as np
-
-from tasks.hlp.problem import HierarchicalProblem, Rows, row_norms, row_violation
-from tasks.hlp.result import SolveResult
-from tasks.hlp.settings import RateBounds, Regularization
-from tasks.tolerances import (
+from taskstack.hlp.problem import HierarchicalProblem, Rows, row_norms, row_violation
+from taskstack.hlp.result import SolveResult
+from taskstack.hlp.settings import RateBounds, Regularization
+from taskstack.tolerances import (
     CERT_GAP_ABS,
     CERT_GAP_DISTANCE,
     CERT_GAP_REL,

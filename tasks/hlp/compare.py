@@ -5,9 +5,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-
-from tasks.hlp.problem import HierarchicalProblem, row_norms
-from tasks.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
+from taskstack.hlp.problem import HierarchicalProblem, row_norms
+from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
 
 def level_mismatch(

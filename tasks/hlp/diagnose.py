@@ -19,13 +19,12 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-
-from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.model import BackendStatus, LinearModel
-from tasks.hlp.problem import HierarchicalProblem, row_norms
-from tasks.hlp.rows import Block, RowRef
-from tasks.hlp.settings import RateBounds
-from tasks.tolerances import IIS_DUAL_TOL, IIS_MAX_SOLVES, LP_PRIMAL_FEASIBILITY
+from taskstack.hlp.backends.highs import HighsLP
+from taskstack.hlp.model import BackendStatus, LinearModel
+from taskstack.hlp.problem import HierarchicalProblem, row_norms
+from taskstack.hlp.rows import Block, RowRef
+from taskstack.hlp.settings import RateBounds
+from taskstack.tolerances import IIS_DUAL_TOL, IIS_MAX_SOLVES, LP_PRIMAL_FEASIBILITY
 
 
 class Conflict(NamedTuple):

@@ -19,11 +19,10 @@ from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
-
-from tasks.errors import FieldError
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.settings import RateBounds
-from tasks.limits import (
+from taskstack.errors import FieldError
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.settings import RateBounds
+from taskstack.limits import (
     MAX_BATCH,
     MAX_GAMMA,
     MAX_LEVELS,

@@ -20,7 +20,7 @@ pattern HiGHS takes, the sum rows — is fixed when an ``ElasticLP`` is built. E
 :meth:`ElasticLP.refresh` writes the step's numbers into the preallocated arrays (row norms,
 normalised coefficients, bounds, slack costs) and returns ``False`` when the step does not fit
 the structure (a coefficient outside the pattern, a bound switching between finite and
-infinite, other sizes); the caller then compiles a new one (:class:`tasks.hlp.solver.Solver`
+infinite, other sizes); the caller then compiles a new one (:class:`taskstack.hlp.solver.Solver`
 counts these events). A zero entry inside the pattern is an explicit zero, which HiGHS
 accepts; a row whose norm falls under ``ZERO_ROW_NORM`` stays in the structure as a free row
 without slack cost (its violation is a constant). So a refreshed LP is always the LP of the
@@ -35,12 +35,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from tasks.hlp.hard import HardInfeasible, crossing, zero_row_conflict
-from tasks.hlp.model import LinearModel, RowwiseLP
-from tasks.hlp.problem import HierarchicalProblem, Rows
-from tasks.hlp.settings import RateBounds, Regularization
-from tasks.tolerances import ZERO_ROW_NORM
+from taskstack.hlp.hard import HardInfeasible, crossing, zero_row_conflict
+from taskstack.hlp.model import LinearModel, RowwiseLP
+from taskstack.hlp.problem import HierarchicalProblem, Rows
+from taskstack.hlp.settings import RateBounds, Regularization
+from taskstack.tolerances import ZERO_ROW_NORM
 
 REGULARIZATION_LEVEL = "regularization"
 

@@ -1,7 +1,7 @@
 """The hard level before any LP: contradictions visible from the bounds alone.
 
 Single-variable hard rows (joint limits, rate bounds) become column bounds of ``x`` (see
-:mod:`tasks.hlp.elastic`). When the folded bounds of a variable cross, or an all-zero hard row
+:mod:`taskstack.hlp.elastic`). When the folded bounds of a variable cross, or an all-zero hard row
 excludes 0, no LP is needed to know the hard level is infeasible; :class:`HardInfeasible`
 names the constraints involved.
 """
@@ -9,10 +9,9 @@ names the constraints involved.
 from __future__ import annotations
 
 import numpy as np
-
-from tasks.hlp.problem import HierarchicalProblem
-from tasks.hlp.rows import Block, RowRef
-from tasks.hlp.settings import RateBounds
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.rows import Block, RowRef
+from taskstack.hlp.settings import RateBounds
 
 
 class HardInfeasible(Exception):

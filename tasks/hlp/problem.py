@@ -16,8 +16,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-
-from tasks.tolerances import ZERO_ROW_NORM
+from taskstack.tolerances import ZERO_ROW_NORM
 
 
 class Rows(NamedTuple):

@@ -12,8 +12,7 @@ inequality rows, the last level also the remainder.
 from __future__ import annotations
 
 import numpy as np
-
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
 
 EQUALITY_NOISE = 1e-5
 X_BOX = 1e6

@@ -7,8 +7,7 @@ from enum import StrEnum
 from typing import Any
 
 import numpy as np
-
-from tasks.hlp.rows import RowRef
+from taskstack.hlp.rows import RowRef
 
 
 class Status(StrEnum):

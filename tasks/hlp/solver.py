@@ -2,7 +2,7 @@
 
 What persists in a ``Solver`` between calls (the hot start of a control loop):
 
-* the compiled elastic LP (:class:`tasks.hlp.elastic.ElasticLP`): built on the first call and
+* the compiled elastic LP (:class:`taskstack.hlp.elastic.ElasticLP`): built on the first call and
   refreshed in place on every later call whose problem has the same structure; a call that
   does not fit is compiled anew (``plan_builds`` counts them) — never answered approximately;
 * ``wlp``, ``wlp-adaptive``: one HiGHS model, reloaded each call with the previous optimal
@@ -22,22 +22,21 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
-from tasks.hlp.diagnose import conflicting_set
-from tasks.hlp.elastic import REGULARIZATION_LEVEL, ElasticLP
-from tasks.hlp.hard import HardInfeasible
-from tasks.hlp.methods.adaptive import AdaptiveWLP
-from tasks.hlp.methods.common import Outcome, Tally
-from tasks.hlp.methods.dt import DualityTrickLP
-from tasks.hlp.methods.hqp import LexLeastSquares
-from tasks.hlp.methods.slp import SequentialLP
-from tasks.hlp.methods.wlp import WeightedLP
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.problem import HierarchicalProblem
-from tasks.hlp.result import SolveResult, Status
-from tasks.hlp.rows import RowRef
-from tasks.hlp.settings import Method, QPBackend, RateBounds, Regularization
-from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
+from taskstack.hlp.diagnose import conflicting_set
+from taskstack.hlp.elastic import REGULARIZATION_LEVEL, ElasticLP
+from taskstack.hlp.hard import HardInfeasible
+from taskstack.hlp.methods.adaptive import AdaptiveWLP
+from taskstack.hlp.methods.common import Outcome, Tally
+from taskstack.hlp.methods.dt import DualityTrickLP
+from taskstack.hlp.methods.hqp import LexLeastSquares
+from taskstack.hlp.methods.slp import SequentialLP
+from taskstack.hlp.methods.wlp import WeightedLP
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.result import SolveResult, Status
+from taskstack.hlp.rows import RowRef
+from taskstack.hlp.settings import Method, QPBackend, RateBounds, Regularization
+from taskstack.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
 
 _STATUS = {
     BackendStatus.OPTIMAL: Status.OPTIMAL,
@@ -63,7 +62,7 @@ class Solver:
         adaptive_pin: adaptive WLP pins verified levels after a failure (exact);
             False is the letter's plain γ-raising loop.
         kept_basis: check the last optimal basis before running HiGHS
-            (:mod:`tasks.hlp.backends.kept_basis`); False runs HiGHS for every LP solve
+            (:mod:`taskstack.hlp.backends.kept_basis`); False runs HiGHS for every LP solve
             (benchmarks compare the two; the answers are the same LP optima).
     """
 

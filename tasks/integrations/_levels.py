@@ -22,7 +22,7 @@ Here the decision variable is the same :math:`\Delta q` (tangent space, one disp
     \text{ of the level and every row } i \text{ with } c_{t,i} > 0
 
 (rows of zero cost — cost masks — are dropped), each limit's :math:`G \Delta q \le h` and each
-equality constraint's :math:`J \Delta q = -\alpha e` are hard rows, and :class:`tasks.Solver`
+equality constraint's :math:`J \Delta q = -\alpha e` are hard rows, and :class:`taskstack.Solver`
 finds the lexicographic optimum of the levels' ℓ1 violations
 
 .. math::
@@ -49,8 +49,7 @@ from collections.abc import Callable, Hashable, Sequence
 from typing import Any, Literal, NamedTuple
 
 import numpy as np
-
-from tasks import (
+from taskstack import (
     HierarchicalProblem,
     Level,
     Method,
@@ -84,11 +83,11 @@ class IKSolution(NamedTuple):
         v: velocity in tangent space [rad/s, m/s], :math:`\Delta q / \mathrm{d}t` as
             ``mink.solve_ik`` returns it; None unless ``status`` is optimal.
         dq: the displacement :math:`\Delta q` over ``dt`` [rad, m]; None unless optimal.
-        status: the solve's :class:`tasks.Status`.
+        status: the solve's :class:`taskstack.Status`.
         level_names: one name per level of tasks.
         violations: ℓ1 violation of each level of tasks at ``dq`` (see the module docstring
             for the units); NaN unless optimal.
-        result: the :class:`tasks.SolveResult` of the hierarchical solve (its ``x`` is ``dq``;
+        result: the :class:`taskstack.SolveResult` of the hierarchical solve (its ``x`` is ``dq``;
             with regularisation its last violation is the regularisation term).
     """
 
@@ -105,7 +104,7 @@ class IKSolution(NamedTuple):
 
 
 class LevelStack(abc.ABC):
-    """Levels of another library's tasks, its limits, and one kept :class:`tasks.Solver`.
+    """Levels of another library's tasks, its limits, and one kept :class:`taskstack.Solver`.
 
     Subclasses read that library's objects (:meth:`_task_term`, :meth:`_limit_rows`, ...).
     Keep one instance per task stack in a control loop: its solver is hot-started from the last
@@ -117,13 +116,13 @@ class LevelStack(abc.ABC):
             own default (see the subclass).
         constraints: tasks held exactly, :math:`J \\Delta q = -\\alpha e` (all rows, as the
             ``constraints`` of ``solve_ik``).
-        method: the :class:`tasks.Solver` method (``wlp-adaptive``, as the control loop).
+        method: the :class:`taskstack.Solver` method (``wlp-adaptive``, as the control loop).
         regularization: ``none``, ``l1`` (:math:`\\|\\Delta q\\|_1` last) or ``l2``.
         gamma: the solver's γ (None: its default).
         names: one name per level (default ``"level 1"``, ...); adaptive WLP keeps γ by name.
         weighting: ``"mask"`` (a task's cost only drops its zero-cost rows) or ``"cost"``
             (rows scaled by their cost inside a level).
-        solver: a :class:`tasks.Solver` to use (and keep); overrides method, regularization
+        solver: a :class:`taskstack.Solver` to use (and keep); overrides method, regularization
             and gamma.
     """
 

@@ -7,7 +7,7 @@ the strictly hierarchical answer, a velocity in tangent space like ``mink.solve_
 
 .. code-block:: python
 
-    from tasks.integrations.mink import solve_ik_levels
+    from taskstack.integrations.mink import solve_ik_levels
 
     limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, vmax)]
     v = solve_ik_levels(configuration, [[left_vertical, right_vertical],   # level 1
@@ -16,7 +16,8 @@ the strictly hierarchical answer, a velocity in tangent space like ``mink.solve_
                         dt, limits=limits)
     configuration.integrate_inplace(v, dt)
 
-Decision variable, rows and units (details in :mod:`tasks.integrations._levels`): the displacement
+Decision variable, rows and units (details in
+:mod:`taskstack.integrations._levels`): the displacement
 :math:`\Delta q = v\,\mathrm{d}t` in the tangent space, as in mink. A task ``t`` of level ``k``
 gives the rows :math:`J_t \Delta q = -\alpha_t e_t` with ``J = task.compute_jacobian``,
 ``e = task.compute_error``, ``α = task.gain`` — mink's own Jacobian and error, so frame tasks keep
@@ -45,10 +46,12 @@ try:
     import mink
     from mink.exceptions import NoSolutionFound
 except ImportError as err:  # pragma: no cover - exercised without the extra only
-    raise ImportError("tasks.integrations.mink needs mink: pip install 'taskstack[mink]'") from err
+    raise ImportError(
+        "taskstack.integrations.mink needs mink: pip install 'taskstack[mink]'"
+    ) from err
 
-from tasks import Method, Regularization, Solver
-from tasks.integrations._levels import (
+from taskstack import Method, Regularization, Solver
+from taskstack.integrations._levels import (
     IKSolution,
     LevelStack,
     StackCache,
@@ -71,7 +74,7 @@ _FUSED: tuple[type, ...] = tuple(
 
 
 class StrictIK(LevelStack):
-    r"""A strict hierarchy of mink tasks with one kept, hot-started :class:`tasks.Solver`.
+    r"""A strict hierarchy of mink tasks with one kept, hot-started :class:`taskstack.Solver`.
 
     Keep one per task stack in a control loop (targets and costs may change between calls;
     the tasks, levels and limits should not).
@@ -81,12 +84,12 @@ class StrictIK(LevelStack):
         limits: mink ``Limit`` objects (hard). ``None``: ``[ConfigurationLimit(model)]``, as
             ``mink.solve_ik``; ``[]``: none.
         constraints: mink tasks held exactly (``solve_ik``'s ``constraints``).
-        method: :class:`tasks.Solver` method (default ``wlp-adaptive``).
+        method: :class:`taskstack.Solver` method (default ``wlp-adaptive``).
         regularization: ``l1`` (default), ``l2`` or ``none``.
         gamma: the solver's γ (None: its default).
         names: a name per level (default ``level 1``, ``level 2``, ...).
         weighting: ``mask`` (default) or ``cost`` (see the module docstring).
-        solver: an existing :class:`tasks.Solver` to use and keep.
+        solver: an existing :class:`taskstack.Solver` to use and keep.
 
     Example:
 
@@ -151,7 +154,7 @@ def build_ik_levels(
     names: Sequence[str] | None = None,
     weighting: Weighting = "mask",
 ) -> Any:
-    r"""The :class:`tasks.HierarchicalProblem` over :math:`\Delta q` (the analogue of ``build_ik``).
+    r"""The :class:`taskstack.HierarchicalProblem` over :math:`\Delta q` (mink's ``build_ik``).
 
     Args:
         configuration: robot configuration.
@@ -201,10 +204,10 @@ def solve_ik_levels(
         dt: integration timestep [s].
         limits: mink limits (hard). None: ``[ConfigurationLimit(model)]`` (as ``solve_ik``).
         constraints: mink tasks held exactly.
-        method: :class:`tasks.Solver` method.
+        method: :class:`taskstack.Solver` method.
         regularization: ``l1`` (:math:`\|\Delta q\|_1`), ``l2`` or ``none``.
         gamma: the solver's γ.
-        solver: a :class:`tasks.Solver` to use (and keep) instead of the cached one.
+        solver: a :class:`taskstack.Solver` to use (and keep) instead of the cached one.
         weighting: ``mask`` (cost masks only) or ``cost`` (rows scaled by cost in a level).
         safety_break: raise if the configuration is outside its limits (as ``solve_ik``).
 

@@ -4,12 +4,12 @@ pink's tasks and limits have the shape of mink's (pink came first): ``compute_er
 ``compute_jacobian``, ``gain`` and ``cost`` (None, a scalar or a vector) per task, and
 ``compute_qp_inequalities(configuration, dt) -> (G, h) | None`` per limit, over the same
 displacement :math:`\Delta q = v\,\mathrm{d}t`. So the whole adapter is the one of
-:mod:`tasks.integrations.mink` (rows, units, cost masks: :mod:`tasks.integrations._levels`)
+:mod:`taskstack.integrations.mink` (rows, units, cost masks: :mod:`taskstack.integrations._levels`)
 with pink's readers:
 
 .. code-block:: python
 
-    from tasks.integrations.pink import solve_ik_levels
+    from taskstack.integrations.pink import solve_ik_levels
 
     v = solve_ik_levels(configuration, [[left_tool], [right_tool], [posture]], dt)
     configuration.integrate_inplace(v, dt)
@@ -31,10 +31,12 @@ try:
     import pink
     from pink.exceptions import PinkError
 except ImportError as err:  # pragma: no cover - exercised without the extra only
-    raise ImportError("tasks.integrations.pink needs pink: pip install 'taskstack[pink]'") from err
+    raise ImportError(
+        "taskstack.integrations.pink needs pink: pip install 'taskstack[pink]'"
+    ) from err
 
-from tasks import Method, Regularization, Solver
-from tasks.integrations._levels import (
+from taskstack import Method, Regularization, Solver
+from taskstack.integrations._levels import (
     IKSolution,
     LevelStack,
     StackCache,
@@ -51,7 +53,7 @@ class NoSolutionFound(PinkError):
 
 
 class StrictIK(LevelStack):
-    r"""A strict hierarchy of pink tasks with one kept, hot-started :class:`tasks.Solver`.
+    r"""A strict hierarchy of pink tasks with one kept, hot-started :class:`taskstack.Solver`.
 
     Args:
         levels: lists of pink ``Task`` objects, highest priority first.
@@ -59,7 +61,7 @@ class StrictIK(LevelStack):
         barriers: pink ``Barrier`` objects; their inequalities are hard rows.
         constraints: pink tasks held exactly.
         method, regularization, gamma, names, weighting, solver: as in
-            :class:`tasks.integrations.mink.StrictIK`.
+            :class:`taskstack.integrations.mink.StrictIK`.
     """
 
     def __init__(
@@ -132,7 +134,7 @@ def build_ik_levels(
     names: Sequence[str] | None = None,
     weighting: Weighting = "mask",
 ) -> Any:
-    r"""The :class:`tasks.HierarchicalProblem` over :math:`\Delta q` (pink's ``build_ik``)."""
+    r"""The :class:`taskstack.HierarchicalProblem` over :math:`\Delta q` (pink's ``build_ik``)."""
     stack = StrictIK(
         levels,
         limits=limits,
@@ -164,7 +166,7 @@ def solve_ik_levels(
 ) -> np.ndarray:
     r"""Strictly prioritised differential IK: ``pink.solve_ik`` with levels instead of weights.
 
-    Args and behaviour as :func:`tasks.integrations.mink.solve_ik_levels` (``safety_break``
+    Args and behaviour as :func:`taskstack.integrations.mink.solve_ik_levels` (``safety_break``
     defaults to True, as in pink); ``barriers`` are hard rows.
 
     Returns:

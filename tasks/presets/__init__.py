@@ -22,11 +22,10 @@ from typing import Annotated, Any
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
-
-from tasks.errors import FieldError
-from tasks.robot.robot import Robot
-from tasks.stack.context import StackState
-from tasks.stack.document import InitialState, LevelSpec, StackDocument
+from taskstack.errors import FieldError
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import StackState
+from taskstack.stack.document import InitialState, LevelSpec, StackDocument
 
 PRESETS_DIR = Path(__file__).resolve().parent
 _SUFFIXES = (".yaml", ".yml", ".json")
@@ -48,7 +47,7 @@ class Preset(BaseModel):
 
     name: str
     description: str = ""
-    model: str  # a scene of tasks.robot.models ("dual_iiwa", "iiwa") or an example robot
+    model: str  # a scene of taskstack.robot.models ("dual_iiwa", "iiwa") or an example robot
     duration: Annotated[float, Field(gt=0.0)] | None = None  # [s]
     # The sparsest "joints actuated" the tasks allow (the DOF they pin), for plots/reports.
     joints_actuated_optimum: Annotated[int, Field(ge=0)] | None = None

@@ -1,13 +1,13 @@
 """Robot models and kinematics: :class:`Robot` over Pinocchio, MJCF scenes in ``models/``."""
 
-from tasks.robot.models import (
+from taskstack.robot.models import (
     ACCELERATION_LIMIT,
     VELOCITY_LIMIT,
     dual_iiwa_path,
     iiwa_path,
     model_path,
 )
-from tasks.robot.robot import Robot, UnknownFrameError, UnknownJointError
+from taskstack.robot.robot import Robot, UnknownFrameError, UnknownJointError
 
 __all__ = [
     "ACCELERATION_LIMIT",

@@ -18,8 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-
-from tasks.robot import models
+from taskstack.robot import models
 
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -158,7 +157,7 @@ class Robot:
         velocity_limit: float | np.ndarray = models.VELOCITY_LIMIT,
         acceleration_limit: float | np.ndarray = models.ACCELERATION_LIMIT,
     ) -> Robot:
-        """Load an MJCF file (e.g. :func:`tasks.robot.models.dual_iiwa_path`).
+        """Load an MJCF file (e.g. :func:`taskstack.robot.models.dual_iiwa_path`).
 
         Pinocchio reads no velocity limits from MJCF, so they are set here (default 50 °/s).
         """

@@ -2,20 +2,20 @@
 
 See ``docs/STACK.md``. Public entry points::
 
-    from tasks.stack import StackDocument, StackState, compile_stack, build_problem
+    from taskstack.stack import StackDocument, StackState, compile_stack, build_problem
 """
 
-from tasks.stack.build import CompiledStack, build_problem, compile_stack
-from tasks.stack.context import Context, StackState, VariableLayout
-from tasks.stack.document import (
+from taskstack.stack.build import CompiledStack, build_problem, compile_stack
+from taskstack.stack.context import Context, StackState, VariableLayout
+from taskstack.stack.document import (
     TASK_TYPES,
     InitialState,
     LevelSpec,
     SolverSettings,
     StackDocument,
 )
-from tasks.stack.normalize import normalize_problem, normalize_rows
-from tasks.stack.task import Task, TaskSpec
+from taskstack.stack.normalize import normalize_problem, normalize_rows
+from taskstack.stack.task import Task, TaskSpec
 
 __all__ = [
     "TASK_TYPES",

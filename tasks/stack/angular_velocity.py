@@ -19,11 +19,10 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 from pydantic import field_validator
-
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.frame_velocity import FrameVelocityTask, Reference
-from tasks.stack.task import (
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.frame_velocity import FrameVelocityTask, Reference
+from taskstack.stack.task import (
     Axes,
     FrameName,
     TaskSpec,

@@ -11,7 +11,7 @@ Layout: ``x = [q̇ (robot.nv) | ṡ (doc.progress_variables())]``. Level 0 of th
 hard level (plus ``|q̇ − q̇_prev| ≤ rate_bound·Ts`` if the solver settings set ``rate_bound``);
 levels 1… become ``problem.levels`` in order, with their names and γ. Rows are in physical
 units; pass ``normalize=True`` to :meth:`CompiledStack.problem` for the letter's unit-norm rows
-(:mod:`tasks.stack.normalize`).
+(:mod:`taskstack.stack.normalize`).
 
 Two forms of the same problem:
 
@@ -31,14 +31,13 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, Pose, StackState, VariableLayout
-from tasks.stack.document import StackDocument
-from tasks.stack.joint_acceleration_limit import JointAccelerationLimitTask
-from tasks.stack.normalize import normalize_problem
-from tasks.stack.task import Task
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, Pose, StackState, VariableLayout
+from taskstack.stack.document import StackDocument
+from taskstack.stack.joint_acceleration_limit import JointAccelerationLimitTask
+from taskstack.stack.normalize import normalize_problem
+from taskstack.stack.task import Task
 
 RATE_BOUND_TASK = "rate_bound"
 

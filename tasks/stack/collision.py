@@ -22,12 +22,11 @@ from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import AfterValidator, Field
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.drawing import Clearance as DrawnClearance
-from tasks.stack.task import (
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.drawing import Clearance as DrawnClearance
+from taskstack.stack.task import (
     Clearance,
     FrameName,
     Gain,

@@ -15,8 +15,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
-
-from tasks.robot.robot import Robot
+from taskstack.robot.robot import Robot
 
 
 class UnknownVariableError(KeyError):

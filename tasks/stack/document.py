@@ -40,12 +40,11 @@ from typing import Annotated, Any, Union
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, model_validator
-
-from tasks.errors import FieldError
-from tasks.hlp.settings import Method, QPBackend, Regularization
-from tasks.limits import MAX_GAMMA, MAX_LEVELS, MAX_MAGNITUDE, MAX_TASKS, MAX_TS
-from tasks.robot.robot import Robot
-from tasks.stack.task import TaskSpec
+from taskstack.errors import FieldError
+from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.limits import MAX_GAMMA, MAX_LEVELS, MAX_MAGNITUDE, MAX_TASKS, MAX_TS
+from taskstack.robot.robot import Robot
+from taskstack.stack.task import TaskSpec
 
 _NOT_TASK_MODULES = {"document", "build", "normalize", "context", "task", "limit", "edits",
                      "drawing"}  # fmt: skip
@@ -58,11 +57,11 @@ def _walk(cls: type) -> Iterator[type]:
 
 
 def _discover_task_specs() -> dict[str, type[TaskSpec]]:
-    """Import every module of ``tasks.stack`` and collect the TaskSpec classes with a ``type``."""
-    pkg = importlib.import_module("tasks.stack")
+    """Import every module of ``taskstack.stack``; collect the TaskSpec classes with a ``type``."""
+    pkg = importlib.import_module("taskstack.stack")
     for info in pkgutil.iter_modules(pkg.__path__):
         if info.name not in _NOT_TASK_MODULES:
-            importlib.import_module(f"tasks.stack.{info.name}")
+            importlib.import_module(f"taskstack.stack.{info.name}")
     found: dict[str, type[TaskSpec]] = {}
     for cls in _walk(TaskSpec):
         field = cls.model_fields.get("type")

@@ -1,6 +1,6 @@
 """What a scene draws for a task: geometry in world coordinates, some of it draggable.
 
-Each task type says what it has to show (:meth:`tasks.stack.task.TaskSpec.drawables`); a
+Each task type says what it has to show (:meth:`taskstack.stack.task.TaskSpec.drawables`); a
 viewer renders these shapes and, for a handle, turns a drag into a change of the task's field
 ``handle`` (a world point [m]). The viewer needs no knowledge of task types.
 """

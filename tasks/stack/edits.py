@@ -1,6 +1,6 @@
 """Edits of a stack document: pure functions from (document, edit) to a new document.
 
-Every edit returns a *new*, validated :class:`~tasks.stack.document.StackDocument` or raises
+Every edit returns a *new*, validated :class:`~taskstack.stack.document.StackDocument` or raises
 :class:`EditError` naming the field and the reason; the document passed in is never changed.
 Nothing here knows about a robot or a running loop: the caller compiles the result (frame and
 joint names are checked then) and decides whether to install it. Fields are named as in the
@@ -17,9 +17,8 @@ from enum import StrEnum
 from typing import Any
 
 from pydantic import ValidationError
-
-from tasks.errors import error_fields
-from tasks.stack.document import TASK_TYPES, StackDocument
+from taskstack.errors import error_fields
+from taskstack.stack.document import TASK_TYPES, StackDocument
 
 PROTECTED_TASK_FIELDS = ("name", "type")
 

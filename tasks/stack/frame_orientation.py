@@ -12,11 +12,10 @@ from typing import Annotated, Literal
 import numpy as np
 import pinocchio as pin
 from pydantic import AfterValidator
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import Axes, FrameName, FrameTask, Gain, TaskSpec, equality_rows
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.task import Axes, FrameName, FrameTask, Gain, TaskSpec, equality_rows
 
 
 def _unit_quaternion(q: tuple[float, float, float, float]) -> tuple[float, float, float, float]:

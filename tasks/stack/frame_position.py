@@ -9,12 +9,11 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.drawing import Target
-from tasks.stack.task import Axes, FrameName, FrameTask, Gain, TaskSpec, Vec3, equality_rows
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.drawing import Target
+from taskstack.stack.task import Axes, FrameName, FrameTask, Gain, TaskSpec, Vec3, equality_rows
 
 
 class FramePositionTask(FrameTask):

@@ -9,11 +9,10 @@ from __future__ import annotations
 from typing import ClassVar, Literal
 
 import numpy as np
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import FrameTask, equality_rows
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.task import FrameTask, equality_rows
 
 Reference = Literal["world", "local"]
 

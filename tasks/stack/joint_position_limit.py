@@ -22,11 +22,10 @@ from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.limit import JointTask, JointTaskSpec, per_joint
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.limit import JointTask, JointTaskSpec, per_joint
 
 
 class JointPositionLimitTask(JointTask):

@@ -8,10 +8,9 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context
-from tasks.stack.limit import SymmetricJointLimitSpec, SymmetricJointLimitTask
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context
+from taskstack.stack.limit import SymmetricJointLimitSpec, SymmetricJointLimitTask
 
 
 class JointVelocityLimitTask(SymmetricJointLimitTask):

@@ -11,11 +11,10 @@ from typing import Annotated, Any, ClassVar
 
 import numpy as np
 from pydantic import Field, ValidationInfo, field_validator
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import JointName, Task, TaskSpec
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.task import JointName, Task, TaskSpec
 
 
 class JointTask(Task):

@@ -17,8 +17,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows, row_norms
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows, row_norms
 
 
 class NormalizedRows(NamedTuple):

@@ -14,12 +14,11 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.drawing import Segment
-from tasks.stack.task import FrameName, FrameTask, Gain, TaskSpec, Vec3
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.drawing import Segment
+from taskstack.stack.task import FrameName, FrameTask, Gain, TaskSpec, Vec3
 
 
 class PathFollowingTask(FrameTask):

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import Task
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.task import Task
 
 
 class ProgressTask(Task):

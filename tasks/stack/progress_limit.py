@@ -9,12 +9,11 @@ from typing import Literal
 
 import numpy as np
 from pydantic import model_validator
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.progress import ProgressTask
-from tasks.stack.task import TaskSpec
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.progress import ProgressTask
+from taskstack.stack.task import TaskSpec
 
 
 class ProgressLimitTask(ProgressTask):

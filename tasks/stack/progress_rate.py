@@ -15,12 +15,11 @@ from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.progress import ProgressTask
-from tasks.stack.task import TaskSpec, equality_rows
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.progress import ProgressTask
+from taskstack.stack.task import TaskSpec, equality_rows
 
 
 class ProgressRateTask(ProgressTask):

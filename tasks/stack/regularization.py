@@ -13,11 +13,10 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-
-from tasks.hlp.problem import Rows
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.task import Task, TaskSpec
+from taskstack.hlp.problem import Rows
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.task import Task, TaskSpec
 
 Selection = Literal["all", "joints", "progress"]
 

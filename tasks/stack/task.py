@@ -34,13 +34,12 @@ from pydantic import (
     ValidationInfo,
     model_validator,
 )
-
-from tasks.errors import FieldError
-from tasks.hlp.problem import Rows
-from tasks.limits import MAX_MAGNITUDE
-from tasks.robot.robot import Robot, name_hint
-from tasks.stack.context import Context, VariableLayout
-from tasks.stack.drawing import Drawable
+from taskstack.errors import FieldError
+from taskstack.hlp.problem import Rows
+from taskstack.limits import MAX_MAGNITUDE
+from taskstack.robot.robot import Robot, name_hint
+from taskstack.stack.context import Context, VariableLayout
+from taskstack.stack.drawing import Drawable
 
 
 class Task(abc.ABC):
@@ -260,7 +259,7 @@ class TaskSpec(BaseModel):
     """Parameters of one task in a stack document (subclass per task type).
 
     Subclasses set ``type: Literal["..."]`` and implement :meth:`make`. A subclass defined in
-    any module of ``tasks.stack`` becomes a valid ``type`` of the document automatically.
+    any module of ``taskstack.stack`` becomes a valid ``type`` of the document automatically.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -284,7 +283,7 @@ class TaskSpec(BaseModel):
         raise NotImplementedError
 
     def drawables(self) -> tuple[Drawable, ...]:
-        """What a 3D scene shows for this task (:mod:`tasks.stack.drawing`)."""
+        """What a 3D scene shows for this task (:mod:`taskstack.stack.drawing`)."""
         return ()
 
     def progress_variables(self) -> tuple[str, ...]:

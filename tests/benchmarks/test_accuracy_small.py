@@ -5,9 +5,8 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-
-from benchmarks import accuracy
-from tasks.hlp.result import Status
+from taskstack.benchmarks import accuracy
+from taskstack.hlp.result import Status
 
 PROBLEMS = 20
 SEED = 7

@@ -7,8 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from benchmarks import mink_baseline, mink_levels
+from taskstack.benchmarks import mink_baseline, mink_levels
 
 STEPS = 40
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
-from benchmarks.step import (
+from taskstack.benchmarks.step import (
     CONFIGS,
     MINK_REFERENCE_US,
     RUN_PHASE,

@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 from hypothesis import strategies as st
-
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
 
 
 def make_hierarchy(

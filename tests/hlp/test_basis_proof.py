@@ -14,17 +14,16 @@ from collections import Counter
 
 import numpy as np
 import pytest
-
-from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods import adaptive
-from tasks.hlp.methods.basis_proof import _roomiest_lambda, basis_proves_level
-from tasks.hlp.methods.common import kept_bound, level_scales
-from tasks.hlp.methods.wlp import level_weights
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.random_family import feasible_hierarchy, random_problem
-from tasks.hlp.solver import Solver
-from tasks.tolerances import ADAPT_IMPROVEMENT, ADAPT_IMPROVEMENT_REL
+from taskstack.hlp.backends.highs import HighsLP
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods import adaptive
+from taskstack.hlp.methods.basis_proof import _roomiest_lambda, basis_proves_level
+from taskstack.hlp.methods.common import kept_bound, level_scales
+from taskstack.hlp.methods.wlp import level_weights
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.random_family import feasible_hierarchy, random_problem
+from taskstack.hlp.solver import Solver
+from taskstack.tolerances import ADAPT_IMPROVEMENT, ADAPT_IMPROVEMENT_REL
 
 
 def check_lp_optimum(el: ElasticLP, i: int, v: np.ndarray) -> float:

@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-
-from tasks.hlp.certificate import (
+from taskstack.hlp.certificate import (
     Certificate,
     CertificateError,
     LevelCertificate,
@@ -24,10 +23,11 @@ from tasks.hlp.certificate import (
     verify,
     verify_result,
 )
-from tasks.hlp.problem import HierarchicalProblem, Rows
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.settings import RateBounds
-from tasks.hlp.solver import Solver, solve
+from taskstack.hlp.problem import HierarchicalProblem, Rows
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.settings import RateBounds
+from taskstack.hlp.solver import Solver, solve
+
 from tests.hlp.strategies import hierarchies
 
 EXACT = ["slp", "wlp-adaptive", "dt"]

@@ -6,14 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-import tasks.hlp.backends.daqp as daqp_backend
-from tasks.hlp.backends.daqp import DaqpQP, Hierarchy, solve_hierarchy
-from tasks.hlp.backends.proxsuite import ProxQP
-from tasks.hlp.backends.qp import DEFAULT_QP_BACKEND, QP_BACKENDS, make_qp
-from tasks.hlp.model import BackendStatus, LinearModel
-from tasks.hlp.settings import QPBackend as QPBackendName
-from tasks.tolerances import QP_MIN_ITER_IN, QP_STRICT_RETRY_ITER
+import taskstack.hlp.backends.daqp as daqp_backend
+from taskstack.hlp.backends.daqp import DaqpQP, Hierarchy, solve_hierarchy
+from taskstack.hlp.backends.proxsuite import ProxQP
+from taskstack.hlp.backends.qp import DEFAULT_QP_BACKEND, QP_BACKENDS, make_qp
+from taskstack.hlp.model import BackendStatus, LinearModel
+from taskstack.hlp.settings import QPBackend as QPBackendName
+from taskstack.tolerances import QP_MIN_ITER_IN, QP_STRICT_RETRY_ITER
 
 
 def projection_qp() -> LinearModel:

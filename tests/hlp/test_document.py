@@ -7,10 +7,9 @@ import math
 
 import numpy as np
 import pytest
-
-from tasks.hlp.document import DocumentError, parse_documents, problem_to_document
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.solver import solve
+from taskstack.hlp.document import DocumentError, parse_documents, problem_to_document
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.solver import solve
 
 GOOD = {
     "n": 2,

@@ -13,13 +13,12 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 import scipy.sparse as sp
-
-from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.proxsuite import ProxQP
-from tasks.hlp.compare import level_mismatch, level_scales
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Outcome, Tally, failed
-from tasks.hlp.methods.dt import (
+from taskstack.hlp.backends.highs import HighsLP
+from taskstack.hlp.backends.proxsuite import ProxQP
+from taskstack.hlp.compare import level_mismatch, level_scales
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import Outcome, Tally, failed
+from taskstack.hlp.methods.dt import (
     REFUSED,
     DTPlan,
     DualityTrickLP,
@@ -28,13 +27,14 @@ from tasks.hlp.methods.dt import (
     problem_folded_size,
     row_classes,
 )
-from tasks.hlp.methods.slp import l2_step
-from tasks.hlp.model import BackendStatus, LinearModel, RowwiseLP
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.random_family import feasible_hierarchy, random_problem
-from tasks.hlp.result import Verification
-from tasks.hlp.solver import Solver, solve
-from tasks.tolerances import DT_BOX_RELAX, DT_MAX_NNZ, DT_MAX_ROWS
+from taskstack.hlp.methods.slp import l2_step
+from taskstack.hlp.model import BackendStatus, LinearModel, RowwiseLP
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.random_family import feasible_hierarchy, random_problem
+from taskstack.hlp.result import Verification
+from taskstack.hlp.solver import Solver, solve
+from taskstack.tolerances import DT_BOX_RELAX, DT_MAX_NNZ, DT_MAX_ROWS
+
 from tests.hlp.strategies import make_hierarchy
 
 # --- the reference: the former per-call build (scipy.sparse) --------------------------------
@@ -294,7 +294,7 @@ def test_folded_size_is_exact_with_zero_rows_and_fixed_bounds() -> None:
 # The folded LP's numerical failures on the DT family (fallback off), by level count: none at 2,
 # 3 and 4 levels on the machines measured; at 7, none on the one of 2026-12-15 and one (seed 9,
 # "Primal infeasible or unbounded") on an AMD EPYC (AVX2) on 2026-12-23 — the family's nearly
-# dependent rows meet each machine's rounding (module docstring of tasks.hlp.methods.dt).
+# dependent rows meet each machine's rounding (module docstring of taskstack.hlp.methods.dt).
 DT_FAMILY_FOLD_FAILURES = {2: 0, 3: 0, 4: 0, 7: 1}
 
 
@@ -438,8 +438,8 @@ def test_too_large_a_fold_is_refused_before_it_is_built() -> None:
 
 @pytest.mark.parametrize("preset", ["dual_arm_assembly", "didactical"])
 def test_the_presets_are_well_under_the_limit(preset: str) -> None:
-    from tasks.presets import load_preset
-    from tasks.stack import StackState, compile_stack
+    from taskstack.presets import load_preset
+    from taskstack.stack import StackState, compile_stack
 
     pre = load_preset(preset)
     robot = pre.make_robot()

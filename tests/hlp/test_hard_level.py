@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.rows import Block, RowRef
-from tasks.hlp.settings import RateBounds
-from tasks.hlp.solver import solve
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.rows import Block, RowRef
+from taskstack.hlp.settings import RateBounds
+from taskstack.hlp.solver import solve
 
 METHODS = ["slp", "wlp", "wlp-adaptive", "dt", "hqp"]
 SOFT = (Level("soft", Rows(np.array([[1.0, 1.0]]), np.array([3.0]), np.array([3.0]))),)

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.solver import solve
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.solver import solve
 
 
 def nullspace_cascade(levels: list[tuple[np.ndarray, np.ndarray]], n: int) -> np.ndarray:

@@ -11,16 +11,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.linalg import null_space
+from taskstack.hlp.backends.daqp import Hierarchy
+from taskstack.hlp.backends.qp import QP_BACKENDS
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import Tally
+from taskstack.hlp.methods.hqp import LexLeastSquares, build_hierarchy
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows, row_violation
+from taskstack.hlp.random_family import random_problem
+from taskstack.tolerances import HQP_DAMPING
 
-from tasks.hlp.backends.daqp import Hierarchy
-from tasks.hlp.backends.qp import QP_BACKENDS
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Tally
-from tasks.hlp.methods.hqp import LexLeastSquares, build_hierarchy
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows, row_violation
-from tasks.hlp.random_family import random_problem
-from tasks.tolerances import HQP_DAMPING
 from tests.hlp.strategies import make_hierarchy
 
 

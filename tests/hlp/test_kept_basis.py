@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.kept_basis import KeptBasis
-from tasks.hlp.model import BackendStatus, LinearModel
-from tasks.tolerances import LP_PRIMAL_FEASIBILITY
+from taskstack.hlp.backends.highs import HighsLP
+from taskstack.hlp.backends.kept_basis import KeptBasis
+from taskstack.hlp.model import BackendStatus, LinearModel
+from taskstack.tolerances import LP_PRIMAL_FEASIBILITY
 
 OBJECTIVE_TOL = 1e-7  # relative to 1 + |f|: two optimal vertices of one LP, rounding apart
 

@@ -27,15 +27,15 @@ import math
 import numpy as np
 import pytest
 from scipy.optimize import nnls
+from taskstack.benchmarks.hotstart import Q0, Family, step_problem
+from taskstack.hlp.backends.qp import QP_BACKENDS, make_qp
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import Tally
+from taskstack.hlp.methods.l2 import l2_step
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.solver import solve
 
-from benchmarks.hotstart import Q0, Family, step_problem
-from tasks.hlp.backends.qp import QP_BACKENDS, make_qp
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Tally
-from tasks.hlp.methods.l2 import l2_step
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.solver import solve
 from tests.hlp.strategies import make_hierarchy
 
 X_TOL = 1e-6  # the issue's bar: the ℓ2 answer equals the minimum-norm point to 1e-6 in x
@@ -297,9 +297,9 @@ def test_weighted_l2_step_is_the_min_norm_point_at_the_wlp_levels(backend: str) 
     LP's answer on every level (the reference, with the WLP's level values as the optima)."""
     import dataclasses
 
-    from tasks.hlp.backends.highs import HighsLP
-    from tasks.hlp.methods.l2 import weighted_l2_step
-    from tasks.hlp.methods.wlp import default_gammas, level_weights
+    from taskstack.hlp.backends.highs import HighsLP
+    from taskstack.hlp.methods.l2 import weighted_l2_step
+    from taskstack.hlp.methods.wlp import default_gammas, level_weights
 
     for seed in range(6):
         p = box_hierarchy(seed)
@@ -319,9 +319,9 @@ def test_weighted_l2_step_is_the_min_norm_point_at_the_wlp_levels(backend: str) 
 
 def test_weighted_qp_keeps_the_l2_term_above_solver_tolerance() -> None:
     """The former scale 1/max ε left ½xᵀQx's gradient ~1e-11, under ProxSuite's 1e-9."""
-    from tasks.hlp.methods.l2 import weighted_qp
-    from tasks.hlp.methods.wlp import default_gammas, level_weights
-    from tasks.tolerances import L2_WQP_GRADIENT
+    from taskstack.hlp.methods.l2 import weighted_qp
+    from taskstack.hlp.methods.wlp import default_gammas, level_weights
+    from taskstack.tolerances import L2_WQP_GRADIENT
 
     el = ElasticLP(box_hierarchy(2), regularization="l2")  # 6 levels
     eps = level_weights(el, default_gammas(el, 200.0))

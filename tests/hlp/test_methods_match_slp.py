@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from taskstack.hlp.compare import level_mismatch
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.solver import Solver, solve
 
-from tasks.hlp.compare import level_mismatch
-from tasks.hlp.problem import HierarchicalProblem
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.solver import Solver, solve
 from tests.hlp.strategies import hierarchies, make_hierarchy
 
 EXACT = [

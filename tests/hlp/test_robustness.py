@@ -1,6 +1,6 @@
 """Random feasible hierarchies of every size and scale a document may hold: methods answer.
 
-The family (``tasks.hlp.random_family.feasible_hierarchy``): up to 40 variables and 10
+The family (``taskstack.hlp.random_family.feasible_hierarchy``): up to 40 variables and 10
 levels of up to 12 rows, rank-deficient and duplicated rows, each level scaled by up to
 10^±6, a feasible hard level. Every problem has an optimum, so a status other than
 ``optimal`` is a failure of the method; the issue's bounds are ≥ 99.9 % optimal for slp,
@@ -16,11 +16,10 @@ from __future__ import annotations
 from collections import Counter
 
 import pytest
-
-from tasks.hlp.compare import level_mismatch, level_scales
-from tasks.hlp.methods.dt import REFUSED
-from tasks.hlp.random_family import feasible_hierarchy
-from tasks.hlp.solver import Solver, solve
+from taskstack.hlp.compare import level_mismatch, level_scales
+from taskstack.hlp.methods.dt import REFUSED
+from taskstack.hlp.random_family import feasible_hierarchy
+from taskstack.hlp.solver import Solver, solve
 
 PROBLEMS = 200
 ALLOWED_FAILURES = {"slp": 0, "wlp-adaptive": 0, "hqp": 0, "dt": 2}

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.hlp.compare import levels_match
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.result import Verification
-from tasks.hlp.solver import Solver, solve
+from taskstack.hlp.compare import levels_match
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.result import Verification
+from taskstack.hlp.solver import Solver, solve
 
 
 def drifting(steps: int, seed: int = 0) -> list[HierarchicalProblem]:

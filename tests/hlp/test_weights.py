@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.wlp import level_weights
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows
-from tasks.hlp.weights import heuristic_weights
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.wlp import level_weights
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.weights import heuristic_weights
 
 
 def test_eq9_for_unit_rows() -> None:

@@ -7,8 +7,7 @@ from functools import cache
 import mink
 import mujoco
 import numpy as np
-
-from tasks.robot.models import dual_iiwa_path
+from taskstack.robot.models import dual_iiwa_path
 
 DT = 0.005  # [s]
 FD_STEP = 1e-6  # [rad]

@@ -17,10 +17,10 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
+from taskstack import HierarchicalProblem, Level, Rows, Solver
+from taskstack.hlp.compare import level_mismatch
+from taskstack.integrations.mink import StrictIK
 
-from tasks import HierarchicalProblem, Level, Rows, Solver
-from tasks.hlp.compare import level_mismatch
-from tasks.integrations.mink import StrictIK
 from tests.integrations.mink_scenes import configuration, joint_names, model, random_pose, random_q
 
 SITES = ("left_tool", "right_tool", "left_flange", "right_flange")
@@ -259,7 +259,8 @@ def test_basis_proofs_with_a_violated_level_above_stay_exact(
     proofs were found here: a tolerance scaled by that level's multiplier λ (level 2 left 8e-7
     above its optimum at seed 18), and the duals of c_i + λ c_k combined from the two levels'
     instead of solved afresh (λ ≈ 2e14 magnified their rounding: 1.6e-4 at seed 1830)."""
-    from tasks.hlp.methods import adaptive, basis_proof
+    from taskstack.hlp.methods import adaptive, basis_proof
+
     from tests.hlp.test_basis_proof import check_lp_optimum
 
     proved = []

@@ -8,8 +8,8 @@ from collections.abc import Callable
 import mink
 import numpy as np
 import pytest
+from taskstack.integrations.mink import StrictIK, build_ik_levels
 
-from tasks.integrations.mink import StrictIK, build_ik_levels
 from tests.integrations.mink_scenes import (
     DT,
     FD_ATOL,

@@ -8,11 +8,11 @@ import sys
 import mink
 import numpy as np
 import pytest
+from taskstack import Solver, Status
+from taskstack.benchmarks.mink_baseline import preset_start
+from taskstack.integrations import mink as adapter
+from taskstack.integrations.mink import StrictIK, solve_ik_levels
 
-from benchmarks.mink_baseline import preset_start
-from tasks import Solver, Status
-from tasks.integrations import mink as adapter
-from tasks.integrations.mink import StrictIK, solve_ik_levels
 from tests.integrations.mink_scenes import DT, configuration, joint_names, model, random_pose
 
 VMAX = 0.8726646259971648  # [rad/s] 50 °/s
@@ -131,7 +131,7 @@ def test_contradictory_limits_raise_no_solution_found() -> None:
 
 def test_import_tasks_does_not_need_mink() -> None:
     code = (
-        "import sys, tasks, tasks.integrations; "
+        "import sys, tasks, taskstack.integrations; "
         "assert 'mink' not in sys.modules and 'pink' not in sys.modules, 'imported'"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -9,11 +9,11 @@ import numpy as np
 import pink
 import pinocchio as pin
 import pytest
+from taskstack import HierarchicalProblem, Level, Rows, Solver
+from taskstack.benchmarks.mink_baseline import preset_start
+from taskstack.integrations.pink import NoSolutionFound, StrictIK, solve_ik_levels
+from taskstack.robot.models import VELOCITY_LIMIT, dual_iiwa_path
 
-from benchmarks.mink_baseline import preset_start
-from tasks import HierarchicalProblem, Level, Rows, Solver
-from tasks.integrations.pink import NoSolutionFound, StrictIK, solve_ik_levels
-from tasks.robot.models import VELOCITY_LIMIT, dual_iiwa_path
 from tests.integrations.mink_scenes import FD_ATOL, FD_STEP
 from tests.integrations.mink_scenes import model as mujoco_model
 from tests.integrations.test_mink_lexicographic import check_step

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from pydantic import ValidationError
-
-from tasks.presets import Preset, list_presets, load_preset
-from tasks.stack import StackState, compile_stack
+from taskstack.presets import Preset, list_presets, load_preset
+from taskstack.stack import StackState, compile_stack
 
 PRESET = load_preset("didactical")
 ROBOT = PRESET.make_robot()

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.hlp.problem import HierarchicalProblem, Rows
-from tasks.presets import load_preset
-from tasks.robot import models
-from tasks.robot.robot import Robot
-from tasks.stack import StackState, compile_stack
+from taskstack.hlp.problem import HierarchicalProblem, Rows
+from taskstack.presets import load_preset
+from taskstack.robot import models
+from taskstack.robot.robot import Robot
+from taskstack.stack import StackState, compile_stack
 
 START_POSE_TOL = 1e-6  # [m] and [–] (flange z vs −z)
 PATH_STARTS = {"left_flange": (0.3, -0.24, 0.4), "right_flange": (0.3, 0.54, 0.4)}  # [m]

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from server.sim.headless import HeadlessRun, run_preset
-from server.sim.session import Session
-from tasks.presets import Preset, list_presets, load_preset
-from tasks.robot import models
-from tasks.stack import compile_stack
-from tasks.stack.edits import patch_task
+from taskstack.presets import Preset, list_presets, load_preset
+from taskstack.robot import models
+from taskstack.server.sim.headless import HeadlessRun, run_preset
+from taskstack.server.sim.session import Session
+from taskstack.stack import compile_stack
+from taskstack.stack.edits import patch_task
 
 PRESETS = ("interactive_ur5", "interactive_panda")
 START_TOL = 1e-9  # [m] and [–]

@@ -5,9 +5,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-
-from tasks.robot import models
-from tasks.robot.robot import Robot
+from taskstack.robot import models
+from taskstack.robot.robot import Robot
 
 FK_AGREEMENT = 1e-9  # positions [m], rotations [–], Jacobians [m/rad, 1] — the bound
 N_CONFIGURATIONS = 100

@@ -12,9 +12,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-
-from tasks.robot import models
-from tasks.robot.robot import Robot
+from taskstack.robot import models
+from taskstack.robot.robot import Robot
 
 FK_AGREEMENT = 1e-9  # positions [m], rotations [–], Jacobians [m/rad, 1]
 N_CONFIGURATIONS = 100
@@ -159,7 +158,7 @@ def _clean_env(**extra: str) -> dict[str, str]:
 
 _LOAD = (
     "import mujoco, pinocchio as pin\n"
-    "from tasks.robot import models\n"
+    "from taskstack.robot import models\n"
     "for name in ('ur5', 'panda'):\n"
     "    p = models.model_path(name)\n"
     "    mujoco.MjModel.from_xml_path(str(p)); pin.buildModelFromMJCF(str(p))\n"

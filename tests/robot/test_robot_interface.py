@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.robot import models
-from tasks.robot.robot import Robot, UnknownFrameError, UnknownJointError
+from taskstack.robot import models
+from taskstack.robot.robot import Robot, UnknownFrameError, UnknownJointError
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,10 @@ import sys
 from pathlib import Path
 
 import pytest
-
-from server.cli import main
-from tasks.hlp.document import problem_to_document
-from tasks.hlp.random_family import random_problem
-from tasks.hlp.solver import solve
+from taskstack.hlp.document import problem_to_document
+from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.solver import solve
+from taskstack.server.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
@@ -91,7 +90,8 @@ def test_missing_file_and_bad_options_exit_2(capsys: pytest.CaptureFixture[str])
 def test_console_script_prints_clean_json() -> None:
     """The HiGHS banner must not reach stdout."""
     proc = subprocess.run(
-        [sys.executable, "-m", "server.cli", "solve", str(EXAMPLES / "two_variables.json")],
+        [sys.executable, "-m", "taskstack.server.cli", "solve",
+         str(EXAMPLES / "two_variables.json")],
         capture_output=True, text=True, check=True,
     )  # fmt: skip
     assert json.loads(proc.stdout)["status"] == "optimal"

@@ -6,10 +6,9 @@ import json
 from pathlib import Path
 
 import pytest
-
-from server.cli import main
-from tasks.hlp.document import problem_to_document
-from tasks.hlp.random_family import random_problem
+from taskstack.hlp.document import problem_to_document
+from taskstack.hlp.random_family import random_problem
+from taskstack.server.cli import main
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 TWO = str(EXAMPLES / "two_variables.json")

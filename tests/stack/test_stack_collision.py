@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.robot import models
-from tasks.robot.robot import Robot
-from tasks.stack.collision import ZERO_DISTANCE, CollisionAvoidanceTask, distance_normal
-from tasks.stack.context import Context, StackState, VariableLayout
+from taskstack.robot import models
+from taskstack.robot.robot import Robot
+from taskstack.stack.collision import ZERO_DISTANCE, CollisionAvoidanceTask, distance_normal
+from taskstack.stack.context import Context, StackState, VariableLayout
 
 ROBOT = Robot.from_mjcf(models.dual_iiwa_path())
 LAYOUT = VariableLayout(ROBOT.nv)

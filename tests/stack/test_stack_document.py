@@ -8,10 +8,9 @@ import json
 import numpy as np
 import pytest
 from pydantic import ValidationError
-
-from tasks.robot import models
-from tasks.robot.robot import Robot
-from tasks.stack import StackDocument, StackState, build_problem, compile_stack
+from taskstack.robot import models
+from taskstack.robot.robot import Robot
+from taskstack.stack import StackDocument, StackState, build_problem, compile_stack
 
 ROBOT = Robot.from_mjcf(models.iiwa_path())
 

@@ -11,12 +11,11 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
-
-from tasks.robot import models
-from tasks.robot.robot import Robot
-from tasks.stack.context import Context, Pose, StackState, VariableLayout
-from tasks.stack.document import TASK_TYPES
-from tasks.stack.task import Task
+from taskstack.robot import models
+from taskstack.robot.robot import Robot
+from taskstack.stack.context import Context, Pose, StackState, VariableLayout
+from taskstack.stack.document import TASK_TYPES
+from taskstack.stack.task import Task
 
 FD_STEP = 1e-6  # [rad] / [–]
 FD_ATOL = 1e-6  # central differences, |x| ~ 4: measured worst 3e-7 (orientation, log map)

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
-
-from tasks.hlp.problem import HierarchicalProblem, Level, Rows, row_violation
-from tasks.stack.normalize import normalize_problem, normalize_rows
+from taskstack.hlp.problem import HierarchicalProblem, Level, Rows, row_violation
+from taskstack.stack.normalize import normalize_problem, normalize_rows
 
 
 def test_rows_get_unit_norm_and_scale_recovers_violation() -> None:

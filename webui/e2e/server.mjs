@@ -1,4 +1,4 @@
-// Start a real `taskstack serve` (or `python -m server.serve`) on free ports; stop it cleanly.
+// Start a real `taskstack serve` (or `python -m taskstack.server.serve`) on free ports; stop it cleanly.
 import { spawn, spawnSync } from "node:child_process";
 import { existsSync } from "node:fs";
 import { createServer } from "node:net";
@@ -27,7 +27,7 @@ function serveCommand() {
   if (existsSync(cli) && spawnSync(cli, ["serve", "--help"], { stdio: "ignore" }).status === 0)
     return [cli, ["serve"]];
   const py = process.env.TASKSTACK_PYTHON ?? (existsSync(join(venv, "python")) ? join(venv, "python") : "python3");
-  return [py, ["-m", "server.serve"]];
+  return [py, ["-m", "taskstack.server.serve"]];
 }
 
 export async function startServer({ preset, timeoutMs = 30000 } = {}) {

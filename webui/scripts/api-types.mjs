@@ -37,7 +37,7 @@ if (process.argv.includes("--check")) {
     while (i < a.length && i < b.length && a[i] === b[i]) i++;
     console.error(`src/generated/api.ts is not current with openapi.json (first difference at line ${i + 1}:`);
     console.error(`  kept:      ${a[i] ?? "<end>"}\n  generated: ${b[i] ?? "<end>"})`);
-    console.error("run `npm run gen:api` (after `python -m server.api.schema webui/openapi.json`)");
+    console.error("run `npm run gen:api` (after `python -m taskstack.server.api.schema webui/openapi.json`)");
     process.exit(1);
   }
   console.log("src/generated/api.ts is current with openapi.json");

@@ -24,7 +24,7 @@ exitflag −8), ``H = None`` means the identity (``Model.setup(None, …)`` rais
 one-shot ``daqp.solve`` is used), and **DAQP normalises every row** ``m = a R⁻¹`` to unit
 norm: a level's objective is ``Σ_j (r_j / ‖m_j‖)²``, not ``Σ_j r_j²`` — callers that want
 another row weighting must give the level rows of equal norm (see
-``tasks.hlp.methods.hqp``). When a level fails DAQP returns exitflag 3 with the point from
+``taskstack.hlp.methods.hqp``). When a level fails DAQP returns exitflag 3 with the point from
 before that level; :func:`solve_hierarchy` reports that as a failure (with the limit that
 caused it when one did).
 """
@@ -37,9 +37,8 @@ from dataclasses import dataclass
 
 import daqp
 import numpy as np
-
-from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
-from tasks.tolerances import DAQP_ITER_LIMIT, DAQP_PRIMAL_TOL, DAQP_RHO_SOFT, QP_TIME_LIMIT
+from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel
+from taskstack.tolerances import DAQP_ITER_LIMIT, DAQP_PRIMAL_TOL, DAQP_RHO_SOFT, QP_TIME_LIMIT
 
 EQUALITY_SENSE = 5  # sense: active + immutable
 _HIERARCHY_FAILED = 3  # a level's solve failed; x is the point from before it

@@ -29,10 +29,9 @@ import time
 
 import highspy
 import numpy as np
-
-from tasks.hlp.backends.kept_basis import CheckedBasis, KeptBasis, KeptDuals
-from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel, RowwiseLP, to_rowwise
-from tasks.tolerances import (
+from taskstack.hlp.backends.kept_basis import CheckedBasis, KeptBasis, KeptDuals
+from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel, RowwiseLP, to_rowwise
+from taskstack.tolerances import (
     KEPT_BASIS_MAX_ENTRIES,
     LP_DUAL_FEASIBILITY,
     LP_ITERATION_LIMIT,
@@ -139,7 +138,7 @@ class HighsLP:
     """A kept HiGHS LP: load a model, change costs/bounds, solve hot-started.
 
     Before HiGHS runs, the current basis is checked against the loaded numbers
-    (:mod:`tasks.hlp.backends.kept_basis`): when it is still optimal — in a control loop, most
+    (:mod:`taskstack.hlp.backends.kept_basis`): when it is still optimal — in a control loop, most
     steps — its point is the answer and HiGHS is neither given the model nor run. So the
     model is passed to HiGHS lazily, on the first solve the check does not answer.
 
@@ -350,7 +349,7 @@ class HighsLP:
 
     def solve(self, *, time_limit_s: float | None = None) -> BackendSolution:
         """The optimum from the current basis: the kept basis if it is still optimal
-        (:mod:`tasks.hlp.backends.kept_basis`), else a HiGHS run from it.
+        (:mod:`taskstack.hlp.backends.kept_basis`), else a HiGHS run from it.
 
         Args:
             time_limit_s: budget of this solve (retry included) [s]; ``LP_TIME_LIMIT`` if None.

@@ -25,7 +25,7 @@ rows), the reduced costs are ``d = c − A^\top y``. The basis is **accepted** o
 Those are HiGHS's own optimality conditions with HiGHS's own tolerances (the two constants are
 the options HiGHS gets), checked on the unscaled LP: an accepted basis is an optimal basis of
 the LP, and its point is what HiGHS returns from it after 0 iterations. A rejected one is
-handed to HiGHS as the hot start (:class:`tasks.hlp.backends.highs.HighsLP`).
+handed to HiGHS as the hot start (:class:`taskstack.hlp.backends.highs.HighsLP`).
 """
 
 from __future__ import annotations
@@ -34,8 +34,7 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import lapack
-
-from tasks.tolerances import KEPT_BASIS_MAX_ENTRIES, LP_DUAL_FEASIBILITY, LP_PRIMAL_FEASIBILITY
+from taskstack.tolerances import KEPT_BASIS_MAX_ENTRIES, LP_DUAL_FEASIBILITY, LP_PRIMAL_FEASIBILITY
 
 # HiGHS's basis statuses (highspy.HighsBasisStatus).
 LOWER, BASIC, UPPER, ZERO = 0, 1, 2, 3

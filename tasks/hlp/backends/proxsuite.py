@@ -33,9 +33,8 @@ import time
 
 import numpy as np
 import proxsuite
-
-from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
-from tasks.tolerances import (
+from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel
+from taskstack.tolerances import (
     QP_EPS_ABS,
     QP_EPS_PRIMAL_INF,
     QP_EPS_REL,

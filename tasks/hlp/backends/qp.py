@@ -2,8 +2,8 @@
 
 ``daqp`` (default: a dual active-set method, exact on its final active set, tens of µs on the
 dual-arm sizes) or ``proxsuite`` (a proximal augmented-Lagrangian method, warm-started). Both
-take a :class:`tasks.hlp.model.LinearModel` with ``H`` and return a
-:class:`tasks.hlp.model.BackendSolution`; both bound every solve (iterations and a time
+take a :class:`taskstack.hlp.model.LinearModel` with ``H`` and return a
+:class:`taskstack.hlp.model.BackendSolution`; both bound every solve (iterations and a time
 budget, see each module).
 """
 
@@ -11,10 +11,10 @@ from __future__ import annotations
 
 from typing import Protocol
 
-from tasks.hlp.backends.daqp import DaqpQP
-from tasks.hlp.backends.proxsuite import ProxQP
-from tasks.hlp.model import BackendSolution, LinearModel
-from tasks.hlp.settings import QPBackend
+from taskstack.hlp.backends.daqp import DaqpQP
+from taskstack.hlp.backends.proxsuite import ProxQP
+from taskstack.hlp.model import BackendSolution, LinearModel
+from taskstack.hlp.settings import QPBackend
 
 QP_BACKENDS = tuple(b.value for b in QPBackend)  # derived from the one enum
 DEFAULT_QP_BACKEND = QPBackend.DAQP.value
@@ -29,7 +29,7 @@ class QPSolver(Protocol):
 
 
 def make_qp(name: QPBackend | str = QPBackend.DAQP) -> QPSolver:
-    """A new kept QP solver of backend ``name`` (:class:`tasks.hlp.settings.QPBackend`).
+    """A new kept QP solver of backend ``name`` (:class:`taskstack.hlp.settings.QPBackend`).
 
     Raises:
         ValueError: an unknown name.

@@ -7,7 +7,7 @@ Each call solves the WLP once, then checks it level by level, top down. A level
 
 started from the WLP's optimal basis; when the WLP answer is right this takes few or no pivots
 — and usually no solve at all: the WLP basis itself is tried first as the proof
-(:mod:`tasks.hlp.methods.basis_proof`, one BTRAN and a sign test of reduced costs). Levels
+(:mod:`taskstack.hlp.methods.basis_proof`, one BTRAN and a sign test of reduced costs). Levels
 above ``i`` were already checked or are unviolated, so a check that finds no better ``v_i``
 proves level ``i`` optimal, and passing all checks proves the WLP answer lexicographically
 optimal (the last level needs no check: with every higher level at its optimum the weighted
@@ -32,20 +32,19 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.qp import make_qp
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.basis_proof import basis_proves_level
-from tasks.hlp.methods.common import Outcome, PlanKept, Tally, failed, kept_bound
-from tasks.hlp.methods.l2 import l2_step
-from tasks.hlp.methods.slp import SequentialLP
-from tasks.hlp.methods.wlp import level_weights
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.result import Verification
-from tasks.hlp.settings import QPBackend
-from tasks.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0
-from tasks.tolerances import (
+from taskstack.hlp.backends.highs import HighsLP
+from taskstack.hlp.backends.qp import make_qp
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.basis_proof import basis_proves_level
+from taskstack.hlp.methods.common import Outcome, PlanKept, Tally, failed, kept_bound
+from taskstack.hlp.methods.l2 import l2_step
+from taskstack.hlp.methods.slp import SequentialLP
+from taskstack.hlp.methods.wlp import level_weights
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.result import Verification
+from taskstack.hlp.settings import QPBackend
+from taskstack.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0
+from taskstack.tolerances import (
     ADAPT_GAMMA_FACTOR,
     ADAPT_IMPROVEMENT,
     ADAPT_IMPROVEMENT_REL,
@@ -157,7 +156,7 @@ class AdaptiveWLP:
         """First level whose violation a hot-started test LP can lower, or None.
 
         Before a level's test LP, the WLP's own basis is tried as a proof
-        (:mod:`tasks.hlp.methods.basis_proof`); only unpinned LPs (``pinned`` None: sum rows
+        (:mod:`taskstack.hlp.methods.basis_proof`); only unpinned LPs (``pinned`` None: sum rows
         unbounded) qualify.
         """
         lp = self._lp

@@ -40,10 +40,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
-
-from tasks.hlp.backends.kept_basis import KeptDuals
-from tasks.hlp.elastic import ElasticLP
-from tasks.tolerances import ADAPT_BASIS_DUAL_TOL
+from taskstack.hlp.backends.kept_basis import KeptDuals
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.tolerances import ADAPT_BASIS_DUAL_TOL
 
 Btran = Callable[[np.ndarray], "np.ndarray | None"]
 

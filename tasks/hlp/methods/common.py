@@ -8,10 +8,9 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
-
-from tasks.hlp.model import BackendSolution, BackendStatus
-from tasks.hlp.result import Verification
-from tasks.tolerances import SLP_KEEP_ABS, SLP_KEEP_REL
+from taskstack.hlp.model import BackendSolution, BackendStatus
+from taskstack.hlp.result import Verification
+from taskstack.tolerances import SLP_KEEP_ABS, SLP_KEEP_REL
 
 
 @dataclass

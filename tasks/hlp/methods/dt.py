@@ -62,18 +62,17 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-
-from tasks.hlp.backends.highs import LARGE_LP_OPTIONS, HighsLP
-from tasks.hlp.backends.qp import make_qp
-from tasks.hlp.elastic import ElasticLP, HardInfeasible
-from tasks.hlp.methods.common import Outcome, Tally, failed
-from tasks.hlp.methods.l2 import l2_step
-from tasks.hlp.methods.slp import SequentialLP
-from tasks.hlp.model import BackendSolution, BackendStatus, RowwiseLP
-from tasks.hlp.problem import HierarchicalProblem
-from tasks.hlp.result import Verification
-from tasks.hlp.settings import QPBackend, RateBounds, Regularization
-from tasks.tolerances import DT_BOX_RELAX, DT_MAX_NNZ, DT_MAX_ROWS
+from taskstack.hlp.backends.highs import LARGE_LP_OPTIONS, HighsLP
+from taskstack.hlp.backends.qp import make_qp
+from taskstack.hlp.elastic import ElasticLP, HardInfeasible
+from taskstack.hlp.methods.common import Outcome, Tally, failed
+from taskstack.hlp.methods.l2 import l2_step
+from taskstack.hlp.methods.slp import SequentialLP
+from taskstack.hlp.model import BackendSolution, BackendStatus, RowwiseLP
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.result import Verification
+from taskstack.hlp.settings import QPBackend, RateBounds, Regularization
+from taskstack.tolerances import DT_BOX_RELAX, DT_MAX_NNZ, DT_MAX_ROWS
 
 # Row and bound classes (bit sets): an equality / fixed x, a finite (kept) lower, upper side.
 _EQ, _LO, _HI = 1, 2, 4

@@ -13,7 +13,7 @@ letter compares sparsity against; its ℓ1 violations are reported but are not t
 ℓ1 hierarchy.
 
 **DAQP** (``qp_backend="daqp"``, default): one call with ``break_points``
-(``tasks.hlp.backends.daqp.solve_hierarchy``). DAQP weights each row of a level by
+(``taskstack.hlp.backends.daqp.solve_hierarchy``). DAQP weights each row of a level by
 ``1/‖a‖²`` (it normalises rows), while the levels here are in the problem's units. So every
 level's rows are given one common norm ``ν_k`` before DAQP sees them — normalising then only
 scales that level's objective by ``1/ν_k²``, which does not move its minimisers:
@@ -65,16 +65,15 @@ from __future__ import annotations
 import time
 
 import numpy as np
-
-from tasks.hlp.backends.daqp import EQUALITY_SENSE, DaqpQP, Hierarchy, solve_hierarchy
-from tasks.hlp.backends.proxsuite import ProxQP
-from tasks.hlp.backends.qp import QP_BACKENDS
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Outcome, Tally, failed
-from tasks.hlp.model import BackendSolution, BackendStatus, LinearModel
-from tasks.hlp.problem import Rows, row_norms
-from tasks.hlp.settings import Regularization
-from tasks.tolerances import (
+from taskstack.hlp.backends.daqp import EQUALITY_SENSE, DaqpQP, Hierarchy, solve_hierarchy
+from taskstack.hlp.backends.proxsuite import ProxQP
+from taskstack.hlp.backends.qp import QP_BACKENDS
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import Outcome, Tally, failed
+from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel
+from taskstack.hlp.problem import Rows, row_norms
+from taskstack.hlp.settings import Regularization
+from taskstack.tolerances import (
     HQP_DAMPING,
     HQP_DAQP_ATTEMPTS,
     HQP_FIX_TOL,

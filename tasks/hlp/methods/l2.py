@@ -58,13 +58,12 @@ import time
 
 import numpy as np
 from scipy.optimize import nnls
-
-from tasks.hlp.backends.qp import QPSolver
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Outcome, Tally, failed, kept_bound
-from tasks.hlp.model import BackendStatus, LinearModel
-from tasks.hlp.problem import row_norms
-from tasks.tolerances import (
+from taskstack.hlp.backends.qp import QPSolver
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import Outcome, Tally, failed, kept_bound
+from taskstack.hlp.model import BackendStatus, LinearModel
+from taskstack.hlp.problem import row_norms
+from taskstack.tolerances import (
     L2_CUT,
     L2_HARD,
     L2_MAX_ROUNDS,
@@ -154,7 +153,7 @@ def l2_step(
         el: the elastic LP (``el.Q`` set: ℓ2 regularisation).
         optima: ``v_k*`` per LP level (``el.level_values`` units); NaN or ±inf for a level
             that is not constrained.
-        qp: the QP backend (``tasks.hlp.backends.qp.make_qp``).
+        qp: the QP backend (``taskstack.hlp.backends.qp.make_qp``).
         tally: the call's tally; each QP solve is added, its deadline is respected.
         time_limit_s: budget of this step [s] (``QP_TIME_LIMIT`` if None; the tally's
             deadline, when earlier, wins).

@@ -2,7 +2,7 @@
 
 Level ``i`` minimises its ℓ1 violation subject to the hard level and to every
 earlier level's slack sum kept at its optimum. All levels live in one elastic LP
-(see ``tasks.hlp.elastic``): moving to the next level changes only costs and
+(see ``taskstack.hlp.elastic``): moving to the next level changes only costs and
 one sum-row bound, so each level starts from the previous level's optimal
 basis. Across calls each level also restarts from its own basis of the previous
 call (same LP shape), which is the hot start a control loop gets.
@@ -11,11 +11,10 @@ call (same LP shape), which is the hot start a control loop gets.
 from __future__ import annotations
 
 import numpy as np
-
-from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.qp import make_qp
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import (
+from taskstack.hlp.backends.highs import HighsLP
+from taskstack.hlp.backends.qp import make_qp
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import (
     BasisBank,
     Outcome,
     Tally,
@@ -23,10 +22,10 @@ from tasks.hlp.methods.common import (
     kept_bound,
     level_scales,
 )
-from tasks.hlp.methods.l2 import l2_step
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.settings import QPBackend
-from tasks.tolerances import SLP_MAX_WIDEN
+from taskstack.hlp.methods.l2 import l2_step
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.settings import QPBackend
+from taskstack.tolerances import SLP_MAX_WIDEN
 
 # A level LP that is infeasible or ends in a HiGHS error with the earlier optima
 # kept exactly is retried with the keep widened (×10 each time).

@@ -5,7 +5,7 @@ regularisation the letter adds ``½ xᵀQx`` below the last level and solves one
 ill-posed for every solver here (weights spanning ~1e11, slacks without curvature: the ℓ2
 term sits under the solvers' tolerances and they stop anywhere on the optimal face — measured
 up to 1e-3 off in x). So the weighted LP is solved, then the minimum-norm point among those at
-least as good on every level (:func:`tasks.hlp.methods.l2.weighted_l2_step`): the weighted
+least as good on every level (:func:`taskstack.hlp.methods.l2.weighted_l2_step`): the weighted
 QP's answer in the limit of exact weights, computed exactly. The HiGHS model is kept and
 reloaded each call with the previous basis.
 """
@@ -13,16 +13,15 @@ reloaded each call with the previous basis.
 from __future__ import annotations
 
 import numpy as np
-
-from tasks.hlp.backends.highs import HighsLP
-from tasks.hlp.backends.qp import make_qp
-from tasks.hlp.elastic import ElasticLP
-from tasks.hlp.methods.common import Outcome, PlanKept, Tally, failed
-from tasks.hlp.methods.l2 import weighted_l2_step
-from tasks.hlp.model import BackendStatus
-from tasks.hlp.settings import QPBackend
-from tasks.hlp.weights import DEFAULT_GAMMA, heuristic_weights
-from tasks.tolerances import WLP_MAX_WEIGHT
+from taskstack.hlp.backends.highs import HighsLP
+from taskstack.hlp.backends.qp import make_qp
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.common import Outcome, PlanKept, Tally, failed
+from taskstack.hlp.methods.l2 import weighted_l2_step
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.settings import QPBackend
+from taskstack.hlp.weights import DEFAULT_GAMMA, heuristic_weights
+from taskstack.tolerances import WLP_MAX_WEIGHT
 
 
 def level_weights(el: ElasticLP, gammas: np.ndarray) -> np.ndarray:

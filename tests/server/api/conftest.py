@@ -12,8 +12,8 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     from fastapi.testclient import TestClient
 
-from server.api import create_app
-from server.live import LiveClient
+from taskstack.server.api import create_app
+from taskstack.server.live import LiveClient
 
 PRESET = "dual_arm_assembly"
 

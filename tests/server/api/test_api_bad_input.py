@@ -6,8 +6,8 @@ import copy
 import json
 
 import pytest
+from taskstack.server.api.errors import MAX_BODY_BYTES
 
-from server.api.errors import MAX_BODY_BYTES
 from tests.server.api.conftest import sim_advances
 
 JSON = {"content-type": "application/json"}

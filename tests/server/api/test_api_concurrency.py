@@ -13,10 +13,11 @@ import threading
 import time
 import warnings
 
-from server.live import LiveClient
-from server.live import protocol as p
-from tasks.presets import load_preset
-from tasks.stack import StackDocument
+from taskstack.presets import load_preset
+from taskstack.server.live import LiveClient
+from taskstack.server.live import protocol as p
+from taskstack.stack import StackDocument
+
 from tests.server.api.conftest import sim_advances
 
 with warnings.catch_warnings():
@@ -63,7 +64,9 @@ def one_edit(c: TestClient, rng: random.Random, names: list[str], n_levels: int)
 
 
 def test_concurrent_edits_consistent_and_live(live: LiveClient):
-    app_client = TestClient(__import__("server.api", fromlist=["create_app"]).create_app(live=live))
+    app_client = TestClient(
+        __import__("taskstack.server.api", fromlist=["create_app"]).create_app(live=live)
+    )
     start = app_client.get("/api/stack").json()
     names = relaxable_tasks(start["document"])
     hard = start["document"]["levels"][0]

@@ -5,12 +5,12 @@ from __future__ import annotations
 import time
 
 import pytest
+from taskstack.presets import list_presets, load_preset
+from taskstack.server.api.ws_models import TelemetryMessage
+from taskstack.server.live import LiveClient
+from taskstack.server.live.loop import TELEMETRY_RATE
+from taskstack.stack import StackDocument
 
-from server.api.ws_models import TelemetryMessage
-from server.live import LiveClient
-from server.live.loop import TELEMETRY_RATE
-from tasks.presets import list_presets, load_preset
-from tasks.stack import StackDocument
 from tests.server.api.conftest import sim_advances, wait_for
 
 
@@ -250,8 +250,7 @@ def test_root_page_and_openapi(client):
 
 def test_static_webui_served_when_built(live, tmp_path):
     from fastapi.testclient import TestClient
-
-    from server.api import create_app
+    from taskstack.server.api import create_app
 
     (tmp_path / "index.html").write_text("<html>webui</html>")
     with TestClient(create_app(live=live, static_dir=tmp_path)) as c:
@@ -264,11 +263,12 @@ def test_the_web_ui_schema_is_current():
     import json
     from pathlib import Path
 
-    from server.api.schema import dump, openapi_schema
+    from taskstack.server.api.schema import dump, openapi_schema
 
     path = Path(__file__).resolve().parents[3] / "webui" / "openapi.json"
     assert path.read_text(encoding="utf-8") == dump(openapi_schema()), (
-        "webui/openapi.json is stale: run `python -m server.api.schema webui/openapi.json` "
+        "webui/openapi.json is stale: run "
+        "`python -m taskstack.server.api.schema webui/openapi.json` "
         "and `npm run gen:api` in webui/"
     )
     assert json.loads(path.read_text())["paths"]["/api/stack"]

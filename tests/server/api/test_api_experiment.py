@@ -5,9 +5,8 @@ from __future__ import annotations
 import json
 
 import pytest
-
-from server.sim.headless import load_target, run_preset, start_note
-from tasks.presets import load_preset
+from taskstack.presets import load_preset
+from taskstack.server.sim.headless import load_target, run_preset, start_note
 
 DURATION = 2.0  # [s]
 

@@ -22,9 +22,8 @@ from schemathesis.checks import (
     response_schema_conformance,
     status_code_conformance,
 )
-
-from server.api import create_app
-from server.live import LiveClient
+from taskstack.server.api import create_app
+from taskstack.server.live import LiveClient
 
 MAX_EXAMPLES = 15  # per operation and generation mode
 CHECKS = [

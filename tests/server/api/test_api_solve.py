@@ -9,9 +9,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-from server.api.errors import MAX_SOLVE_BODY_BYTES
-from server.cli import main as cli_main
+from taskstack.server.api.errors import MAX_SOLVE_BODY_BYTES
+from taskstack.server.cli import main as cli_main
 
 EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 VOLATILE = ("solve_time_s", "wall_time_s")

@@ -5,12 +5,11 @@ from __future__ import annotations
 import asyncio
 
 import pytest
-
-from server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
-from tasks.hlp.certificate import verify_result
-from tasks.hlp.document import parse_documents, problem_to_document
-from tasks.hlp.problem import HierarchicalProblem
-from tasks.hlp.random_family import random_problem
+from taskstack.hlp.certificate import verify_result
+from taskstack.hlp.document import parse_documents, problem_to_document
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.random_family import random_problem
+from taskstack.server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
 
 DOC = {
     "n": 2,

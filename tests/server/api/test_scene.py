@@ -7,10 +7,10 @@ from types import SimpleNamespace
 
 import pytest
 import viser
+from taskstack.server.live import LiveClient, LoopError
+from taskstack.server.scene import LiveScene
+from taskstack.server.scene.overlays import HIT_COLOR, OK_COLOR, WARN_COLOR, clearance_color
 
-from server.live import LiveClient, LoopError
-from server.scene import LiveScene
-from server.scene.overlays import HIT_COLOR, OK_COLOR, WARN_COLOR, clearance_color
 from tests.server.api.conftest import wait_for
 
 
@@ -95,7 +95,7 @@ def test_clearance_colours():
 
 
 def test_the_ghost_is_drawn_while_it_runs(scene: LiveScene, live: LiveClient):
-    from server.live import GhostSettings
+    from taskstack.server.live import GhostSettings
 
     live.set_ghost(GhostSettings("slp", "l2"))
     assert wait_for(lambda: scene.ghost is not None, timeout=10)

@@ -1,4 +1,4 @@
-"""A real ``taskstack serve`` (``python -m server.serve``) on free ports: HTTP, WS, SIGINT."""
+"""A real ``taskstack serve`` on free ports: HTTP, WS, SIGINT."""
 
 from __future__ import annotations
 
@@ -82,7 +82,7 @@ def _take(queue: Queue[str | None], timeout: float, until: str | None = None) ->
 @pytest.fixture
 def served():
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    cmd = [sys.executable, "-m", "server.serve", "--port", "0", "--viser-port", "0",
+    cmd = [sys.executable, "-m", "taskstack.server.serve", "--port", "0", "--viser-port", "0",
            "--test-hooks"]  # fmt: skip
     t0 = time.perf_counter()
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
@@ -154,7 +154,7 @@ def test_serve_sigterm(served):
 
 
 def test_busy_port_is_an_error_not_a_silent_move(capsys):
-    from server.serve import add_serve_parser, run_serve
+    from taskstack.server.serve import add_serve_parser, run_serve
 
     parser = argparse.ArgumentParser()
     add_serve_parser(parser.add_subparsers(dest="command"))

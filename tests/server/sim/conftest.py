@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from tasks.presets import load_preset
-from tasks.robot import models
+from taskstack.presets import load_preset
+from taskstack.robot import models
 
 V_MAX = models.VELOCITY_LIMIT  # [rad/s]
 A_MAX = models.ACCELERATION_LIMIT  # [rad/s²] dual-arm preset's acceleration rows

@@ -7,10 +7,9 @@ import weakref
 from collections.abc import Iterator
 
 import pytest
-
-from server.sim import headless
-from server.sim.heap import settle_heap
-from tasks.presets import load_preset
+from taskstack.presets import load_preset
+from taskstack.server.sim import headless
+from taskstack.server.sim.heap import settle_heap
 
 
 @pytest.fixture

@@ -5,8 +5,7 @@ from __future__ import annotations
 import copy
 
 import pytest
-
-from server.sim.session import Session, StackRefused
+from taskstack.server.sim.session import Session, StackRefused
 
 
 def deeper(doc: dict, copies: int) -> dict:

@@ -5,8 +5,7 @@ from __future__ import annotations
 import json
 
 import pytest
-
-from server.sim.cli import main
+from taskstack.server.sim.cli import main
 
 REQUIRED = {"steps", "ts", "method", "regularization", "step_time_us", "solve_time_us",
             "joints_actuated_mean", "levels", "hard_violation_max", "progress_final",

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from taskstack.server.sim.headless import run_preset
 
-from server.sim.headless import run_preset
 from tests.server.sim.conftest import TOL_HARD, V_MAX, max_rate
 
 RATE = np.deg2rad(60.0)  # [rad/s²] the preset's rate_bound

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from taskstack.server.sim.headless import run_preset
 
-from server.sim.headless import run_preset
 from tests.server.sim.conftest import A_MAX, CLEARANCE, TOL_HARD, V_MAX, max_rate
 
 

@@ -1,10 +1,10 @@
-"""``benchmarks.reproduce`` end to end on a very short run (its machinery, not its numbers)."""
+"""``taskstack.benchmarks.reproduce`` end to end on a very short run (machinery, not numbers)."""
 
 from __future__ import annotations
 
 import json
 
-from benchmarks.reproduce import main
+from taskstack.benchmarks.reproduce import main
 
 
 def test_reproduce_writes_report_plots_and_metrics(tmp_path):

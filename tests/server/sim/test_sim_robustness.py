@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from taskstack.server.sim.headless import run_preset
+from taskstack.server.sim.session import Session
+from taskstack.stack import StackDocument
+from taskstack.tolerances import LP_PRIMAL_FEASIBILITY
 
-from server.sim.headless import run_preset
-from server.sim.session import Session
-from tasks.stack import StackDocument
-from tasks.tolerances import LP_PRIMAL_FEASIBILITY
 from tests.server.sim.conftest import A_MAX, CLEARANCE, TOL_HARD
 
 

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from server.sim.session import Session, SolverConfig
-from tasks.presets import load_preset
+from taskstack.presets import load_preset
+from taskstack.server.sim.session import Session, SolverConfig
 
 VERIFICATIONS = {"verified", "corrected", "slp_fallback"}
 

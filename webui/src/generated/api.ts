@@ -624,7 +624,7 @@ export interface components {
         };
         /**
          * ErrorResponse
-         * @description Every 4xx/5xx reply (see :mod:`server.api.errors` for which status means what).
+         * @description Every 4xx/5xx reply (see :mod:`taskstack.server.api.errors` for which status means what).
          */
         ErrorResponse: {
             /**
@@ -1872,7 +1872,7 @@ export interface components {
         };
         /**
          * TelemetryRecord
-         * @description One control step (see :class:`server.sim.telemetry.StepRecord`; newer fields pass).
+         * @description One control step (:class:`taskstack.server.sim.telemetry.StepRecord`; newer fields pass).
          */
         TelemetryRecord: {
             /** Control Time S */
