@@ -6,12 +6,12 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: install run webui chromium test lint bench soak reproduce clean
+.PHONY: install run webui chromium test lint docs bench soak reproduce clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e '.[test]'
+	$(PY) -m pip install --quiet -e '.[test,docs]'
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -20,7 +20,8 @@ install: $(STAMP)
 run: install webui
 	$(VENV)/bin/taskstack serve
 
-# The web UI: npm packages from the registry (package-lock.json), built into webui/dist.
+# The web UI: npm packages from the registry (package-lock.json), built into server/web/ (the
+# package's data: `taskstack serve` and the wheel find it there; `pip wheel .` builds it too).
 webui: webui/node_modules/.installed
 	cd webui && npm run build
 
@@ -34,11 +35,15 @@ chromium:
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium; } || \
 	  { echo "install Debian's chromium (apt-get install chromium) for the browser tests" >&2; exit 1; }
 
+# The API reference from the docstrings into site/ (mkdocs.yml; a warning fails the build).
+docs: install
+	$(PY) -m mkdocs build --strict --quiet
+
 lint: install
 	$(PY) -m ruff check .
-	$(PY) -m ruff format --check tasks server benchmarks tests
+	$(PY) -m ruff format --check tasks server benchmarks tests examples docs/hooks setup.py
 
-test: lint webui chromium
+test: lint docs webui chromium
 	$(PY) -m pytest -q
 	cd webui && npm test
 	cd webui && node --test --test-reporter=spec e2e/
@@ -57,4 +62,5 @@ reproduce: install
 	$(PY) -m taskstack.benchmarks.reproduce
 
 clean:
-	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis benchmarks/out webui/node_modules webui/dist
+	rm -rf $(VENV) .pytest_cache .ruff_cache .hypothesis site benchmarks/out webui/node_modules \
+	  server/web build dist *.egg-info

@@ -1,4 +1,4 @@
-"""``python -m benchmarks accuracy|dt|hotstart [options]``."""
+"""``python -m taskstack.benchmarks NAME [options]``: the same as ``taskstack bench NAME``."""
 
 import sys
 

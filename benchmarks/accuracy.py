@@ -21,6 +21,7 @@ import numpy as np
 from taskstack.benchmarks import common
 from taskstack.hlp.random_family import random_problem
 from taskstack.hlp.result import SolveResult, Verification
+from taskstack.hlp.settings import Method
 from taskstack.hlp.solver import Solver
 from taskstack.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
 from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
@@ -41,7 +42,7 @@ LETTER = {
 }
 TARGET_ACCURACY = 0.997
 TARGET_FASTER_FROM = 5  # adaptive faster than SLP (mean wall) at ≥ this many levels
-ADAPTIVE = "wlp-adaptive"
+ADAPTIVE = Method.WLP_ADAPTIVE.value
 
 
 @dataclass(frozen=True)
@@ -49,7 +50,7 @@ class MethodSpec:
     """One benchmarked configuration: a label and how to build its ``Solver``."""
 
     label: str
-    method: str
+    method: Method
     gamma: float | None = None  # None: solver default (or the letter's, see letter_gamma)
     letter_gamma: bool = False  # use the letter's fixed γ for the level count
     pin: bool = True
@@ -64,7 +65,7 @@ class MethodSpec:
             return f"{LETTER[levels][0]:g}"
         if self.gamma is not None:
             return f"{self.gamma:g}"
-        if self.method == "wlp":
+        if self.method == Method.WLP:
             return f"{DEFAULT_GAMMA:g}"
         if self.method == ADAPTIVE:
             return f"{DEFAULT_ADAPTIVE_GAMMA0:g}→"
@@ -72,11 +73,11 @@ class MethodSpec:
 
 
 METHODS: tuple[MethodSpec, ...] = (
-    MethodSpec("slp", "slp", note="reference"),
-    MethodSpec("wlp-letter", "wlp", letter_gamma=True, note="fixed γ of Table I"),
-    MethodSpec("wlp", "wlp", note="DEFAULT_GAMMA"),
-    MethodSpec("wlp-g20", "wlp", gamma=20.0),
-    MethodSpec("wlp-g2000", "wlp", gamma=2000.0),
+    MethodSpec(Method.SLP, Method.SLP, note="reference"),
+    MethodSpec("wlp-letter", Method.WLP, letter_gamma=True, note="fixed γ of Table I"),
+    MethodSpec(Method.WLP, Method.WLP, note="DEFAULT_GAMMA"),
+    MethodSpec("wlp-g20", Method.WLP, gamma=20.0),
+    MethodSpec("wlp-g2000", Method.WLP, gamma=2000.0),
     MethodSpec(ADAPTIVE, ADAPTIVE, note="default settings"),
     MethodSpec("adaptive-nopin", ADAPTIVE, pin=False, note="letter-style γ loop"),
     MethodSpec("adaptive-g0.2", ADAPTIVE, gamma=0.2),
@@ -124,7 +125,7 @@ class Cell:
         letter = LETTER[self.levels]
         is_adaptive = self.spec.method == ADAPTIVE
         letter_acc = {"wlp-letter": letter[1], ADAPTIVE: letter[2]}.get(self.spec.label)
-        letter_ms = {"wlp-letter": letter[3], ADAPTIVE: letter[4], "slp": letter[5]}
+        letter_ms = {"wlp-letter": letter[3], ADAPTIVE: letter[4], Method.SLP: letter[5]}
         return {
             "levels": self.levels,
             "method": self.spec.label,
@@ -182,7 +183,7 @@ def run_accuracy(
         ref = results[0]
         for cell, res in zip(by_level[lv], results, strict=True):
             if not ref.ok:  # no reference: count the problem for nobody but SLP's failures
-                if cell.spec.label == "slp":
+                if cell.spec.label == Method.SLP:
                     cell.add(res, False, np.array([np.nan]))
                 continue
             err = common.level_errors(res, ref)
@@ -216,7 +217,7 @@ def _raw_row(lv: int, i: int, spec: MethodSpec, res: SolveResult, ok: bool,
 def targets(cells: Sequence[Cell]) -> list[str]:
     """The brief's targets for adaptive WLP, each with met / NOT met."""
     ada = {c.levels: c for c in cells if c.spec.label == ADAPTIVE}
-    slp = {c.levels: c for c in cells if c.spec.label == "slp"}
+    slp = {c.levels: c for c in cells if c.spec.label == Method.SLP}
     if not ada:
         return []
     lines = []
@@ -275,8 +276,8 @@ def plot(summaries: Sequence[dict[str, Any]], path: Path) -> Path:
     for idx, m in enumerate(dict.fromkeys(s["method"] for s in summaries)):
         rows = [s for s in summaries if s["method"] == m]
         lv = [s["levels"] for s in rows]
-        style = "-o" if m in ("slp", ADAPTIVE, "wlp-letter") else "--."
-        if m != "slp":
+        style = "-o" if m in (Method.SLP, ADAPTIVE, "wlp-letter") else "--."
+        if m != Method.SLP:
             ax1.plot(lv, [s["accuracy"] for s in rows], style, color=f"C{idx}", label=m)
         ax2.plot(lv, [s["mean_wall_ms"] for s in rows], style, color=f"C{idx}", label=m)
     letter_lv = sorted(LETTER)
@@ -331,7 +332,7 @@ def run(args: argparse.Namespace) -> int:
                 report)  # fmt: skip
     common.emit("\nmean wall ms:\n" + pivot_table(summaries, "mean_wall_ms"), report)
     common.emit("\nmean solves:\n" + pivot_table(summaries, "mean_solves"), report)
-    slp_fail = sum(c.solved - c.correct for c in cells if c.spec.label == "slp")
+    slp_fail = sum(c.solved - c.correct for c in cells if c.spec.label == Method.SLP)
     if slp_fail:
         common.emit(f"\nSLP failed on {slp_fail} problems: excluded for the other methods.",
                     report)  # fmt: skip

@@ -21,6 +21,7 @@ from typing import Any, TypeVar
 import numpy as np
 from taskstack.hlp.compare import levels_match
 from taskstack.hlp.result import SolveResult
+from taskstack.hlp.settings import Method
 from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
 T = TypeVar("T")
@@ -146,7 +147,7 @@ def select_methods(labels: Sequence[str] | None, methods: Sequence[M]) -> tuple[
     unknown = [lab for lab in labels if lab not in known]
     if unknown:
         raise ValueError(f"unknown method label(s) {unknown}; known: {list(known)}")
-    return (known["slp"], *(known[lab] for lab in labels if lab != "slp"))
+    return (known[Method.SLP], *(known[lab] for lab in labels if lab != Method.SLP))
 
 
 def add_common_arguments(p: Any, *, seed_help: str = "base seed of the problem streams") -> None:

@@ -1,29 +1,17 @@
 """Compiled duality-trick LP against the former per-call build
 (``python -m taskstack.benchmarks.dt_plan``).
 
-*old* is the former DT (the folded LP rebuilt with scipy.sparse on every call; kept as
-``LegacyDualityTrickLP`` in tests/hlp/test_dt_plan.py), *new* the compiled
-:class:`taskstack.hlp.methods.dt.DualityTrickLP` (the folded LP compiled once per elastic
-structure and key, its numbers gathered per call; x bounds ``|b| ≥ DT_BOX_RELAX`` left out and
-checked; an SLP answer when the folded LP fails numerically), *new LP* the same without that
-fallback (what the folded LP alone achieves).
-
-1. **family**: the letter's DT family ``random_problem(levels, n=20, m=20, rank=10)``, each
-   problem solved cold (fresh solvers) by old, new LP and new, interleaved (order rotating);
-   *fail*: non-optimal status; *fallbacks*: new answers given by SLP; *wrong*: an optimal new
-   answer that matches neither SLP nor adaptive WLP level by level (LEVEL_MATCH).
-2. **hierarchies**: ``tests/hlp/strategies.py`` ``make_hierarchy`` problems, without and with
-   ℓ1 regularisation, and ``feasible_hierarchy`` problems (sizes and scales a document may
-   hold, ℓ1; as tests/hlp/test_robustness.py), counted the same way; *refused*: new refused
-   the problem up front (its folded LP over the limits), and old is not run on it.
-3. **loop**: ``Session(load_preset(p), solver=SolverConfig("dt", "l1"))`` for ``--steps``
-   steps, one session per implementation, stepped alternately (the same machine load);
-   step / solve / solver time from the step records (``step_time_s``, ``solve_wall_time_s``,
-   ``solver_time_s``). The two sessions may drift apart: each follows its own answers.
-
-Timings are noisy when other jobs share the machine: compare within one run only.
-Writes ``dt_plan_family.csv``, ``dt_plan_hierarchies.csv``, ``dt_plan_loop.csv`` and
-``dt_plan.md`` to ``--out``.
+*old* is the former DT (:mod:`taskstack.benchmarks.dt_reference`, rebuilt with scipy.sparse per
+call), *new* :class:`taskstack.hlp.methods.dt.DualityTrickLP` (compiled once per elastic
+structure and key; SLP answers when the folded LP fails numerically), *new LP* the same without
+that fallback. Three parts: **family**, the letter's DT family ``random_problem(levels, n=20,
+m=20, rank=10)`` solved cold by each, order rotating (*fail*: non-optimal; *fallbacks*: answered
+by SLP; *wrong*: optimal but matching neither SLP nor adaptive WLP); **hierarchies**,
+``make_hierarchy`` (without and with ℓ1) and ``feasible_hierarchy`` problems (ℓ1), counted the
+same way (*refused*: over the size limits, old not run); **loop**, one ``Session`` per
+implementation of each preset (dt + ℓ1), stepped alternately, step / solve / solver times from
+the step records. Timings are noisy under load: compare within one run only. Writes
+``dt_plan_family.csv``, ``dt_plan_hierarchies.csv``, ``dt_plan_loop.csv``, ``dt_plan.md``.
 """
 
 from __future__ import annotations
@@ -37,16 +25,16 @@ from functools import partial
 from typing import Any
 
 from taskstack.benchmarks import common
+from taskstack.benchmarks.dt_reference import LegacyDualityTrickLP
 from taskstack.hlp.compare import level_mismatch
-from taskstack.hlp.methods.dt import REFUSED, DualityTrickLP, problem_folded_size
+from taskstack.hlp.methods.dt import DualityTrickLP
+from taskstack.hlp.methods.dt_plan import REFUSED, problem_folded_size
 from taskstack.hlp.problem import HierarchicalProblem
-from taskstack.hlp.random_family import feasible_hierarchy, random_problem
+from taskstack.hlp.random_family import feasible_hierarchy, make_hierarchy, random_problem
 from taskstack.hlp.result import SolveResult, Verification
+from taskstack.hlp.settings import Method, Regularization, SolverSettings
 from taskstack.hlp.solver import Solver, solve
 from taskstack.tolerances import DT_BOX_RELAX, DT_MAX_NNZ, DT_MAX_ROWS
-
-from tests.hlp.strategies import make_hierarchy
-from tests.hlp.test_dt_plan import LegacyDualityTrickLP
 
 LEVELS = tuple(range(2, 9))
 FAMILY = {"n": 20, "m": 20, "rank": 10}
@@ -55,13 +43,11 @@ IMPLS = ("old", "new LP", "new")
 
 
 def make_solver(impl: str, regularization: str = "none") -> Solver:
-    """A fresh ``Solver("dt")`` with the implementation ``impl`` (one of ``IMPLS``)."""
-    s = Solver("dt", regularization=regularization)
-    if impl == "old":
-        s._impl = LegacyDualityTrickLP()  # type: ignore[assignment]
-    elif impl == "new LP":
-        s._impl = DualityTrickLP(fallback=False)
-    return s
+    """A fresh DT ``Solver`` with the implementation ``impl`` (one of ``IMPLS``)."""
+    variant = {"old": LegacyDualityTrickLP, "new LP": partial(DualityTrickLP, fallback=False)}
+    build = variant.get(impl)
+    return Solver(Method.DT, regularization=regularization,
+                  implementation=None if build is None else build())  # fmt: skip
 
 
 @dataclass
@@ -98,8 +84,8 @@ def run_group(problems: Sequence[tuple[HierarchicalProblem, str]], show: bool,
     tallies = {impl: Tally() for impl in IMPLS}
     for i, (p, reg) in enumerate(common.progress(problems, total=len(problems), desc=desc,
                                                  enabled=show)):  # fmt: skip
-        ref = solve(p, method="slp", regularization=reg)
-        arbiter = functools.cache(partial(solve, p, method="wlp-adaptive", regularization=reg))
+        ref = solve(p, method=Method.SLP, regularization=reg)
+        arbiter = functools.cache(partial(solve, p, method=Method.WLP_ADAPTIVE, regularization=reg))
         size = problem_folded_size(p, regularization=reg)
         too_big = size is not None and size.over_limit  # old would build it: not run
         order = IMPLS[i % 3 :] + IMPLS[: i % 3]
@@ -144,7 +130,7 @@ FAMILY_COLUMNS = (
 
 @dataclass
 class Loop:
-    """Step records of one session."""
+    """Step records of one simulated run."""
 
     step_ms: list[float] = field(default_factory=list)
     solve_ms: list[float] = field(default_factory=list)
@@ -178,22 +164,24 @@ LOOP_COLUMNS = (
 
 
 def run_loop(preset: str, steps: int, show: bool) -> list[dict[str, Any]]:
-    """Old and new DT sessions of ``preset``, stepped alternately."""
+    """Old and new DT simulations of ``preset``, stepped alternately."""
     from taskstack.presets import load_preset
-    from taskstack.server.sim.session import Session, SolverConfig
+    from taskstack.server.sim.session import Session
 
-    sessions = {}
+    sims = {}
     for impl in ("old", "new"):
-        s = Session(load_preset(preset), solver=SolverConfig("dt", "l1"))
+        s = Session(load_preset(preset), solver=SolverSettings(Method.DT, Regularization.L1))
         if impl == "old":
-            s.solver._impl = LegacyDualityTrickLP()  # type: ignore[assignment]
-        sessions[impl] = s
-    loops = {impl: Loop() for impl in sessions}
+            kept = s.solver
+            s.solver = Solver.from_settings(kept.settings, time_limit_s=kept.time_limit_s,
+                                            implementation=LegacyDualityTrickLP())  # fmt: skip
+        sims[impl] = s
+    loops = {impl: Loop() for impl in sims}
     for _ in common.progress(range(steps), total=steps, desc=preset, enabled=show):
-        for impl, s in sessions.items():
+        for impl, s in sims.items():
             rec = s.step()
-            if impl == "old" and not isinstance(s.solver._impl, LegacyDualityTrickLP):
-                raise RuntimeError("the session replaced its solver: old timings would mix")
+            if impl == "old" and not isinstance(s.solver.implementation, LegacyDualityTrickLP):
+                raise RuntimeError("the simulation replaced its solver: old timings would mix")
             lp = loops[impl]
             lp.step_ms.append(rec.step_time_s * 1e3)
             lp.solve_ms.append(rec.solve_wall_time_s * 1e3)
@@ -228,7 +216,7 @@ def run(args: argparse.Namespace) -> int:
         f"{args.problems} problems each, seed {args.seed}, cold solves; hierarchies: "
         f"make_hierarchy seeds 0…{args.hierarchies - 1}, none and l1, feasible_hierarchy seeds "
         f"0…{args.feasible - 1}, l1; loop: {args.steps} "
-        "steps per preset, dt + l1, old and new sessions stepped alternately.",
+        "steps per preset, dt + l1, old and new simulations stepped alternately.",
         "old: per-call scipy build; new LP: compiled, no SLP fallback; new: compiled, SLP "
         "fallback. fail: non-optimal status, refusals excluded; fallbacks: new answers by SLP; "
         "wrong: optimal but matching neither SLP nor adaptive WLP (LEVEL_MATCH); refused: over "

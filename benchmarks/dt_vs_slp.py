@@ -1,8 +1,8 @@
 """Duality-trick LP vs sequential LP on the letter's Fig. 3 family.
 
 ``random_problem(levels, n=20, m=20, rank=10)`` for level counts 2…8 (hard level
-included); each problem is solved cold by a fresh ``Solver("slp")`` and a fresh
-``Solver("dt")``. DT folds every level into one LP whose size grows with the
+included); each problem is solved cold by a fresh ``Solver(Method.SLP)`` and a fresh
+``Solver(Method.DT)``. DT folds every level into one LP whose size grows with the
 level count; its per-level optima must equal SLP's. A DT answer counts as
 agreeing at a tolerance when every level's ℓ1 violation is within
 ``tol + tol·|v_slp|`` of SLP's (1e-6, and the project's ``LEVEL_MATCH``).
@@ -20,6 +20,7 @@ import numpy as np
 from taskstack.benchmarks import common
 from taskstack.hlp.random_family import random_problem
 from taskstack.hlp.result import SolveResult
+from taskstack.hlp.settings import Method
 from taskstack.hlp.solver import Solver
 from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
@@ -123,16 +124,16 @@ def run_dt(*, levels: Sequence[int] = LEVELS, problems: int = DEFAULT_PROBLEMS, 
            show_progress: bool = True) -> list[LevelStats]:  # fmt: skip
     """Solve every problem with fresh SLP and DT solvers (order alternates per problem)."""
     warm = random_problem(3, seed=999, **FAMILY)
-    Solver("slp").solve(warm)
-    Solver("dt").solve(warm)
+    Solver(Method.SLP).solve(warm)
+    Solver(Method.DT).solve(warm)
     stats = {lv: LevelStats(lv) for lv in levels}
     jobs = [(lv, i) for lv in levels for i in range(problems)]
     for lv, i in common.progress(jobs, total=len(jobs), desc="dt vs slp", enabled=show_progress):
         prob = random_problem(lv, seed=problem_rng(seed, lv, i), **FAMILY)
         if i % 2 == 0:
-            slp, dt = Solver("slp").solve(prob), Solver("dt").solve(prob)
+            slp, dt = Solver(Method.SLP).solve(prob), Solver(Method.DT).solve(prob)
         else:
-            dt, slp = Solver("dt").solve(prob), Solver("slp").solve(prob)
+            dt, slp = Solver(Method.DT).solve(prob), Solver(Method.SLP).solve(prob)
         stats[lv].add(slp, dt)
     return [stats[lv] for lv in levels]
 

@@ -2,12 +2,11 @@
 
 Two sequences: the dual-arm preset's states recorded once (closed loop, as ``bench step``),
 and the synthetic 1000-step hot-start sequence of ``bench hotstart`` (where one hot start
-ended "Not Set" with scaling on). One kept ``Solver("wlp", regularization="l1")`` per option
-set and sequence solves every step, the option sets interleaved step by step. A third
-sequence, the dual-arm states again, is solved by ``Solver("dt")`` (its folded LP is 626 × 642)
+ended "Not Set" with scaling on). One kept ``Solver(Method.WLP, regularization=L1)`` per
+option set and sequence solves every step, the option sets interleaved step by step. A third
+sequence, the dual-arm states again, is solved by ``Solver(Method.DT)`` (a 626 × 642 LP)
 with the live budget (0.4·Ts = 2 ms), its pricing options interleaved the same way. Reported per
-option set: the median / p99 time of HiGHS ``run()`` (``SolveResult.solver_time_s``: inside
-``run`` only, the
+option set: the median / p99 time of HiGHS ``run()`` (``SolveResult.solver_time_s``, the
 retry included), the whole ``Solver.solve`` call, simplex iterations per call, and how many
 first runs ended in an error status ("Not Set", "Unknown": the hot start failed and the cold
 primal retry answered), and failed calls (with a budget: time limits).
@@ -18,13 +17,12 @@ it for DT); the others are the alternatives tried. Writes ``highs_options.csv``.
 from __future__ import annotations
 
 import argparse
-from typing import Any
 
 import numpy as np
 from taskstack.benchmarks import common, hotstart
 from taskstack.benchmarks.step import PRESET, record_sequence
-from taskstack.hlp.backends.highs import HIGHS_OPTIONS, LARGE_LP_OPTIONS
-from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.backends.highs import HIGHS_OPTIONS, LARGE_LP_OPTIONS, HighsLP
+from taskstack.hlp.settings import Method, Regularization
 from taskstack.hlp.solver import Solver
 from taskstack.presets import load_preset
 from taskstack.server.sim.session import SOLVE_BUDGET
@@ -37,7 +35,7 @@ OPTION_SETS: dict[str, dict[str, object]] = {
     "scaling on (strategy 2)": {"simplex_scale_strategy": 2},
     "Devex pricing": {"simplex_dual_edge_weight_strategy": 1},
     "Dantzig pricing": {"simplex_dual_edge_weight_strategy": 0},
-    "no cost perturbation": {"simplex_dual_perturbation_multiplier": 0.0},
+    "no cost perturbation": {"dual_simplex_cost_perturbation_multiplier": 0.0},
 }
 # DT's folded LP: the chosen set is HIGHS_OPTIONS + LARGE_LP_OPTIONS (Devex pricing).
 DT_OPTION_SETS: dict[str, dict[str, object]] = {
@@ -47,26 +45,14 @@ DT_OPTION_SETS: dict[str, dict[str, object]] = {
 }
 
 
-def _solver(options: dict[str, object], method: str = "wlp") -> tuple[Solver, list[int]]:
-    solver = Solver(method, regularization="l1")
-    lp = solver._impl._lp
+def _solver(options: dict[str, object], method: Method = Method.WLP) -> tuple[Solver, HighsLP]:
+    """A kept ℓ1 solver of ``method`` with ``options`` set on its HiGHS LP (and that LP)."""
+    solver = Solver(method, regularization=Regularization.L1)
+    lp = solver.highs_lp
+    assert lp is not None  # an LP method
     for name, value in options.items():
-        lp._h.setOptionValue(name, value)
-    first_errors = [0]
-    run = lp._run
-
-    def counted(budget: float) -> Any:
-        sol = run(budget)
-        # A retry follows an error: count only the first run of each solve.
-        if sol.status == BackendStatus.ERROR and not getattr(counted, "in_retry", False):
-            first_errors[0] += 1
-            counted.in_retry = True  # type: ignore[attr-defined]
-        else:
-            counted.in_retry = False  # type: ignore[attr-defined]
-        return sol
-
-    lp._run = counted  # type: ignore[method-assign]
-    return solver, first_errors
+        lp.set_option(name, value)
+    return solver, lp
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -92,8 +78,8 @@ def run(args: argparse.Namespace) -> int:
     rows = []
     for seq_name in ("dual arm", "synthetic", "dual arm, dt"):
         sets = DT_OPTION_SETS if seq_name == "dual arm, dt" else OPTION_SETS
-        method = "dt" if seq_name == "dual arm, dt" else "wlp"
-        budget = SOLVE_BUDGET * ts if method == "dt" else None
+        method = Method.DT if seq_name == "dual arm, dt" else Method.WLP
+        budget = SOLVE_BUDGET * ts if method == Method.DT else None
         solvers = {label: _solver(opts, method) for label, opts in sets.items()}
         samples: dict[str, dict[str, list[float]]] = {
             k: {"run": [], "call": [], "it": [], "bad": []} for k in sets
@@ -119,7 +105,7 @@ def run(args: argparse.Namespace) -> int:
                 "call_median_us": common.median(d["call"]) * 1e6,
                 "iterations_mean": common.mean(d["it"]),
                 "iterations_max": float(np.max(d["it"])),
-                "first_run_errors": solvers[label][1][0],
+                "first_run_errors": solvers[label][1].first_run_errors,
                 "failures": int(sum(d["bad"])),
             })  # fmt: skip
     common.write_csv(out / "highs_options.csv", rows)

@@ -1,22 +1,12 @@
 """Hot-started control loop on a dual-arm-sized problem (letter §V-D, Fig. 4).
 
-A synthetic stand-in with the dual-arm stack's *structure* and sizes (no robot
-kinematics): 17 variables ``x = [q̇_L (7), q̇_R (7), θ̇, ṡ_L, ṡ_R]``; hard level of
-46 two-sided rows on single variables — |q̇| ≤ 50°/s (15), |q̇ − q̇_prev| ≤
-150°/s²·Ts (15), arm joint limits ``q_min ≤ q + Ts·q̇ ≤ q_max`` (14), progress
-``0 ≤ s + Ts·ṡ ≤ 1`` (2) — which the elastic LP folds into column bounds; then
-
-* L1: orientation rows ``W(t)·[q̇_arm, θ̇] = 0`` (2 per arm) + one collision row
-  ``uᵀ(J_R q̇_R − J_L q̇_L) ≤ h(t)``;
-* L2: path rows ``J(t)·[q̇_arm, θ̇] − d·ṡ = r(t)`` (3 per arm);
-* L3: ``ṡ_L = 0.25``;  L4: ``ṡ_R = 0.5``;  + ℓ1 regularisation (rows ``x = 0``).
-
-``A(t) = A0 + 0.05·sin(ωt)·A1`` for every Jacobian-like block; ``h(t)`` dips so the
-collision row forces ``ṡ_R`` (L4) and at times ``ṡ_L`` (L3) below their targets;
-the acceleration box makes the path rows (L2) lag after fast changes. The state
-(q, s, q̇_prev) is recorded once by a closed-loop SLP run, so every method then
-solves the *same* 1000 problems, one persistent ``Solver`` per method, the
-methods interleaved step by step.
+A synthetic stand-in with the dual-arm stack's *structure* and sizes but no robot kinematics
+(:func:`step_problem`): 17 variables, a hard level of velocity, acceleration, joint and
+progress bounds, then orientation + collision rows (L1), path rows (L2) and two progress
+targets (L3, L4). Its blocks vary smoothly in time and its collision bound dips, so levels
+conflict and recover as on the robot. The states are recorded once by a closed-loop SLP run
+(:func:`record_sequence`); every method then solves the *same* problems, one persistent
+``Solver`` per method, the methods interleaved step by step (:func:`run_hotstart`).
 """
 
 from __future__ import annotations
@@ -31,6 +21,7 @@ import numpy as np
 from taskstack.benchmarks import common
 from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
 from taskstack.hlp.result import SolveResult, Verification
+from taskstack.hlp.settings import Method, Regularization
 from taskstack.hlp.solver import Solver
 from taskstack.tolerances import LEVEL_MATCH_ABS, LEVEL_MATCH_REL
 
@@ -84,7 +75,18 @@ def clearance(t: float) -> float:
 
 def step_problem(fam: Family, t: float, q: np.ndarray, s: np.ndarray,
                  x_prev: np.ndarray) -> HierarchicalProblem:  # fmt: skip
-    """The hierarchical problem of the step at time ``t`` and state (q, s, x_prev)."""
+    """The hierarchical problem of the step at time ``t`` and state (q, s, x_prev).
+
+    Variables ``x = [q̇_L (7), q̇_R (7), θ̇, ṡ_L, ṡ_R]``. Hard level: 46 two-sided rows on
+    single variables — |q̇| ≤ ``VMAX`` (15), |q̇ − q̇_prev| ≤ ``AMAX``·Ts (15), arm joint limits
+    ``q_min ≤ q + Ts·q̇ ≤ q_max`` (14), progress ``0 ≤ s + Ts·ṡ ≤ 1`` (2) — which the elastic
+    LP folds into column bounds. Then L1: orientation rows ``W(t)·[q̇_arm, θ̇] = 0`` (2 per
+    arm) and one collision row ``uᵀ(J_R q̇_R − J_L q̇_L) ≤ h(t)``; L2: path rows
+    ``J(t)·[q̇_arm, θ̇] − d·ṡ = r(t)`` (3 per arm); L3: ``ṡ_L = SDOT_L``; L4: ``ṡ_R = SDOT_R``.
+    ``A(t) = A0 + 0.05·sin(ωt)·A1`` for every Jacobian-like block; :func:`clearance` ``h(t)``
+    dips so the collision row forces ``ṡ_R`` (L4) and at times ``ṡ_L`` (L3) below their
+    targets; the acceleration box makes the path rows (L2) lag after fast changes.
+    """
     wobble = 0.05 * np.sin(OMEGA * t)
     eye = np.eye(N)
     # Hard level: 46 two-sided single-variable rows.
@@ -127,7 +129,7 @@ def record_sequence(steps: int, seed: int) -> list[HierarchicalProblem]:
     """The problem sequence, states integrated from a closed-loop SLP (ℓ1) run."""
     fam = Family.make(seed)
     q, s, x_prev = Q0.copy(), np.zeros(2), np.zeros(N)
-    ref = Solver("slp", regularization="l1")
+    ref = Solver(Method.SLP, regularization=Regularization.L1)
     seq = []
     for k in range(steps):
         prob = step_problem(fam, k * TS, q, s, x_prev)
@@ -146,19 +148,19 @@ def record_sequence(steps: int, seed: int) -> list[HierarchicalProblem]:
 @dataclass(frozen=True)
 class MethodSpec:
     label: str
-    method: str
-    regularization: str
+    method: Method
+    regularization: Regularization
 
     def solver(self) -> Solver:
         return Solver(self.method, regularization=self.regularization)
 
 
 METHODS: tuple[MethodSpec, ...] = (
-    MethodSpec("slp", "slp", "l1"),
-    MethodSpec("wlp", "wlp", "l1"),
-    MethodSpec("wlp-adaptive", "wlp-adaptive", "l1"),
-    MethodSpec("hqp", "hqp", "l2"),
-    MethodSpec("dt", "dt", "l1"),
+    MethodSpec(Method.SLP, Method.SLP, Regularization.L1),
+    MethodSpec(Method.WLP, Method.WLP, Regularization.L1),
+    MethodSpec(Method.WLP_ADAPTIVE, Method.WLP_ADAPTIVE, Regularization.L1),
+    MethodSpec(Method.HQP, Method.HQP, Regularization.L2),
+    MethodSpec(Method.DT, Method.DT, Regularization.L1),
 )
 
 
@@ -217,14 +219,14 @@ def run_hotstart(
 
 
 def summarize(traces: Sequence[Trace]) -> list[dict[str, Any]]:
-    ref = next(t for t in traces if t.spec.label == "slp")
+    ref = next(t for t in traces if t.spec.label == Method.SLP)
     slp_med, slp_mean = common.median(ref.wall_us), common.mean(ref.wall_us)
     rows = []
     for tr in traces:
         steps = len(tr.results)
         match = sum(task_match(r, s) for r, s in zip(tr.results, ref.results, strict=True))
         ver = {v.value: tr.verification.get(v.value, 0) for v in Verification}
-        adaptive = tr.spec.method == "wlp-adaptive"
+        adaptive = tr.spec.method == Method.WLP_ADAPTIVE
         rows.append({
             "method": tr.spec.label,
             "regularization": tr.spec.regularization,
@@ -324,7 +326,7 @@ def run(args: argparse.Namespace) -> int:
     common.emit("\nLP size (rows, cols, nnz) of the last step: "
                 + ", ".join(f"{r['method']}: {r['lp_size']}" for r in rows), report)  # fmt: skip
     common.emit(conflict_summary(traces[0]), report)
-    wlp = next((r for r in rows if r["method"] == "wlp"), None)
+    wlp = next((r for r in rows if r["method"] == Method.WLP), None)
     if wlp is not None:
         met = wlp["speedup_median"] >= TARGET_SPEEDUP
         common.emit(f"target wlp ≥ {TARGET_SPEEDUP:g}× faster than slp (median wall per step): "

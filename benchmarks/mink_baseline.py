@@ -1,27 +1,10 @@
 """``mink.solve_ik`` on the dual iiwa14: the weighted-QP baseline a user would pick instead.
 
-The scene mirrors the ``dual_arm_assembly`` preset with mink objects, on the same MJCF
-(``tasks/robot/models/dual_iiwa.xml``, 15 joints) and from the preset's start pose:
-
-* two tool ``FrameTask`` s (sites ``left_tool`` / ``right_tool``; position cost 1 [1/m],
-  orientation cost 1 [1/rad]) whose targets move along the preset's paths ``A → B`` at its
-  progress rates (0.25 and 0.5 1/s, then stay at ``B``), the tool pointing straight down;
-* a ``PostureTask`` to the start pose (cost 1e-2 [1/rad]);
-* limits ``ConfigurationLimit`` + ``VelocityLimit`` (50 °/s, every joint) and, with
-  ``collision=True``, a ``CollisionAvoidanceLimit`` between two spheres of radius 0.15 m added
-  at the tool tips in a copy of the model (``contype = conaffinity = 1``; the repository's
-  geoms do not collide) — the preset's 0.3 m tool clearance.
-
-Closed loop: each step sets the targets, calls ``mink.solve_ik(configuration, tasks, dt,
-solver="daqp", limits=limits)`` and integrates its velocity over ``dt = 0.005`` s.
-
-Timings of :func:`time_mink_solve_ik` (``time.perf_counter``, µs per step, warm-up steps
-excluded): **call** = the whole ``mink.solve_ik`` call (``check_limits``, ``build_ik``: every
-task's residual and every limit's rows, the dense QP; qpsolvers' DAQP interface; ``/dt``).
-Then, on the same configuration, the same QP is rebuilt and solved once more to split it:
-**build** = ``mink.build_ik``; **qp** = ``qpsolvers.solve_problem(problem, "daqp")``;
-**daqp** = its ``solve_time`` (inside ``daqp.solve`` only). Integrating the configuration and
-setting targets are outside every timing.
+The ``dual_arm_assembly`` preset written with mink objects (:func:`make_scene`: tool frame
+tasks following the preset's paths, a posture task, the preset's limits) on the same MJCF and
+from the same start pose, run closed loop at the preset's period. :func:`time_mink_solve_ik`
+times each ``mink.solve_ik`` call and splits it into building the QP and solving it, so the
+strict stack of ``bench mink`` and ``bench step`` is compared with what a mink user runs.
 """
 
 from __future__ import annotations
@@ -35,67 +18,18 @@ import mink
 import mujoco
 import numpy as np
 import qpsolvers
-from taskstack.robot.models import VELOCITY_LIMIT, dual_iiwa_path
+from taskstack.presets.dual_arm import dual_iiwa_model, preset_paths, preset_start
+from taskstack.robot.models import VELOCITY_LIMIT
 
 TS = 0.005  # [s] the preset's control period
 CLEARANCE = 0.3  # [m] the preset's tool clearance d_min (two spheres of radius d_min / 2)
 POSTURE_COST = 1e-2  # [1/rad]
 FRAME_COST = 1.0  # [1/m] and [1/rad]
-PRESET = "dual_arm_assembly"
-
-
-def dual_iiwa_model(clearance: float | None = None) -> mujoco.MjModel:
-    """The dual-iiwa MJCF; with ``clearance``, two colliding spheres at the tool tips.
-
-    Args:
-        clearance: distance [m] the tool tips must keep (sphere radius ``clearance / 2``,
-            geoms ``left_clearance`` / ``right_clearance``, ``contype = conaffinity = 1``, group
-            3). None: the file as it is (no geom collides).
-    """
-    spec = mujoco.MjSpec.from_file(str(dual_iiwa_path()))
-    if clearance is not None:
-        for side in ("left", "right"):
-            site = spec.site(f"{side}_tool")
-            spec.body(f"{side}_link7").add_geom(
-                name=f"{side}_clearance",
-                type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                size=[clearance / 2.0, 0.0, 0.0],
-                pos=site.pos,
-                contype=1,
-                conaffinity=1,
-                group=3,
-                rgba=[0.2, 0.6, 1.0, 0.15],
-            )
-    return spec.compile()
-
-
-def preset_start(model: mujoco.MjModel) -> np.ndarray:
-    """The preset's start configuration in the model's ``qpos`` order (tool tips at ``A``)."""
-    from taskstack.presets import load_preset
-
-    q0 = load_preset(PRESET).initial_state.q
-    q = np.zeros(model.nq)
-    for j in range(model.njnt):
-        q[model.jnt_qposadr[j]] = q0[model.joint(j).name]
-    return q
-
-
-def preset_paths() -> dict[str, tuple[np.ndarray, np.ndarray, float]]:
-    """``side → (A, B, rate)``: the preset's tool paths [m] and progress rates [1/s]."""
-    from taskstack.presets import load_preset
-
-    tasks = {t.name: t for lv in load_preset(PRESET).stack.levels for t in lv.tasks}
-    out = {}
-    for side in ("left", "right"):
-        path = tasks[f"{side}_path"]
-        rate = float(tasks[f"{side}_progress_rate"].rate)  # type: ignore[attr-defined]
-        out[side] = (np.array(path.start), np.array(path.end), rate)  # type: ignore[attr-defined]
-    return out
 
 
 @dataclass
 class Scene:
-    """The mink objects of the dual-iiwa scene (see the module docstring)."""
+    """The mink objects of the dual-iiwa scene (:func:`make_scene`)."""
 
     model: mujoco.MjModel
     configuration: mink.Configuration
@@ -132,6 +66,15 @@ class Scene:
 
 def make_scene(*, collision: bool = False, velocity_limit: float = VELOCITY_LIMIT) -> Scene:
     """The dual-iiwa scene at the preset's start pose (targets at ``t = 0``).
+
+    The ``dual_arm_assembly`` preset with mink objects, on the same MJCF
+    (``tasks/robot/models/dual_iiwa.xml``, 15 joints): two tool ``FrameTask`` s (sites
+    ``left_tool`` / ``right_tool``; position cost 1 [1/m], orientation cost 1 [1/rad]) whose
+    targets move along the preset's paths ``A → B`` at its progress rates (then stay at ``B``),
+    the tool pointing straight down; a ``PostureTask`` to the start pose (cost 1e-2 [1/rad]);
+    ``ConfigurationLimit`` + ``VelocityLimit`` on every joint and, with ``collision``, a
+    ``CollisionAvoidanceLimit`` between two spheres of radius 0.15 m at the tool tips (the
+    preset's 0.3 m tool clearance; :func:`taskstack.presets.dual_arm.dual_iiwa_model`).
 
     Args:
         collision: add the tool-clearance spheres and a ``CollisionAvoidanceLimit`` on them.
@@ -202,7 +145,7 @@ class MinkLoop:
         self.scene.reset()
         self.dt, self.collision, self.solver, self.warmup = dt, collision, solver, warmup
         self.k = 0  # steps run
-        self.call: list[float] = []  # [µs] per timed step (module docstring)
+        self.call: list[float] = []  # [µs] per timed step (time_mink_solve_ik)
         self.build: list[float] = []
         self.qp: list[float] = []
         self.inside: list[float] = []
@@ -271,6 +214,15 @@ def time_mink_solve_ik(
 ) -> dict[str, Any]:
     """Time ``mink.solve_ik`` per call on the dual-iiwa scene, closed loop.
 
+    Each step sets the targets, calls ``mink.solve_ik(configuration, tasks, dt, solver,
+    limits=limits)`` and integrates its velocity over ``dt``. Timings (``time.perf_counter``,
+    µs per step, warm-up steps excluded): **call** = the whole ``mink.solve_ik`` call
+    (``check_limits``, ``build_ik``: every task's residual and every limit's rows, the dense
+    QP; qpsolvers' interface; ``/dt``). Then the same QP is rebuilt and solved once more on
+    the same configuration to split it: **build** = ``mink.build_ik``; **qp** =
+    ``qpsolvers.solve_problem(problem, solver)``; **solver** = its ``solve_time`` (inside
+    ``daqp.solve`` only). Integrating and setting targets are outside every timing.
+
     Args:
         steps: timed control steps (after ``warmup`` untimed ones).
         dt: control period [s].
@@ -282,8 +234,8 @@ def time_mink_solve_ik(
     Returns:
         A dict: ``median_us``, ``p99_us``, ``mean_us`` (the whole call), ``median_build_us``,
         ``median_qp_us``, ``median_solver_us`` (inside DAQP), ``failures``, the settings and
-        the per-step samples ``call_us``, ``build_us``, ``qp_us``, ``solver_us`` (see the
-        module docstring for what each includes).
+        the per-step samples ``call_us``, ``build_us``, ``qp_us``, ``solver_us`` (what each
+        includes: above).
     """
     loop = MinkLoop(dt=dt, collision=collision, solver=solver, warmup=warmup, scene=scene)
     loop.run(warmup + steps)

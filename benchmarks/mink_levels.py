@@ -1,48 +1,15 @@
 """Strict vs weighted priorities on the dual iiwa14: ``mink.solve_ik`` (DAQP) and the adapter.
 
-The scene is :mod:`taskstack.benchmarks.mink_baseline`'s (the ``dual_arm_assembly`` preset with mink
-objects: tool targets moving along the preset's paths, tools pointing down, posture to the
-start pose, ``ConfigurationLimit`` + ``VelocityLimit`` 50 °/s; scene ``clearance`` adds the
-0.3 m tool-clearance ``CollisionAvoidanceLimit``). The strict stack
-(:class:`taskstack.integrations.mink.StrictIK`, ``wlp-adaptive``, ℓ1 regularisation) has the levels
-
-1. ``vertical tools``: two orientation-only ``FrameTask`` s (rows in rad),
-2. ``left tool``: the left tool tip's position ``FrameTask`` (m),
-3. ``right tool``: the right one's (m) — the preset's right arm yields to the left one,
-4. ``posture``: ``PostureTask`` (rad),
-
-and the limits as hard rows. ``strict hqp`` is the same stack solved as a lexicographic
-least-squares hierarchy (``hqp``: DAQP's native hierarchy, ℓ2 regularisation): strict
-priorities with the weighted QP's least-squares measure of each level (what an "IK-HQP" user
-asks for), where ``strict`` minimises each level's ℓ1 violation. The weighted calls use the
-same task objects with their costs (1 [1/rad], 1 [1/m], 1e-2 [1/rad]): ``weighted split``
-passes those five tasks to ``mink.solve_ik``; ``weighted 2 frames`` passes what a mink user
-writes, two pose ``FrameTask`` s (position and orientation cost 1) and the posture task — the
-same QP objective.
-
-The closed loop (``dt = 0.005`` s) is recorded first: a strict stack's answer integrates the
-configuration. Then every method is timed on that recorded sequence of configurations and
-targets, in blocks: ``BLOCK`` consecutive steps of one method, then the same steps of the
-next, and so on through the sequence. Each method so runs as in a user's loop — its call after
-its own previous call, its solver hot-started from the previous step — and all see the same
-states and the same phases of the machine. (Interleaving the four calls step by step instead
-gave ``weighted split`` the cache warmed by ``weighted 2 frames``, the same code on the same
-configuration, and the strict calls a cache filled by the others: it made ``weighted 2
-frames``, the smaller QP, look slower than ``weighted split``.) The timed strict stacks are
-fresh and warmed up on the first ``WARMUP`` steps. Each answer's level violations are then
-evaluated on the strict stack's rows (:meth:`StrictIK.violations`, ℓ1 in each level's units).
-
-Timings (``time.perf_counter``, µs per call; warm-up steps excluded): **call** = the whole
-``mink.solve_ik`` call (limit check, every task residual and limit row, the dense QP, qpsolvers'
-DAQP interface) or the whole ``StrictIK.solve`` call (limit check, every task's error and
-Jacobian and every limit's rows, ``HierarchicalProblem``, ``Solver.solve``: elastic-LP refresh,
-HiGHS solves incl. verification, result); **solve** = the QP/LP call alone: a second,
-identical ``qpsolvers.solve_problem(mink.build_ik(...), "daqp")`` timed around the solve only,
-or ``SolveResult.wall_time_s`` (the whole ``Solver.solve``); **solver** = inside
-``daqp.solve`` (qpsolvers' ``solve_time`` of that second solve) or
-``SolveResult.solver_time_s`` (inside HiGHS ``run`` or DAQP). Targets, violation evaluation and
-integration are outside every timing. The strict / weighted ratio of median calls is printed
-against the target of 2×; timings are never asserted in tests.
+The scene is :mod:`taskstack.benchmarks.mink_baseline`'s (the ``dual_arm_assembly`` preset with
+mink objects). Four methods answer each step: the strict stack of :func:`strict_stack`
+(``strict``: adaptive WLP, ℓ1; ``strict hqp``: lexicographic least squares, ℓ2) and
+``mink.solve_ik`` on the same task objects with their costs (``weighted split``: the five
+tasks; ``weighted 2 frames``: two pose frame tasks and the posture task, what a mink user
+writes — the same QP objective). Reported per method and scene: time per call, the level
+violations of each answer measured on the strict stack's rows, and how many steps are
+lexicographically worse or better than ``strict``'s. The closed loop, the block timing and what
+each timing includes: :func:`run_levels`. The strict / weighted ratio of median calls is printed
+against ``TARGET_RATIO``; timings are never asserted in tests.
 """
 
 from __future__ import annotations
@@ -56,6 +23,7 @@ from typing import Any
 
 import numpy as np
 from taskstack.benchmarks import common
+from taskstack.hlp.settings import Method, Regularization
 
 LEVEL_NAMES = ("vertical tools", "left tool", "right tool", "posture")
 LEVEL_UNITS = ("rad", "m", "m", "rad")
@@ -68,8 +36,19 @@ BLOCK = 50  # consecutive steps one method is timed on before the next one's tur
 TARGET_RATIO = 2.0  # strict within 2× of mink's weighted call (median)
 
 
-def strict_stack(scene: Any, *, method: str = "wlp-adaptive", regularization: str = "l1") -> Any:
-    """The strict stack of the scene's split tasks (see the module docstring)."""
+def strict_stack(
+    scene: Any,
+    *,
+    method: Method = Method.WLP_ADAPTIVE,
+    regularization: Regularization = Regularization.L1,
+) -> Any:
+    """The strict stack of the scene's split tasks, highest level first: ``vertical tools``
+    (two orientation-only ``FrameTask`` s, rad), ``left tool`` (the left tool tip's
+    position-only ``FrameTask``, m), ``right tool`` (the right one's, m: the preset's right arm
+    yields to the left one), ``posture`` (``PostureTask``, rad); the scene's limits as hard
+    rows. With ``Method.HQP`` and ℓ2 it is the same stack as a lexicographic least-squares
+    hierarchy (DAQP's): strict priorities with the weighted QP's measure of each level (what
+    an "IK-HQP" user asks for), where the default minimises each level's ℓ1 violation."""
     from taskstack.integrations.mink import StrictIK
 
     o, p = scene.orientations, scene.positions
@@ -106,7 +85,28 @@ def run_levels(
     *, steps: int = DEFAULT_STEPS, scene: str = "free", show_progress: bool = True
 ) -> list[Trace]:
     """The closed loop on ``scene`` (``free`` or ``clearance``) recorded, then every method
-    timed on it in blocks (module docstring)."""
+    timed on it in blocks.
+
+    The loop (``dt = TS``) is driven by a strict stack, whose answer integrates the
+    configuration. Every method is then timed on that recorded sequence of configurations and
+    targets in blocks: ``BLOCK`` consecutive steps of one method, then the same steps of the
+    next. Each method so runs as in a user's loop (its call after its own previous call, hot
+    started from the previous step) and all see the same states and phases of the machine;
+    interleaving the calls step by step instead would let one mink call warm the cache for the
+    other (the same code on the same configuration). The timed strict stacks are fresh and
+    warmed up on the first ``WARMUP`` steps. Each answer's level violations are evaluated on
+    the strict stack's rows (:meth:`StrictIK.violations`, ℓ1 in each level's units).
+
+    Timings (``time.perf_counter``, µs per call; warm-up steps excluded): **call** = the whole
+    ``mink.solve_ik`` call (limit check, every task residual and limit row, the dense QP,
+    qpsolvers' DAQP interface) or the whole ``StrictIK.solve`` call (limit check, every task's
+    error and Jacobian and every limit's rows, ``HierarchicalProblem``, ``Solver.solve``);
+    **solve** = the QP/LP call alone: a second, identical
+    ``qpsolvers.solve_problem(mink.build_ik(...), "daqp")`` timed around the solve only, or
+    ``SolveResult.wall_time_s``; **solver** = inside ``daqp.solve`` (qpsolvers'
+    ``solve_time``) or ``SolveResult.solver_time_s`` (inside HiGHS ``run`` or DAQP). Targets,
+    violation evaluation and integration are outside every timing.
+    """
     from taskstack.benchmarks.mink_baseline import TS, make_scene
 
     sc = make_scene(collision=scene == "clearance")
@@ -124,7 +124,7 @@ def run_levels(
             cfg.integrate_inplace(v, TS)
     stacks = {
         "strict": strict_stack(sc),
-        "strict hqp": strict_stack(sc, method="hqp", regularization="l2"),
+        "strict hqp": strict_stack(sc, method=Method.HQP, regularization=Regularization.L2),
     }
     flat = {"weighted 2 frames": sc.baseline_tasks, "weighted split": split_tasks(sc)}
     calls: dict[str, Any] = {m: _mink_call(cfg, tasks, sc.limits) for m, tasks in flat.items()}

@@ -1,22 +1,11 @@
 """QP backends: hqp with DAQP's hierarchy against the ProxSuite cascade, and the ℓ2 step.
 
 Three measurements, one persistent method object per backend (as a ``Solver`` keeps one):
-
-1. **hqp, random family** (letter Table I family: n = 25, 2–10 levels, ``--problems`` each,
-   ``l2`` regularisation = HQP's Tikhonov step): per call of ``LexLeastSquares.solve``.
-2. **hqp, dual-arm sequence** (``taskstack.benchmarks.hotstart``: the recorded ``--steps``-step
-   control-loop sequence, 17 variables): per call, the same objects across steps.
-3. **ℓ2 step, dual-arm sequence**: ``taskstack.hlp.methods.l2.l2_step`` with the step's SLP
-   optima and SLP's x as the seed, per backend; ``|Δx|`` is the largest difference between
-   the two backends' answers.
-
-Timings: **call** = the method call alone (``LexLeastSquares.solve`` / ``l2_step``: building
-the QPs or hierarchy from the compiled elastic LP, every QP solve, the acceptance checks);
-the elastic LP's compilation, SLP and the ``Solver`` wrapper are *not* in it. **inside** =
-``Tally.solver_time_s``: time inside ``daqp.solve`` / ProxSuite ``solve`` only. Each call gets
-a budget of ``--budget`` seconds; a call that runs out is a failure (its status), not a hang.
-Failures count every non-optimal status. Timings come from one run on a shared machine:
-compare the backends within a run, not across runs.
+hqp on the letter's random family (:func:`run_random_family`), hqp and the exact ℓ2 step on
+the recorded dual-arm sequence of :mod:`taskstack.benchmarks.hotstart` (:func:`run_dual_arm`).
+Timed is the method call alone (:class:`Series` says what it includes), each within a
+``--budget``: a call that runs out is a failure (its status), not a hang. Compare the
+backends within one run, not across runs. Writes ``qp_backends.csv`` and ``qp_backends.md``.
 """
 
 from __future__ import annotations
@@ -37,6 +26,7 @@ from taskstack.hlp.methods.hqp import LexLeastSquares
 from taskstack.hlp.methods.l2 import l2_step
 from taskstack.hlp.model import BackendStatus
 from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.settings import Method, Regularization
 from taskstack.hlp.solver import Solver
 
 LEVELS = tuple(range(2, 11))
@@ -47,7 +37,14 @@ DEFAULT_BUDGET = 0.25  # [s] per call
 
 @dataclass
 class Series:
-    """Per-call samples of one (experiment, group, backend)."""
+    """Per-call samples of one (experiment, group, backend).
+
+    **call** [µs] = the method call alone (``LexLeastSquares.solve`` / ``l2_step``: building the
+    QPs or hierarchy from the compiled elastic LP, every QP solve, the acceptance checks); the
+    elastic LP's compilation, SLP and the ``Solver`` wrapper are *not* in it. **inside** [µs] =
+    ``Tally.solver_time_s``: inside ``daqp.solve`` / ProxSuite ``solve`` only. A failure is
+    any non-optimal status.
+    """
 
     experiment: str
     group: str
@@ -87,12 +84,14 @@ def _hqp_call(hqp: LexLeastSquares, el: ElasticLP, budget: float, s: Series) -> 
 
 
 def run_random_family(problems: int, seed: int, budget: float, show: bool) -> list[dict]:
+    """hqp per call on the letter's Table I family (n = 25, each of ``LEVELS``, ``problems``
+    each, ℓ2 regularisation = HQP's Tikhonov step), one ``LexLeastSquares`` per backend."""
     rows = []
     for levels in common.progress(LEVELS, desc="hqp random family", enabled=show):
-        series = {b: Series("hqp", f"random {levels} levels", b) for b in QP_BACKENDS}
+        series = {b: Series(Method.HQP, f"random {levels} levels", b) for b in QP_BACKENDS}
         methods = {b: LexLeastSquares(b) for b in QP_BACKENDS}
         for k in range(problems):
-            el = ElasticLP(random_problem(levels, seed=seed + k), regularization="l2")
+            el = ElasticLP(random_problem(levels, seed=seed + k), regularization=Regularization.L2)
             for b in QP_BACKENDS:
                 _hqp_call(methods[b], el, budget, series[b])
         rows += [series[b].row() for b in QP_BACKENDS]
@@ -100,15 +99,18 @@ def run_random_family(problems: int, seed: int, budget: float, show: bool) -> li
 
 
 def run_dual_arm(steps: int, seed: int, budget: float, show: bool) -> list[dict]:
+    """On the recorded ``steps``-step dual-arm sequence (17 variables), per backend: hqp per
+    call (the same objects across steps), and ``l2_step`` with the step's SLP optima and SLP's
+    x as the seed; ``max_dx_backends`` is the largest difference of the backends' ℓ2 answers."""
     seq = record_sequence(steps, seed)
-    hqp = {b: Series("hqp", "dual-arm sequence", b) for b in QP_BACKENDS}
+    hqp = {b: Series(Method.HQP, "dual-arm sequence", b) for b in QP_BACKENDS}
     l2 = {b: Series("l2 step", "dual-arm sequence", b) for b in QP_BACKENDS}
     methods = {b: LexLeastSquares(b) for b in QP_BACKENDS}
     qps = {b: make_qp(b) for b in QP_BACKENDS}
-    slp = Solver("slp")
+    slp = Solver(Method.SLP)
     dx: list[float] = []
     for prob in common.progress(seq, total=len(seq), desc="dual-arm", enabled=show):
-        el = ElasticLP(prob, regularization="l2")
+        el = ElasticLP(prob, regularization=Regularization.L2)
         for b in QP_BACKENDS:
             _hqp_call(methods[b], el, budget, hqp[b])
         ref = slp.solve(prob)

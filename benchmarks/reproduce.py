@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from taskstack.hlp.settings import Method, Regularization, SolverSettings
 from taskstack.presets import Preset, load_preset
 from taskstack.server.sim.headless import HeadlessRun, clearance_of, run_preset
 from taskstack.server.sim.metrics import Metrics
@@ -44,16 +45,16 @@ DEFAULT_OUT = Path("benchmarks/out/reproduce")
 DEFAULT_BUDGET = 60.0  # [s] wall time per run before it is cut short
 HANG_GRACE = 30.0  # [s] after the budget, a child still inside one solve is ended
 
-DUAL_RUNS: tuple[tuple[str, str, str], ...] = (
-    ("WLP-ℓ1", "wlp", "l1"),
-    ("WLP-adaptive-ℓ1", "wlp-adaptive", "l1"),
-    ("WLP-ℓ2", "wlp", "l2"),
-    ("SLP-ℓ1", "slp", "l1"),
-    ("HQP", "hqp", "none"),
+DUAL_RUNS: tuple[tuple[str, Method, Regularization], ...] = (
+    ("WLP-ℓ1", Method.WLP, Regularization.L1),
+    ("WLP-adaptive-ℓ1", Method.WLP_ADAPTIVE, Regularization.L1),
+    ("WLP-ℓ2", Method.WLP, Regularization.L2),
+    ("SLP-ℓ1", Method.SLP, Regularization.L1),
+    ("HQP", Method.HQP, Regularization.NONE),
 )
-DIDACTICAL_RUNS: tuple[tuple[str, str, str], ...] = (
-    ("WLP-ℓ1", "wlp", "l1"),
-    ("HQP", "hqp", "none"),
+DIDACTICAL_RUNS: tuple[tuple[str, Method, Regularization], ...] = (
+    ("WLP-ℓ1", Method.WLP, Regularization.L1),
+    ("HQP", Method.HQP, Regularization.NONE),
 )
 # HQP runs without its Tikhonov damping: with regularization l1/l2 (both mean damping for
 # HQP) the core's ProxSuite cascade hits MAX_ITER at the last dual-arm level on every step.
@@ -111,7 +112,7 @@ def _child(preset: Preset, method: str, reg: str, label: str, duration: float | 
     def tick(_session, k: int) -> None:
         counter.value = k
 
-    run = run_preset(preset, duration=duration, method=method, regularization=reg, label=label,
+    run = run_preset(preset, duration=duration, solver=SolverSettings(method, reg), label=label,
                      max_wall_s=budget, on_step=tick)  # fmt: skip
     queue.put(run)
 
@@ -180,8 +181,8 @@ def dual_arm_section(out: Path, duration: float | None, budget: float) -> list[s
     plot_distance(runs, out / "dual_arm_distance.png", clearance,
                   "tool-tip distance (the collision pair)")  # fmt: skip
     plot_step_times(
-        {e.label: e.records for e in entries if e.method in ("wlp", "slp") and
-         e.regularization == "l1"}, out / "dual_arm_step_times.png",
+        {e.label: e.records for e in entries if e.method in (Method.WLP, Method.SLP) and
+         e.regularization == Regularization.L1}, out / "dual_arm_step_times.png",
         "control step and solver time per step: WLP-ℓ1 vs SLP-ℓ1",
     )  # fmt: skip
     for e in entries:

@@ -1,23 +1,11 @@
-"""A soak of ``taskstack serve`` (``make soak``; ``python -m benchmarks soak --minutes 10``).
+"""A soak of ``taskstack serve`` (``make soak``; ``taskstack bench soak --minutes 10``).
 
 Starts a real ``taskstack serve`` on free ports (127.0.0.1) and, for ``--minutes``, runs
-``--clients`` concurrent clients — each a random mix of valid live edits (moves, level
-reorders, γ, enable/disable, path parameters, targets), invalid ones (bad values, unknown
-names, malformed JSON, oversized bodies), solver switches, now and then a preset switch or the
-ghost robot, and ``POST /api/solve`` with small random problem documents — plus one WebSocket
-subscriber. Then Ctrl-C (SIGINT) and a check that the process exits 0 with both ports free.
-
-What it measures and the targets it holds the server to (exit 1 on a miss): no response ≥ 500;
-no request over 1 s except ``/api/solve`` (within its 10 s limit); WebSocket ≥ 20 msg/s in
-every 5 s window; no gap > 100 ms between two steps of the running loop (``step_gap_s`` of the
-telemetry; pauses and preset switches excluded); memory (RSS of the server and its child
-processes) at the end within 10 % of its value after the first minute; Ctrl-C exits 0 within
-2 s with both ports free; the safety figures of applied answers — hard rows ≤ 1e-6, joint
-limits ≤ 1e-4 rad, tool clearance ≥ 0.299 m while the preset's safety level holds: level 1
-is the preset's own (tools vertical, clearance enabled, no other task beside them), read per
-stack version of the telemetry, counted from the first step of such a stretch that finds the
-tools 0.299 m apart (re-enabling the clearance with the tools closer starts a recovery, not a
-breach of the invariant). Prints the table; ``--out`` gets ``soak.json``.
+``--clients`` concurrent clients — random valid and invalid live edits, solver switches, now
+and then a preset switch or the ghost robot, ``POST /api/solve`` with small random problems —
+plus one WebSocket subscriber; then Ctrl-C (SIGINT). It holds the server to targets on errors,
+latency, message rate, step gaps, memory, shutdown and the safety figures of applied answers
+(:func:`run` lists them; exit 1 on a miss). Prints the table; ``--out`` gets ``soak.json``.
 """
 
 from __future__ import annotations
@@ -31,6 +19,7 @@ import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections import Counter
@@ -40,8 +29,8 @@ from typing import Any
 
 import httpx
 from taskstack.benchmarks import common
+from taskstack.hlp.settings import Method, Regularization
 
-ROOT = Path(__file__).resolve().parents[1]
 PRESETS = ("dual_arm_assembly", "interactive")
 LATENCY_LIMIT = 1.0  # [s] every request but /api/solve
 SOLVE_LIMIT = 12.0  # [s] /api/solve: its 10 s time limit and the reply
@@ -110,12 +99,13 @@ def _edit(http: httpx.Client, rng: random.Random, doc: dict[str, Any]) -> tuple[
         return "enable", http.patch(f"/api/stack/tasks/{rng.choice(tasks)}",
                                     json={"enabled": rng.random() < 0.7})  # fmt: skip
     if k < 0.6:
-        body = {"method": rng.choice(["wlp", "wlp-adaptive", "slp"]),
-                "regularization": rng.choice(["l1", "l1", "l2"])}  # fmt: skip
+        regs = [Regularization.L1, Regularization.L1, Regularization.L2]
+        body = {"method": rng.choice([Method.WLP, Method.WLP_ADAPTIVE, Method.SLP]),
+                "regularization": rng.choice(regs)}  # fmt: skip
         return "solver", http.put("/api/solver", json=body)
     if k < 0.7:
         return "solve", http.post("/api/solve", params={"method": rng.choice(
-            ["wlp-adaptive", "slp", "hqp"])}, json=_problem(rng))  # fmt: skip
+            [Method.WLP_ADAPTIVE, Method.SLP, Method.HQP])}, json=_problem(rng))  # fmt: skip
     if k < 0.78:
         name = rng.choice(["left_path", "right_path", "left_reach", "right_reach", "nope"])
         point = [rng.uniform(0.2, 0.6), rng.uniform(-0.3, 0.6), rng.uniform(0.2, 0.5)]
@@ -147,7 +137,8 @@ def client(api: str, seed: int, end: float, tally: Tally, doc_lock: threading.Lo
                 elif seed == 1 and rng.random() < 0.01:
                     on = rng.random() < 0.5
                     label = "ghost"
-                    r = (http.put("/api/ghost", json={"method": "slp", "regularization": "l1"})
+                    ghost = {"method": Method.SLP, "regularization": Regularization.L1}
+                    r = (http.put("/api/ghost", json=ghost)
                          if on else http.delete("/api/ghost"))  # fmt: skip
                 elif rng.random() < 0.03:
                     label = "malformed"
@@ -261,10 +252,30 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Soak the server; 0 when every target held, 1 on a miss.
+
+    The targets: no response ≥ 500; no request over ``LATENCY_LIMIT`` except ``/api/solve``
+    (within ``SOLVE_LIMIT``: its 10 s limit and the reply); WebSocket ≥ ``WS_MIN_RATE`` in
+    every 5 s window; no gap > ``GAP_LIMIT`` between two steps of the running loop
+    (``step_gap_s`` of the telemetry; pauses and preset switches excluded); memory (RSS of the
+    server and its child processes) at the end within ``MEMORY_GROWTH`` of its value after the
+    first minute; Ctrl-C exits 0 within ``STOP_LIMIT`` with both ports free; applied answers
+    with hard rows ≤ ``HARD_LIMIT``, joint limits ≤ ``JOINT_LIMIT`` [rad] and tool clearance
+    ≥ ``CLEARANCE`` [m] while the preset's safety level holds (:func:`_safe`, read per stack
+    version of the telemetry, counted from the first step of such a stretch that finds the
+    tools ``CLEARANCE`` apart: re-enabling the clearance with the tools closer starts a
+    recovery, not a breach). The server runs in a temporary directory: nothing it might
+    write lands in the caller's.
+    """
+    with tempfile.TemporaryDirectory(prefix="taskstack-soak-") as workdir:
+        return _soak(args, Path(workdir))
+
+
+def _soak(args: argparse.Namespace, workdir: Path) -> int:
     out = common.out_dir(args.out)
     cmd = [sys.executable, "-m", "taskstack.server.serve", "--port", "0", "--viser-port", "0"]
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+    proc = subprocess.Popen(cmd, cwd=workdir, env=env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)  # fmt: skip
     lines: list[str] = []
     assert proc.stdout is not None

@@ -1,46 +1,17 @@
 """One control step of every method on the same dual-arm sequence (``taskstack bench step``).
 
-**The sequence.** A closed-loop run of the ``dual_arm_assembly`` preset (its own method,
-``wlp-adaptive`` + ℓ1) records ``steps`` states (default 5000 = 25 s: the assembly cycles
-forward and back with a 10 s period). Every configuration then *replays* those states: one
-``Session`` per configuration, put at the recorded state before each step
-(``Session.set_state``), so every method solves the same problems with its own kept solver (hot
-starts from its own previous step). The configurations take turns in blocks of ``--block``
-consecutive steps (default 50 = 0.25 s of control): within a block a configuration runs as a
-control loop does, its own data warm in the caches, and the turns are short enough that machine
-noise (this VM's speed drifts by up to 2× within minutes) hits all alike. ``--block 1``
-interleaves step by step: then every step starts with the caches holding the other
-configurations' data, which costs each ~10 % (measured in consecutive runs: wlp-ℓ1 control 891
-against 809 µs median). Each session has the live loop's budget: the whole solve of a step
-within ``SOLVE_BUDGET × Ts`` (an overrun is the status ``time_limit`` and counts as a failure).
-
-**What the timings include.** *control step*: read q from MuJoCo → kinematics → task rows →
-``Solver.solve`` → command written (``StepRecord.control_time_s``). *solve*: the whole
-``Solver.solve`` call (LP refresh, every LP/QP solve of the step, extraction, the result).
-*solver*: time inside the HiGHS ``run`` / QP ``solve`` calls, or in the kept-basis check
-that answered an LP solve instead. *step*: the control step plus telemetry and the physics
-(``mj_step`` × Ts/timestep); the live loop computes derived telemetry only for what it
-publishes, so it is not in *step*. Each step's *CPU time* (``time.process_time`` around it)
-is kept too: a step over Ts is listed with its wall and CPU time, and a step whose CPU time
-stayed under Ts was long only because the process was stopped (this VM stalls by itself: an
-idle loop reading both clocks saw 4 ms gaps with 0.04 ms of CPU time). The rows *(HiGHS every
-solve)* are the same solvers with ``Solver(kept_basis=False)``: what the kept-basis check buys,
-in the same run.
-
-**Also in the same run:** the phase breakdown of a wlp-ℓ1 step (timers around each phase:
-~0.3 µs of overhead each), WLP against SLP per call and inside HiGHS (same build, same
-states), the headless real-time factor of the 5 s preset run (physics, exact metrics and
-telemetry included), and — when mink is installed (``pip install taskstack[mink]``) — what a
-user would pick instead: ``mink.solve_ik`` (daqp) on the same model with the two tool frame
-tasks, a posture task and configuration/velocity limits
-(see ``taskstack.benchmarks.mink_baseline``),
-its calls spread over the replay as one more turn after the configurations'.
-The run ends with the control step's targets (``TARGET_*``) judged on its own figures, met or
-not — printed and in ``step_targets.csv``, never asserted (timings depend on the machine) —
-and, with mink, the same µs targets as multiples of ``mink.solve_ik`` in the same run (each
-target over ``MINK_REFERENCE_US``, what mink took where the targets were set): the machine's
-Python speed taken out (``step_targets_mink.csv``). Writes ``step.csv``, ``step_phases.csv``,
-the targets and ``step.png`` to ``--out``.
+A closed-loop run of ``dual_arm_assembly`` records ``--steps`` states; every configuration
+then replays them, one ``Session`` each put at the recorded state before each step, so every
+method solves the same problems with its own kept solver. The configurations take turns in
+blocks of ``--block`` steps (a control loop's caches, machine noise shared alike), each with
+the live loop's budget (``SOLVE_BUDGET × Ts``). Timed: *control* (read q → command written),
+*solve* (``Solver.solve``), *solver* (inside HiGHS/QP or the kept-basis check), *step*
+(control + telemetry + physics) and each step's CPU time (a step over Ts whose CPU time stayed
+under it was stopped, not computing). Also: "(HiGHS every solve)" rows (``kept_basis=False``),
+the phases of a wlp-ℓ1 step, the headless real-time factor and, with mink installed,
+``mink.solve_ik`` in turns with the replay. The targets (:mod:`.step_targets`) are judged on
+the run's own figures, never asserted. Writes ``step.csv``, ``step_phases.csv``,
+``step_targets.csv`` (+ ``step_targets_mink.csv``) and ``step.png`` to ``--out``.
 """
 
 from __future__ import annotations
@@ -54,11 +25,22 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from taskstack.benchmarks import common
+from taskstack.benchmarks.step_targets import (
+    MINK_REFERENCE_US,
+    RUN_PHASE,
+    print_targets,
+    relative_rows,
+    target_rows,
+)
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.result import SolveResult
+from taskstack.hlp.settings import Method, QPBackend, Regularization, SolverSettings
 from taskstack.hlp.solver import Solver
 from taskstack.presets import load_preset
+from taskstack.server.sim import records
 from taskstack.server.sim.headless import run_preset
 from taskstack.server.sim.heap import settle_heap
-from taskstack.server.sim.session import SOLVE_BUDGET, Session, SolverConfig
+from taskstack.server.sim.session import SOLVE_BUDGET, Session
 from taskstack.server.sim.telemetry import StepRecord
 
 if TYPE_CHECKING:
@@ -67,29 +49,20 @@ if TYPE_CHECKING:
 PRESET = "dual_arm_assembly"
 DEFAULT_STEPS = 5000
 DEFAULT_BLOCK = 50  # steps a configuration runs in a row before the next one takes its turn
-# The control step's targets (from the issue that asked for this benchmark), checked and
-# printed on every run (never asserted: timings depend on the machine).
-TARGET_CONTROL_MEDIAN_US = 300.0  # wlp-ℓ1 control step, at most
-TARGET_CONTROL_P99_US = 1000.0
-TARGET_SOLVE_MEDIAN_US = 150.0  # wlp-ℓ1 Solver.solve, at most
-TARGET_RUN_MEDIAN_US = 60.0  # HiGHS run() of a step, at most (wlp-ℓ1, HiGHS every solve)
-TARGET_HEADLESS_RTF = 10.0  # headless 5 s run, real-time factor, at least
-TARGET_ADAPTIVE_RATIO = 1.3  # wlp-adaptive / wlp per call, at most
-TARGET_HQP_MEDIAN_US = 100.0  # hqp (daqp) Solver.solve, at most (and 0 failures)
-RUN_PHASE = "HiGHS run() + solution (check failed)"  # the phase timer's label
-# mink.solve_ik per call on the machine the targets were set on (the issue quotes 99–125 µs):
-# the slowest, so that the targets read as multiples of it are the strictest.
-MINK_REFERENCE_US = 125.0
 
 
 @dataclass(frozen=True)
 class Config:
     """One benchmarked solver configuration."""
 
-    method: str
-    regularization: str
-    qp_backend: str | None = None
+    method: Method
+    regularization: Regularization
+    qp_backend: QPBackend | None = None  # None: the default (its name left out of the label)
     kept_basis: bool = True  # False: HiGHS runs for every LP solve (Solver(kept_basis=False))
+
+    @property
+    def settings(self) -> SolverSettings:
+        return SolverSettings(self.method, self.regularization, self.qp_backend or QPBackend.DAQP)
 
     @property
     def label(self) -> str:
@@ -99,20 +72,23 @@ class Config:
 
 
 CONFIGS = (
-    Config("wlp", "l1"),
-    Config("wlp", "l1", kept_basis=False),
-    Config("wlp-adaptive", "l1"),
-    Config("slp", "l1"),
-    Config("slp", "l1", kept_basis=False),
-    Config("dt", "l1"),
-    Config("wlp", "l2", "daqp"),
-    Config("wlp", "l2", "proxsuite"),
-    Config("wlp-adaptive", "l2", "daqp"),
-    Config("slp", "l2", "daqp"),
-    Config("dt", "l2", "daqp"),
-    Config("hqp", "l2", "daqp"),
-    Config("hqp", "l2", "proxsuite"),
+    Config(Method.WLP, Regularization.L1),
+    Config(Method.WLP, Regularization.L1, kept_basis=False),
+    Config(Method.WLP_ADAPTIVE, Regularization.L1),
+    Config(Method.SLP, Regularization.L1),
+    Config(Method.SLP, Regularization.L1, kept_basis=False),
+    Config(Method.DT, Regularization.L1),
+    Config(Method.WLP, Regularization.L2, QPBackend.DAQP),
+    Config(Method.WLP, Regularization.L2, QPBackend.PROXSUITE),
+    Config(Method.WLP_ADAPTIVE, Regularization.L2, QPBackend.DAQP),
+    Config(Method.SLP, Regularization.L2, QPBackend.DAQP),
+    Config(Method.DT, Regularization.L2, QPBackend.DAQP),
+    Config(Method.HQP, Regularization.L2, QPBackend.DAQP),
+    Config(Method.HQP, Regularization.L2, QPBackend.PROXSUITE),
 )
+WLP_L1 = CONFIGS[0]  # the configuration the targets and the phase breakdown are about
+KEPT_PHASE = "HighsLP.solve, the kept basis answered"  # the phase timer's labels
+_STEP_RECORD = records.step_record
 
 
 @dataclass
@@ -125,7 +101,7 @@ class Series:
     solver: list[float] = field(default_factory=list)
     step: list[float] = field(default_factory=list)
     # the process's CPU time over the same step (time.process_time): far below the wall time,
-    # the process was not running (the VM or the OS stopped it), not computing
+    # the process was not running (stopped from outside), not computing
     cpu: list[float] = field(default_factory=list)
     solves: list[int] = field(default_factory=list)
     statuses: dict[str, int] = field(default_factory=dict)
@@ -171,7 +147,7 @@ def record_sequence(steps: int) -> list[tuple[np.ndarray, np.ndarray, dict[str, 
     out = []
     for _ in range(steps):
         q, _ = session.read_state()
-        out.append((q, session._qdot_prev.copy(), dict(session.progress), session.t))
+        out.append((q, session.qdot_prev, dict(session.progress), session.t))
         session.step()
     return out
 
@@ -190,13 +166,14 @@ def replay(
     preset = load_preset(PRESET)
     sessions = []
     for c in configs:
-        s = Session(preset, solver=SolverConfig(c.method, c.regularization, None, c.qp_backend),
-                    capacity=1, measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
+        s = Session(preset, solver=c.settings, capacity=1, measure_every_step=False,
+                    solve_budget=SOLVE_BUDGET)  # fmt: skip
         if not c.kept_basis:  # the same solver, HiGHS for every LP
             budget = s.solver.time_limit_s
-            s.solver = Solver(c.method, regularization=c.regularization, kept_basis=False)
-            s.solver.time_limit_s = budget
-            s.solver.solve(s.compiled.fill(s._state()), time_limit_s=budget)  # primed, as s was
+            s.solver = Solver.from_settings(c.settings, kept_basis=False, time_limit_s=budget)
+            s.solver.solve(
+                s.compiled.fill(s.stack_state()), time_limit_s=budget
+            )  # primed, as s was
         sessions.append(s)
     series = [Series(c) for c in configs]
     settle_heap()  # as the live loop and the headless run do once they are built
@@ -215,11 +192,14 @@ def replay(
 
 
 class _Timers:
-    """Accumulating timers wrapped around methods of live objects (the phase breakdown)."""
+    """Accumulating timers wrapped around public methods of live objects (the phases)."""
 
     def __init__(self) -> None:
         self.samples: dict[str, list[float]] = {}
-        self._calls: dict[str, float] = {}
+        self.calls: dict[str, float] = {}  # the step under way: phase → time [s]
+
+    def add(self, phase: str, seconds: float) -> None:
+        self.calls[phase] = self.calls.get(phase, 0.0) + seconds
 
     def wrap(self, obj: Any, attr: str, phase: str) -> None:
         inner: Callable[..., Any] = getattr(obj, attr)
@@ -229,14 +209,17 @@ class _Timers:
             try:
                 return inner(*args, **kwargs)
             finally:
-                self._calls[phase] = self._calls.get(phase, 0.0) + time.perf_counter() - t0
+                self.add(phase, time.perf_counter() - t0)
 
         setattr(obj, attr, timed)
 
-    def end_step(self) -> None:
-        for phase, v in self._calls.items():
+    def end_step(self, split: str | None = None, label: str = "") -> None:
+        """Close the step; the phase ``split`` is booked as ``label`` instead."""
+        if split is not None and split in self.calls:
+            self.calls[label] = self.calls.pop(split)
+        for phase, v in self.calls.items():
             self.samples.setdefault(phase, []).append(v)
-        self._calls.clear()
+        self.calls.clear()
 
 
 def phases(states: list, steps: int) -> dict[str, tuple[float, int]]:
@@ -245,45 +228,55 @@ def phases(states: list, steps: int) -> dict[str, tuple[float, int]]:
     import mujoco
 
     preset = load_preset(PRESET)
-    session = Session(preset, solver=SolverConfig("wlp", "l1"), capacity=1,
-                      measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
+    session = Session(preset, solver=WLP_L1.settings, capacity=1, measure_every_step=False,
+                      solve_budget=SOLVE_BUDGET)  # fmt: skip
     timers = _Timers()
     stack = session.compiled
     solver = session.solver
-    lp = solver._impl._lp
+    lp = solver.highs_lp
+    assert lp is not None  # an LP method
     timers.wrap(stack.robot, "update", "kinematics")
     timers.wrap(stack, "fill", "kinematics + task rows")
-    timers.wrap(solver, "_refresh", "LP refresh (compiled plan)")
+    refresh = ElasticLP.refresh  # on the class: a plan the solver compiles anew is timed too
+    timers.wrap(ElasticLP, "refresh", "LP refresh (compiled plan)")
     timers.wrap(lp, "load", "HighsLP.load (copies, range checks)")
-    timers.wrap(lp, "_check", "kept-basis check")
-    timers.wrap(lp, "_sync", "HiGHS passModel + setBasis (check failed)")
-    timers.wrap(lp, "_run", RUN_PHASE)
+    timers.wrap(lp, "solve", KEPT_PHASE)
     timers.wrap(solver, "solve", "Solver.solve (whole)")
-    timers.wrap(session, "_record", "telemetry record")
+    last: list[SolveResult] = []  # the step's result: did the kept basis answer?
+    timed_solve = solver.solve
+
+    def solve_kept(*args: Any, **kwargs: Any) -> SolveResult:
+        last[:] = [timed_solve(*args, **kwargs)]
+        return last[0]
+
+    solver.solve = solve_kept  # type: ignore[method-assign]
+    timers.wrap(records, "step_record", "telemetry record")
     step_fn = mujoco.mj_step
 
     def mj_step(m: Any, d: Any) -> None:
         t0 = time.perf_counter()
         step_fn(m, d)
-        timers._calls["mj_step × substeps"] = timers._calls.get("mj_step × substeps", 0.0) + (
-            time.perf_counter() - t0
-        )
+        timers.add("mj_step × substeps", time.perf_counter() - t0)
 
     mujoco.mj_step = mj_step
     control = []
     try:
         for q, qdot, s, t in states[:steps]:
             session.set_state(q, qdot, s, t)
-            control.append(session.step().control_time_s)
-            timers.end_step()
+            rec = session.step()
+            control.append(rec.control_time_s)
+            ran_highs = bool(last) and last[0].kept_basis_solves < last[0].solves
+            last.clear()
+            timers.end_step(KEPT_PHASE if ran_highs else None, RUN_PHASE)
     finally:
         mujoco.mj_step = step_fn
+        records.step_record = _STEP_RECORD
+        ElasticLP.refresh = refresh  # type: ignore[method-assign]
     n = len(control)
     med = {k: (common.median(v) * 1e6, len(v)) for k, v in timers.samples.items()}
     med["task rows"] = (med["kinematics + task rows"][0] - med["kinematics"][0], n)
     solve = med["Solver.solve (whole)"][0]
-    parts = ("LP refresh (compiled plan)", "HighsLP.load (copies, range checks)",
-             "kept-basis check")  # fmt: skip
+    parts = ("LP refresh (compiled plan)", "HighsLP.load (copies, range checks)", KEPT_PHASE)
     rest = solve - sum(med[k][0] for k in parts if k in med)
     med["solve: weights, extraction, result (check answered)"] = (rest, n)
     med["control step (read q → command)"] = (common.median(control) * 1e6, n)
@@ -294,7 +287,7 @@ def headless_rtf(repeat: int = 3) -> tuple[float, float]:
     """Best real-time factor of the 5 s preset run (wlp-ℓ1), and its wall time [s]."""
     best = None
     for _ in range(repeat):
-        run = run_preset(load_preset(PRESET), duration=5.0, method="wlp", regularization="l1")
+        run = run_preset(load_preset(PRESET), duration=5.0, solver=WLP_L1.settings)
         m = run.metrics
         if best is None or m.real_time_factor > best[0]:
             best = (m.real_time_factor, m.wall_time_s)
@@ -360,7 +353,7 @@ def run(args: argparse.Namespace) -> int:
     targets = target_rows(by, ph, rtf)
     common.write_csv(out / "step_targets.csv", targets)
     print("\nTargets (this run, this machine):")
-    _print_targets(targets)
+    print_targets(targets)
     if mink_res is not None:
         relative = relative_rows(by, mink_res["median_us"])
         common.write_csv(out / "step_targets_mink.csv", relative)
@@ -368,7 +361,7 @@ def run(args: argparse.Namespace) -> int:
               f"({mink_res['median_us']:.0f} µs; they were set where it took "
               f"{MINK_REFERENCE_US:g}): "
               "what the code costs against a Python IK step on the same machine")  # fmt: skip
-        _print_targets(relative)
+        print_targets(relative)
     _plot(series, out / "step.png", ts)
     targets_mink = f"{out / 'step_targets_mink.csv'}, " if mink_res is not None else ""
     print(f"\nwrote {out / 'step.csv'}, {out / 'step_phases.csv'}, {out / 'step_targets.csv'}, "
@@ -376,98 +369,9 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _verdict(met: bool | None) -> str:
-    return "—" if met is None else "yes" if met else "NO"
-
-
-def _print_targets(rows: list[dict[str, Any]]) -> None:
-    print(common.format_table(["target", "measured", "met"],
-                              [[t["target"], t["measured"], _verdict(t["met"])]
-                               for t in rows]))  # fmt: skip
-
-
-def relative_rows(by: dict[str, dict[str, Any]], mink_us: float) -> list[dict[str, Any]]:
-    """The µs targets of the control step as multiples of ``mink.solve_ik``'s median call
-    (``target / MINK_REFERENCE_US``), against this run's figures divided by this run's mink
-    median ``mink_us``: the targets with the machine's Python speed taken out. (HiGHS's
-    ``run()`` and the headless run, mostly C++ and MuJoCo, are left out.)"""
-    wlp, hqp = "wlp-l1", "hqp-l2 (daqp)"
-    figures = [(wlp, "control_median_us", "wlp-ℓ1 control step median", TARGET_CONTROL_MEDIAN_US),
-               (wlp, "control_p99_us", "wlp-ℓ1 control step p99", TARGET_CONTROL_P99_US),
-               (wlp, "solve_median_us", "wlp-ℓ1 Solver.solve median", TARGET_SOLVE_MEDIAN_US),
-               (hqp, "solve_median_us", "hqp (daqp) Solver.solve median",
-                TARGET_HQP_MEDIAN_US)]  # fmt: skip
-    rows: list[dict[str, Any]] = []
-    for config, key, name, target_us in figures:
-        r = by.get(config)
-        if r is None:
-            continue
-        bound, ratio = target_us / MINK_REFERENCE_US, r[key] / mink_us
-        target = f"{name} ≤ {bound:.2f}× mink ({target_us:g} µs at {MINK_REFERENCE_US:g})"
-        measured = f"{ratio:.2f}× ({r[key]:.0f} µs)"
-        rows.append({"target": target, "measured": measured, "met": ratio <= bound})
-    return rows
-
-
-def target_rows(
-    by: dict[str, dict[str, Any]], ph: dict[str, tuple[float, int]], rtf: float
-) -> list[dict[str, Any]]:
-    """Each target of the control step against this run's figures (a row per target, ``met``
-    None for a figure shown beside one; a configuration missing from ``by`` is left out)."""
-    rows: list[dict[str, Any]] = []
-
-    def add(target: str, measured: float, met: bool | None, unit: str = " µs") -> None:
-        digits = 2 if unit == "×" else 0
-        rows.append({"target": target, "measured": f"{measured:.{digits}f}{unit}", "met": met})
-
-    wlp, ad, hqp = by.get("wlp-l1"), by.get("wlp-adaptive-l1"), by.get("hqp-l2 (daqp)")
-    if wlp:
-        c_med, c_p99 = wlp["control_median_us"], wlp["control_p99_us"]
-        s_med = wlp["solve_median_us"]
-        add(f"wlp-ℓ1 control step median ≤ {TARGET_CONTROL_MEDIAN_US:g} µs", c_med,
-            c_med <= TARGET_CONTROL_MEDIAN_US)  # fmt: skip
-        add(f"wlp-ℓ1 control step p99 ≤ {TARGET_CONTROL_P99_US:g} µs", c_p99,
-            c_p99 <= TARGET_CONTROL_P99_US)  # fmt: skip
-        add(f"wlp-ℓ1 Solver.solve median ≤ {TARGET_SOLVE_MEDIAN_US:g} µs", s_med,
-            s_med <= TARGET_SOLVE_MEDIAN_US)  # fmt: skip
-    # run() as the target was set, with HiGHS run every step: its time inside run() per step
-    # (the kept-basis check, when on, answers most steps without a run; where it cannot, the
-    # LP moved and HiGHS pivots: that median is shown beside it, not judged).
-    every = by.get("wlp-l1 (HiGHS every solve)")
-    if every:
-        run_us = every["solver_median_us"]
-        add(f"HiGHS run() median ≤ {TARGET_RUN_MEDIAN_US:g} µs (wlp-ℓ1, HiGHS every solve)",
-            run_us, run_us <= TARGET_RUN_MEDIAN_US)  # fmt: skip
-    if RUN_PHASE in ph:
-        run_us, n = ph[RUN_PHASE]
-        add(f"(HiGHS run() + solution on the {n} of the phase run's steps the kept-basis check "
-            "did not answer)", run_us, None)  # fmt: skip
-    add(f"headless 5 s run ≥ {TARGET_HEADLESS_RTF:g}× real time", rtf, rtf >= TARGET_HEADLESS_RTF,
-        "×")  # fmt: skip
-    if wlp and ad:
-        ratio = ad["solve_median_us"] / wlp["solve_median_us"]
-        add(f"wlp-adaptive / wlp per call ≤ {TARGET_ADAPTIVE_RATIO:g}×", ratio,
-            ratio <= TARGET_ADAPTIVE_RATIO, "×")  # fmt: skip
-    if hqp:
-        h_med = hqp["solve_median_us"]
-        add(f"hqp (daqp) Solver.solve median ≤ {TARGET_HQP_MEDIAN_US:g} µs, 0 failures "
-            f"({hqp['failures']})", h_med,
-            h_med <= TARGET_HQP_MEDIAN_US and hqp["failures"] == 0)  # fmt: skip
-    over = sum(int(r["steps_over_Ts"]) for r in by.values())
-    add(f"no step over Ts, every configuration ({len(by)})", over, over == 0, _steps(over))
-    if over:  # shown beside it: how many of them the process itself spent over Ts computing
-        cpu = sum(int(r.get("steps_over_Ts_cpu", 0)) for r in by.values())
-        add("(of them, steps whose own CPU time exceeded Ts)", cpu, None, _steps(cpu))
-    return rows
-
-
-def _steps(n: int) -> str:
-    return " step" if n == 1 else " steps"
-
-
 def _over_ts(by: dict[str, dict[str, Any]], ts: float) -> None:
     """Each step over Ts with its wall and CPU time: a step whose CPU time stays under Ts took
-    longer only because the process was stopped (this VM stalls by itself)."""
+    longer only because the process was stopped from outside."""
     over = {k: r["over_Ts"] for k, r in by.items() if r["over_Ts"]}
     if not over:
         return

@@ -1,1 +1,2 @@
-"""The Taskstack application: CLI now; simulation, control loop, API and scene to come."""
+"""The Taskstack application: the ``taskstack`` CLI, the simulation, the control loop, the REST
+and WebSocket API, the 3-D scene and the built web page it serves."""

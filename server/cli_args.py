@@ -1,16 +1,57 @@
-"""Argument types and exit codes shared by every ``taskstack`` subcommand."""
+"""Argument types, exit codes and the lazily filled parser shared by ``taskstack`` subcommands."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from typing import Any
+from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING, Any
 
-from taskstack.hlp.document import DocumentError, ProblemDocument, parse_documents
+if TYPE_CHECKING:
+    from taskstack.hlp.document import ProblemDocument
 
 EXIT_OK = 0
 EXIT_USAGE = 2  # bad input: a message names what is wrong
+
+
+class LazyParser(argparse.ArgumentParser):
+    """A subcommand's parser whose arguments (and the imports behind them) come on first use.
+
+    ``taskstack --help`` lists every subcommand from its help line alone; only the subcommand
+    being parsed, or asked for its own ``--help``, imports its module.
+
+    Args:
+        populate: called once with this parser, before it first parses or formats help; it
+            adds the arguments and ``set_defaults(func=...)``. None: a plain parser.
+    """
+
+    def __init__(
+        self, *args: Any, populate: Callable[[argparse.ArgumentParser], None] | None = None,
+        **kwargs: Any,
+    ) -> None:  # fmt: skip
+        super().__init__(*args, **kwargs)
+        self._populate = populate
+
+    def populate(self) -> None:
+        """Add the arguments now, if not done yet."""
+        populate, self._populate = self._populate, None
+        if populate is not None:
+            populate(self)
+
+    def parse_known_args(  # type: ignore[override]
+        self, args: Sequence[str] | None = None, namespace: argparse.Namespace | None = None
+    ) -> tuple[argparse.Namespace, list[str]]:
+        self.populate()
+        return super().parse_known_args(args, namespace)
+
+    def format_help(self) -> str:
+        self.populate()
+        return super().format_help()
+
+    def format_usage(self) -> str:
+        self.populate()
+        return super().format_usage()
 
 
 def positive_float(text: str) -> float:
@@ -44,6 +85,8 @@ def documents_or_report(
     prog: str, path: str, data: Any
 ) -> tuple[list[ProblemDocument], bool] | None:
     """``parse_documents(data)``, or None after printing each invalid field to stderr."""
+    from taskstack.hlp.document import DocumentError, parse_documents
+
     try:
         return parse_documents(data)
     except DocumentError as err:

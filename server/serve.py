@@ -31,8 +31,14 @@ EXIT_ERROR = 1
 
 
 def add_serve_parser(subparsers: Any) -> argparse.ArgumentParser:
-    """Add the ``serve`` sub-command to ``taskstack``'s sub-parsers."""
-    p = subparsers.add_parser("serve", help="run the live session: REST API + 3D scene")
+    """Add the ``serve`` sub-command to ``subparsers`` and return its parser."""
+    p = subparsers.add_parser("serve")
+    add_serve_arguments(p)
+    return p
+
+
+def add_serve_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``serve``'s arguments to ``p``; ``func`` runs it."""
     p.add_argument("--preset", default="dual_arm_assembly", choices=list_presets())
     p.add_argument("--host", default="127.0.0.1", help="interface of both servers")
     p.add_argument("--port", type=int, default=8000, help="REST API port (0 = any free)")
@@ -41,7 +47,7 @@ def add_serve_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--paused", action="store_true", help="start with the simulation paused")
     # Tests only: POST /api/debug/stall makes the loop's next step slow.
     p.add_argument("--test-hooks", action="store_true", help=argparse.SUPPRESS)
-    return p
+    p.set_defaults(func=run_serve)
 
 
 def _bind(host: str, port: int) -> socket.socket:

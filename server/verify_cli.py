@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from typing import Any
 
 from taskstack.hlp.certificate import CertificateError, VerifyReport, verify_result
 from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, documents_or_report, read_json
@@ -18,18 +17,18 @@ from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, documents_or_report, 
 EXIT_NOT_VERIFIED = 1
 
 
-def add_verify_parser(sub: Any) -> None:
-    """Add the ``verify`` subcommand to ``taskstack``'s subparsers."""
-    p = sub.add_parser(
-        "verify",
-        help="check the certificates of `taskstack solve --certificate` output",
-        description="Check, from the numbers alone, that each result's certificate proves its "
-        "x lexicographically optimal for the problem (exit 0: all verified, 1: one is not, "
-        "2: bad input).",
+def add_verify_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``verify``'s arguments to ``p``; ``func`` runs it."""
+    p.description = (
+        "Check, from the numbers alone, that each result's certificate proves its x "
+        "lexicographically optimal for the problem (exit 0: all verified, 1: one is not, "
+        "2: bad input). A batch, both files JSON arrays of the same length, is checked in one "
+        "process with one report per item."
     )
     p.add_argument("file", help="problem document JSON, or a JSON array of them ('-': stdin)")
     p.add_argument("result", help="output of `taskstack solve FILE --certificate` (one or a batch)")
     p.add_argument("--json", action="store_true", help="print the reports as JSON")
+    p.set_defaults(func=run_verify)
 
 
 def run_verify(args: argparse.Namespace) -> int:

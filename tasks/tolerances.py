@@ -65,7 +65,7 @@ JOINT_ACTUATED = 1e-3  # [rad/s] a joint moves when |q̇| is at least this
 HQP_DAMPING = 1e-6
 HQP_FIX_TOL = 1e-7  # ProxSuite residuals are ~1e-9: tighter fixes over-determine the set
 
-# Certificates (tasks/hlp/certificate.py), all checked by `verify` from the numbers alone.
+# Certificates (taskstack.hlp.certificate), all checked by `verify` from the numbers alone.
 # Hard row r: violation / ‖a_r‖ ≤ PRIMAL · max(1, |bound_r| / ‖a_r‖) (a distance in x units);
 # box and rate box: violation ≤ PRIMAL · max(1, |bound|).
 CERT_PRIMAL = 1e-7

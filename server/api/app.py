@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from fastapi import FastAPI
+from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
 from fastapi.openapi.utils import get_openapi
 from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
@@ -17,8 +18,13 @@ from taskstack.server.api.solve_pool import SolvePool
 from taskstack.server.api.ws_models import message_schemas
 from taskstack.server.live import LiveClient
 
-REPO_WEBUI_DIST = Path(__file__).resolve().parents[2] / "webui" / "dist"
+# `npm run build` in webui/ writes the page (and the docs' assets, vendor/) into this package.
+PACKAGE_WEB_DIR = Path(__file__).resolve().parents[1] / "web"
 WEBUI_ENV = "TASKSTACK_WEBUI_DIST"
+SWAGGER_UI = "/vendor/swagger-ui"  # URL folders inside the built page
+REDOC = "/vendor/redoc"
+# The docs pages load nothing from another host (ReDoc's sidebar logo would come from its CDN).
+DOCS_CSP = "default-src 'self' 'unsafe-inline' data: blob:"
 
 _ROOT_PAGE = """<!doctype html>
 <html lang="en"><head><meta charset="utf-8"><title>Taskstack</title></head>
@@ -30,7 +36,15 @@ _ROOT_PAGE = """<!doctype html>
 <li>{viser}</li>
 <li>Telemetry stream: <code>ws://&lt;host&gt;/ws/telemetry</code></li>
 </ul>
-<p>The web UI is not built (no <code>webui/dist</code>).</p>
+<p>The web UI is not built: <code>make webui</code> builds it.</p>
+</body></html>
+"""
+
+_DOCS_NOT_BUILT = """<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>Taskstack API</title></head>
+<body style="font-family: sans-serif; max-width: 40em; margin: 3em auto">
+<p>The API documentation pages come with the built web UI (<code>make webui</code>).
+The schema itself: <a href="/openapi.json">/openapi.json</a>.</p>
 </body></html>
 """
 
@@ -63,9 +77,9 @@ and `ghost` (the same fields plus its solver) when the ghost robot runs. Non-fin
 
 
 def webui_dist() -> Path | None:
-    """The built web UI: ``$TASKSTACK_WEBUI_DIST`` or ``webui/dist`` of the repository."""
+    """The built web UI: ``$TASKSTACK_WEBUI_DIST``, else the package's ``web/`` folder."""
     env = os.environ.get(WEBUI_ENV)
-    path = Path(env) if env else REPO_WEBUI_DIST
+    path = Path(env) if env else PACKAGE_WEB_DIR
     return path if (path / "index.html").is_file() else None
 
 
@@ -90,6 +104,8 @@ def create_app(
         title="Taskstack",
         version="0.1.0",
         description=DESCRIPTION,
+        docs_url=None,  # served by _install_docs from the built page, not from a CDN
+        redoc_url=None,
     )
     app.state.live = live
     app.state.viser_url = viser_url
@@ -103,6 +119,7 @@ def create_app(
         app.include_router(routes_debug.router)
     _install_openapi(app)
     static = static_dir or webui_dist()
+    _install_docs(app, static)  # before the page's mount at "/", which answers every path
     if static is not None:
         app.mount("/", StaticFiles(directory=static, html=True), name="webui")
     else:
@@ -114,6 +131,40 @@ def create_app(
 
     app.openapi()  # built now, not by the first request
     return app
+
+
+def _install_docs(app: FastAPI, static: Path | None) -> None:
+    """``/docs`` (Swagger UI) and ``/redoc`` (ReDoc) on the assets in ``static``'s vendor/."""
+    built = static is not None and (static / SWAGGER_UI[1:] / "swagger-ui-bundle.js").is_file()
+
+    @app.get("/docs", include_in_schema=False)
+    def swagger_ui() -> HTMLResponse:
+        if not built:
+            return HTMLResponse(_DOCS_NOT_BUILT)
+        page = get_swagger_ui_html(
+            openapi_url=app.openapi_url or "/openapi.json",
+            title=f"{app.title} - Swagger UI",
+            swagger_js_url=f"{SWAGGER_UI}/swagger-ui-bundle.js",
+            swagger_css_url=f"{SWAGGER_UI}/swagger-ui.css",
+            swagger_favicon_url=f"{SWAGGER_UI}/favicon-32x32.png",
+            swagger_ui_parameters={"validatorUrl": None},  # no badge from validator.swagger.io
+        )
+        page.headers["Content-Security-Policy"] = DOCS_CSP
+        return page
+
+    @app.get("/redoc", include_in_schema=False)
+    def redoc() -> HTMLResponse:
+        if not built:
+            return HTMLResponse(_DOCS_NOT_BUILT)
+        page = get_redoc_html(
+            openapi_url=app.openapi_url or "/openapi.json",
+            title=f"{app.title} - ReDoc",
+            redoc_js_url=f"{REDOC}/redoc.standalone.js",
+            redoc_favicon_url=f"{SWAGGER_UI}/favicon-32x32.png",
+            with_google_fonts=False,
+        )
+        page.headers["Content-Security-Policy"] = DOCS_CSP
+        return page
 
 
 def _install_openapi(app: FastAPI) -> None:

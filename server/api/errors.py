@@ -1,23 +1,12 @@
 """Errors: every refusal has one reply shape, and each *kind* of error one HTTP status, here.
 
-=====================================  ======
-kind                                   status
-=====================================  ======
-malformed JSON, not UTF-8, too deep    400
-unknown preset, task or level          404
-the stack changed under the edit       409
-body over the size limit               413
-invalid field, infeasible stack        422
-too many solves at once                429 (``Retry-After``)
-the simulation did not answer in time  503 (``Retry-After``)
-a solve over its time limit            504
-=====================================  ======
-
-The reply is ``{"message", "detail": [{"field", "msg", "loc", "type"}], "conflict"?}``;
-``field`` names the offending field (``body.levels.1.gamma``, ``path.name``); ``conflict``
-lists the hard task rows of an infeasible stack. A guard (:class:`BodyGuard`, pure ASGI) reads
-each POST/PUT/PATCH body first, bounded — a body over the limit is drained (so that a client
-that sends it all before reading still gets the 413) — and replays it to the application.
+:data:`STATUS` maps each kind to its status (malformed 400, unknown name 404, a stale edit
+409, too large 413, invalid or infeasible 422, too many solves 429, a busy or failed loop 503,
+a solve over its time limit 504; 429 and 503 carry ``Retry-After``). The reply is
+``{"message", "detail": [{"field", "msg", "loc", "type"}], "conflict"?}``; ``field`` names the
+offending field (``body.levels.1.gamma``, ``path.name``); ``conflict`` lists the hard task rows
+of an infeasible stack. :class:`BodyGuard` bounds and checks request bodies before the
+application sees them.
 """
 
 from __future__ import annotations
@@ -42,16 +31,17 @@ MAX_DRAIN_BYTES = 64 << 20  # an oversized body is read (and dropped) up to this
 SOLVE_PATH = "/api/solve"
 RETRY_AFTER_S = 1  # [s] the Retry-After of 429 and 503
 
+#: Error kind → HTTP status.
 STATUS: dict[str, int] = {
-    "malformed": 400,
-    "not_found": 404,
-    "conflict": 409,
-    "too_large": 413,
-    "invalid": 422,
-    "too_many": 429,
-    "busy": 503,
+    "malformed": 400,  # malformed JSON, not UTF-8, nested too deep
+    "not_found": 404,  # unknown preset, task or level
+    "conflict": 409,  # the stack changed under the edit
+    "too_large": 413,  # body over the size limit
+    "invalid": 422,  # invalid field, infeasible stack
+    "too_many": 429,  # too many solves at once (Retry-After)
+    "busy": 503,  # the simulation did not answer in time (Retry-After)
     "internal": 503,  # the loop process is gone or failed: the API itself is fine
-    "timeout": 504,
+    "timeout": 504,  # a solve over its time limit
 }
 
 
@@ -166,7 +156,13 @@ def non_finite_path(value: Any, path: str = "body") -> str | None:
 
 
 class BodyGuard:
-    """ASGI middleware: bounded body read, size limit (413) and strict JSON (400/422)."""
+    """ASGI middleware: bounded body read, size limit (413) and strict JSON (400/422).
+
+    Pure ASGI: it reads each POST/PUT/PATCH body first, up to ``MAX_BODY_BYTES`` (``/api/solve``:
+    ``MAX_SOLVE_BODY_BYTES``), and replays it to the application. A body over the limit is
+    drained (up to ``MAX_DRAIN_BYTES``), so that a client that sends it all before reading
+    still gets the 413.
+    """
 
     def __init__(self, app: ASGIApp) -> None:
         self.app = app

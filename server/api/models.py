@@ -3,16 +3,19 @@
 Units: time [s], joint positions [rad], velocities [rad/s], distances [m], progress [–],
 violations in each level's own units (see
 :mod:`taskstack.server.sim.telemetry`). Numbers that may be
-non-finite in the simulation (a failed solve) are sent as ``null``. Method, regularisation and
-QP backend are the library's own enums (:mod:`taskstack.hlp.settings`): the names below are theirs.
+non-finite in the simulation (a failed solve) are sent as ``null``. Method, regularisation,
+QP backend, status and verification are the library's own enums (:mod:`taskstack.hlp`); a
+solver choice is :class:`SolverChoice`, whose ``to_settings``/``of`` are the one conversion
+to and from :class:`taskstack.hlp.settings.SolverSettings`.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, Self
 
 from pydantic import BaseModel, ConfigDict, Field, RootModel
-from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.hlp.result import Status, Verification
+from taskstack.hlp.settings import Method, QPBackend, Regularization, SolverSettings
 from taskstack.limits import MAX_LEVELS, MAX_STEPS_PER_CALL, MAX_TS
 from taskstack.stack import StackDocument
 
@@ -69,10 +72,18 @@ class Health(BaseModel):
     scene_frames: int | None = Field(None, description="frames the 3D scene has drawn")
 
 
+class RobotInfo(BaseModel):
+    """A robot model the server simulates."""
+
+    name: str = Field(description="the scene's name (a preset's ``model``)")
+    label: str = Field(description="what to call it on a page, e.g. 'KUKA iiwa14'")
+
+
 class PresetInfo(BaseModel):
     name: str
     description: str
-    model: str
+    model: str = Field(description="the robot model's name (``robot.name``)")
+    robot: RobotInfo
 
 
 class PresetList(BaseModel):
@@ -89,7 +100,7 @@ class SimStatusModel(BaseModel):
     model: str
     paused: bool
     running: bool
-    step: int = Field(description="control steps run by this session (all resets)")
+    step: int = Field(description="control steps run since the preset was loaded (all resets)")
     t: float = Field(description="simulated time [s]")
     ts: float = Field(description="control period [s]")
     version: int = Field(description="stack version in force")
@@ -208,19 +219,38 @@ class TaskType(BaseModel):
     json_schema: dict[str, Any] = Field(description="JSON schema of the task's fields")
 
 
-class GhostRequest(_Body):
+class SolverChoice(_Body):
+    """A solver (:class:`taskstack.hlp.settings.SolverSettings` as JSON)."""
+
     method: Method
     regularization: Regularization = Regularization.L1
-    gamma: PositiveFinite | None = None
+    gamma: PositiveFinite | None = Field(default=None, description="γ of levels without one")
     qp_backend: QPBackend = QPBackend.DAQP
+
+    def to_settings(self) -> SolverSettings:
+        return SolverSettings(self.method, self.regularization, self.qp_backend, self.gamma)
+
+    @classmethod
+    def of(cls, settings: SolverSettings) -> Self:
+        return cls.model_validate(settings.to_json())
+
+
+class GhostRequest(SolverChoice):
+    """The ghost robot's solver."""
 
 
 class GhostState(BaseModel):
+    """Whether the ghost runs; its solver when it does."""
+
     on: bool
     method: Method | None = None
     regularization: Regularization | None = None
     gamma: Num = None
     qp_backend: QPBackend | None = None
+
+    @classmethod
+    def of(cls, settings: SolverSettings | None) -> GhostState:
+        return cls(on=False) if settings is None else cls(on=True, **settings.to_json())
 
 
 class LPPattern(BaseModel):
@@ -267,12 +297,15 @@ class TelemetryRecord(BaseModel):
     segment: int
     event: str
     solves: int = Field(default=0, description="LP/QP solves of the step")
+    verification: Verification | None = Field(
+        default=None, description="how the step's optimality was established (null: by the method)"
+    )
     measured: bool = Field(default=False, description="derived figures filled in")
 
 
 class TelemetryResponse(BaseModel):
     records: list[TelemetryRecord]
-    total: int = Field(description="steps recorded by this session (all resets)")
+    total: int = Field(description="steps recorded since the preset was loaded (all resets)")
     capacity: int
 
 
@@ -282,9 +315,9 @@ class SolveResultModel(BaseModel):
 
     model_config = ConfigDict(extra="allow")
 
-    status: str
-    method: str
-    regularization: str
+    status: Status
+    method: Method
+    regularization: Regularization
     x: list[float] | None
     levels: list[str]
     violations: list[Num]
@@ -300,7 +333,9 @@ class SolveResultModel(BaseModel):
     wall_time_s: Num
     weights: list[Num] | None
     gammas: list[Num] | None
-    verification: str | None
+    verification: Verification | None = Field(
+        description="how optimality was established (null: by the method itself)"
+    )
     infeasible_rows: list[str]
     lp_size: list[int] | None
     message: str

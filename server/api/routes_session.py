@@ -19,15 +19,24 @@ from taskstack.server.api.models import (
     PresetInfo,
     PresetList,
     PresetRequest,
+    RobotInfo,
     SimStatusModel,
     SpeedRequest,
     StepRequest,
     TelemetryRecord,
     TelemetryResponse,
 )
-from taskstack.server.live import GHOST, MAIN, GhostSettings, LiveClient, LoopError
+from taskstack.server.live import GHOST, MAIN, LiveClient, LoopError
 from taskstack.server.live.client import HISTORY
 
+# What the page calls each scene of taskstack.robot.models.MODEL_NAMES (a test holds the two
+# to each other).
+ROBOT_LABELS = {
+    "dual_iiwa": "Dual KUKA iiwa14 (turntable)",
+    "iiwa": "KUKA iiwa14",
+    "ur5": "UR5",
+    "panda": "Franka Panda",
+}
 MAX_TELEMETRY = 2_000  # ≈ 10 s at ts = 5 ms; ~4 MB of JSON
 
 router = APIRouter()
@@ -49,10 +58,16 @@ def health(live: Live, request: Request) -> Health:
     )  # fmt: skip
 
 
+def robot_info(model: str) -> RobotInfo:
+    """The robot model ``model`` by name and label (its name when it has no label)."""
+    return RobotInfo(name=model, label=ROBOT_LABELS.get(model, model.replace("_", " ")))
+
+
 @functools.cache
 def _presets() -> tuple[PresetInfo, ...]:
     return tuple(PresetInfo(name=name, description=(p := load_preset(name)).description,
-                            model=p.model) for name in list_presets())  # fmt: skip
+                            model=p.model, robot=robot_info(p.model))
+                 for name in list_presets())  # fmt: skip
 
 
 @router.get("/api/presets", response_model=PresetList, tags=["session"])
@@ -129,11 +144,7 @@ def sim_speed(body: SpeedRequest, live: Live) -> SimStatusModel:
 @router.get("/api/ghost", response_model=GhostState, tags=["ghost"])
 def get_ghost(live: Live) -> GhostState:
     """Whether the ghost robot runs, and its solver."""
-    g = live.ghost
-    if g is None:
-        return GhostState(on=False)
-    return GhostState(on=True, method=g.method, regularization=g.regularization, gamma=g.gamma,
-                      qp_backend=g.qp_backend)  # fmt: skip
+    return GhostState.of(live.ghost)
 
 
 @router.put("/api/ghost", response_model=GhostState, responses={**BODY_ERRORS, **SIM_ERRORS},
@@ -141,8 +152,7 @@ def get_ghost(live: Live) -> GhostState:
 def put_ghost(body: GhostRequest, live: Live) -> GhostState:
     """Switch the ghost on (or change its solver): a second robot running this solver on the
     same stack, in its own simulation, from the main robot's state."""
-    settings = GhostSettings(body.method.value, body.regularization.value, body.gamma,
-                             body.qp_backend.value)  # fmt: skip
+    settings = body.to_settings()
     _sim(lambda: live.set_ghost(settings))
     return get_ghost(live)
 

@@ -8,8 +8,8 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import JSONResponse
 from taskstack.hlp.document import DocumentError, parse_documents
-from taskstack.hlp.methods.dt import dt_refusal
-from taskstack.hlp.settings import Method, QPBackend, Regularization
+from taskstack.hlp.methods.dt_plan import dt_refusal
+from taskstack.hlp.settings import Method, QPBackend, Regularization, SolverSettings
 from taskstack.limits import MAX_BATCH, MAX_ROWS, MAX_VARIABLES
 from taskstack.server.api.deps import errors
 from taskstack.server.api.errors import error_response, from_document, non_finite_path
@@ -72,8 +72,8 @@ async def solve(
                 return error_response("invalid", [(where, f"method=dt: {why}", "too_large")])
 
     pool: SolvePool = request.app.state.solve_pool
-    job = SolveJob([d.model_dump(mode="json") for d in docs], method.value,
-                   regularization.value, gamma, qp_backend.value, certificate,
+    settings = SolverSettings(method, regularization, qp_backend, gamma)
+    job = SolveJob([d.model_dump(mode="json") for d in docs], settings, certificate,
                    pool.time_limit)  # fmt: skip
     try:
         results = await pool.run(job)

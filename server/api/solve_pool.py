@@ -21,7 +21,10 @@ import threading
 import time
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from taskstack.hlp.settings import SolverSettings
 
 SOLVE_WORKERS = 1  # processes (the loop process needs a core of its own)
 SOLVE_QUEUE = 4  # requests waiting for a worker beyond the busy ones
@@ -36,10 +39,7 @@ class SolveJob:
     """One request: its documents (validated JSON) and the solver settings."""
 
     documents: list[dict[str, Any]]
-    method: str
-    regularization: str
-    gamma: float | None
-    qp_backend: str
+    settings: SolverSettings
     certificate: bool
     time_limit: float
     stall_s: float = 0.0  # test hook: the worker first sleeps this long (a solver past its limit)
@@ -62,8 +62,7 @@ def solve_job(job: SolveJob, deadline: float) -> list[dict[str, Any]]:
 
     if job.stall_s > 0.0:
         time.sleep(job.stall_s)
-    solver = Solver(job.method, regularization=job.regularization, gamma=job.gamma,
-                    qp_backend=job.qp_backend)  # fmt: skip
+    solver = Solver.from_settings(job.settings)
     out = []
     for data in job.documents:
         doc = ProblemDocument.model_validate(data)

@@ -14,6 +14,8 @@ from __future__ import annotations
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model
+from taskstack.hlp.result import Verification
+from taskstack.hlp.settings import Method, QPBackend, Regularization
 from taskstack.server.api.models import Num  # a non-finite number is sent as null
 
 # One control step of a robot, as sent (taskstack.server.live.client._record_message).
@@ -28,7 +30,7 @@ _STEP_FIELDS: dict[str, Any] = {
     "solver_time_s": Num,
     "solve_wall_time_s": Num,
     "solves": int,
-    "verification": str | None,
+    "verification": Verification | None,
     "control_time_s": Num,
     "step_time_s": Num,
     "progress": dict[str, Num],
@@ -55,10 +57,10 @@ StepMessage: type[BaseModel] = create_model(
 class GhostStepMessage(StepMessage):  # type: ignore[misc, valid-type]
     """The ghost robot's step, with the solver it runs."""
 
-    method: str
-    regularization: str
+    method: Method
+    regularization: Regularization
     gamma: float | None
-    qp_backend: str
+    qp_backend: QPBackend
 
 
 TelemetryMessage: type[BaseModel] = create_model(

@@ -13,6 +13,6 @@ API process), :mod:`taskstack.server.live.protocol` (the typed channel between t
 """
 
 from taskstack.server.live.client import LiveClient, LoopError
-from taskstack.server.live.protocol import GHOST, MAIN, GhostSettings, SimStatus, StackView
+from taskstack.server.live.protocol import GHOST, MAIN, SimStatus, StackView
 
-__all__ = ["GHOST", "MAIN", "GhostSettings", "LiveClient", "LoopError", "SimStatus", "StackView"]
+__all__ = ["GHOST", "MAIN", "LiveClient", "LoopError", "SimStatus", "StackView"]

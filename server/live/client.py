@@ -28,6 +28,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from taskstack.hlp.settings import SolverSettings
 from taskstack.server.jsonable import finite_json
 from taskstack.server.live import protocol as p
 from taskstack.server.live.hub import TelemetryHub
@@ -82,7 +83,7 @@ class LiveClient:
         self._latest: dict[str, StepRecord] = {}
         self._qpos: dict[str, np.ndarray] = {}
         self._events: deque[str] = deque(maxlen=256)
-        self._ghost: p.GhostSettings | None = None
+        self._ghost: SolverSettings | None = None
         self._last_batch = 0.0  # perf_counter of the last batch
         self._stop = threading.Event()
         ctx = mp.get_context("spawn")  # threads live here: never fork this process
@@ -220,7 +221,7 @@ class LiveClient:
             self._ghost = None
         return status
 
-    def set_ghost(self, settings: p.GhostSettings | None) -> p.SimStatus:
+    def set_ghost(self, settings: SolverSettings | None) -> p.SimStatus:
         status = self.call(p.SetGhost, settings=settings, timeout=PRESET_TIMEOUT)
         with self._state_lock:
             self._ghost = settings
@@ -268,7 +269,7 @@ class LiveClient:
         return late if late > LATE_AFTER else 0.0
 
     @property
-    def ghost(self) -> p.GhostSettings | None:
+    def ghost(self) -> SolverSettings | None:
         with self._state_lock:
             return self._ghost
 
@@ -355,9 +356,7 @@ class LiveClient:
             msg.update(_record_message(main))
         g = latest.get(p.GHOST)
         if g is not None and ghost is not None:
-            msg["ghost"] = {**_record_message(g), "method": ghost.method,
-                            "regularization": ghost.regularization, "gamma": ghost.gamma,
-                            "qp_backend": ghost.qp_backend}  # fmt: skip
+            msg["ghost"] = {**_record_message(g), **ghost.to_json()}
         return finite_json(msg)
 
     # ----------------------------------------------------------------- lifecycle

@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 from taskstack.errors import error_fields
+from taskstack.hlp.settings import SolverSettings
 from taskstack.limits import MAX_STEPS_PER_CALL
 from taskstack.presets import Preset, list_presets, load_preset
 from taskstack.server.live import protocol as p
@@ -33,7 +34,6 @@ from taskstack.server.sim.session import (
     SOLVE_BUDGET,
     Session,
     SessionError,
-    SolverConfig,
     StackRefused,
 )
 
@@ -99,7 +99,7 @@ class Loop:
         self.version = 0
         self.generation = 0
         self.events: deque[str] = deque(maxlen=64)
-        self.ghost: p.GhostSettings | None = None
+        self.ghost: SolverSettings | None = None
         self.sessions: dict[str, Session] = {}
         self._rt: deque[tuple[float, float]] = deque(maxlen=512)
         self._sent: dict[str, int] = {}
@@ -281,18 +281,16 @@ class Loop:
         self.events.append(f"stack v{self.version}")
         return self.view()
 
-    def set_ghost(self, settings: p.GhostSettings | None) -> None:
+    def set_ghost(self, settings: SolverSettings | None) -> None:
         if settings is None:
             self.sessions.pop(p.GHOST, None)
             self.ghost = None
             return
         main = self.main
-        cfg = SolverConfig(settings.method, settings.regularization, settings.gamma,
-                           settings.qp_backend)  # fmt: skip
         ghost = self.sessions.get(p.GHOST)
         if ghost is None:
-            ghost = Session(main.preset, solver=cfg, capacity=CAPACITY, measure_every_step=False,
-                            solve_budget=SOLVE_BUDGET)  # fmt: skip
+            ghost = Session(main.preset, solver=settings, capacity=CAPACITY,
+                            measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
             with contextlib.suppress(StackRefused):
                 if not main.following_timeline:
                     ghost.install(ghost.compile(main.document))
@@ -300,7 +298,7 @@ class Loop:
             self.sessions[p.GHOST] = ghost
             self._sent.pop(p.GHOST, None)
         else:
-            ghost.set_solver(cfg.method, cfg.regularization, cfg.gamma, cfg.qp_backend)
+            ghost.set_solver(settings)
         self.ghost = settings
 
     def sync_ghost(self) -> None:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from taskstack.hlp.settings import SolverSettings
 from taskstack.server.sim.telemetry import StepRecord
 from taskstack.stack import StackDocument
 
@@ -28,7 +29,7 @@ class SimStatus:
     model: str
     paused: bool
     running: bool
-    step: int  # control steps run by this session (all resets)
+    step: int  # control steps run since the preset was loaded (all resets)
     t: float  # [s] simulated
     ts: float  # [s] control period
     version: int  # stack version in force
@@ -54,16 +55,6 @@ class StackView:
     def disabled(self) -> tuple[str, ...]:
         return tuple(sorted(t.name for lv in self.document.levels for t in lv.tasks
                             if not t.enabled))  # fmt: skip
-
-
-@dataclass(frozen=True)
-class GhostSettings:
-    """The second robot: its solver (the stack's own otherwise)."""
-
-    method: str
-    regularization: str
-    gamma: float | None = None
-    qp_backend: str = "daqp"
 
 
 # --------------------------------------------------------------------- commands
@@ -145,9 +136,9 @@ class LoadExperiment(Command):
 
 @dataclass(frozen=True)
 class SetGhost(Command):
-    """Switch the ghost on with ``settings`` (None: off)."""
+    """Switch the ghost on, running the solver ``settings`` (None: off)."""
 
-    settings: GhostSettings | None
+    settings: SolverSettings | None
 
 
 @dataclass(frozen=True)
@@ -192,5 +183,5 @@ class TelemetryBatch:
     latest: dict[str, StepRecord]  # per robot, the last step with its derived figures
     qpos: dict[str, Any]  # per robot, MuJoCo qpos of the last step (the scene draws it)
     events: list[str] = field(default_factory=list)
-    ghost: GhostSettings | None = None
+    ghost: SolverSettings | None = None  # the ghost's solver, while it runs
     stack: StackView | None = None  # the stack in force, when it changed since the last batch

@@ -1,10 +1,13 @@
 """Simulation: a MuJoCo session closed by the task-stack controller, telemetry, metrics, plots.
 
-    from taskstack.server.sim import Session, run_preset, load_target
-    run = run_preset(load_target("dual_arm_assembly"), method="wlp", regularization="l1")
+    from taskstack.hlp.settings import SolverSettings
+    from taskstack.server.sim import run_preset, load_target
+    run = run_preset(load_target("dual_arm_assembly"), solver=SolverSettings("wlp", "l1"))
     run.metrics.to_json()
 
-Modules: :mod:`~taskstack.server.sim.session` (the control loop),
+Modules: :mod:`~taskstack.server.sim.session` (the control loop; its parts
+:mod:`~taskstack.server.sim.plant`, :mod:`~taskstack.server.sim.plan`,
+:mod:`~taskstack.server.sim.records`),
 :mod:`~taskstack.server.sim.telemetry` (per-step
 records, ring buffer), :mod:`~taskstack.server.sim.metrics`, :mod:`~taskstack.server.sim.plots`,
 :mod:`~taskstack.server.sim.headless`, :mod:`~taskstack.server.sim.cli` (``taskstack run``).
@@ -12,7 +15,7 @@ records, ring buffer), :mod:`~taskstack.server.sim.metrics`, :mod:`~taskstack.se
 
 from taskstack.server.sim.headless import HeadlessRun, TargetError, load_target, run_preset
 from taskstack.server.sim.metrics import Metrics, compute_metrics
-from taskstack.server.sim.session import Session, SessionError, SessionEvent, SolverConfig
+from taskstack.server.sim.session import Session, SessionError, SessionEvent, stack_settings
 from taskstack.server.sim.telemetry import StepRecord, TelemetryBuffer
 
 __all__ = [
@@ -21,11 +24,11 @@ __all__ = [
     "Session",
     "SessionError",
     "SessionEvent",
-    "SolverConfig",
     "StepRecord",
     "TargetError",
     "TelemetryBuffer",
     "compute_metrics",
     "load_target",
     "run_preset",
+    "stack_settings",
 ]

@@ -24,12 +24,15 @@ from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
 
 def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Add ``run`` to ``subparsers`` and return its parser."""
-    p = subparsers.add_parser(
-        "run",
-        help="simulate a preset or a preset/stack file (--headless: as fast as possible)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
+    p = subparsers.add_parser("run")
+    add_run_arguments(p)
+    return p
+
+
+def add_run_arguments(p: argparse.ArgumentParser) -> None:
+    """Add ``run``'s arguments (and this module's docstring as description) to ``p``."""
+    p.description = __doc__
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.add_argument("target", metavar="PRESET_OR_FILE",
                    help="preset (dual_arm_assembly, didactical) or .yaml/.json file")  # fmt: skip
     p.add_argument("--headless", action="store_true", help="no server: run and report")
@@ -45,7 +48,6 @@ def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentP
                    help="write the metrics JSON here ('-' = stdout)")  # fmt: skip
     p.add_argument("--plots", metavar="DIR", default=None, help="write PNG plots into DIR")
     p.set_defaults(func=run_headless)
-    return p
 
 
 def _summary(m: dict) -> str:
@@ -76,6 +78,7 @@ def run_headless(args: argparse.Namespace) -> int:
         run_preset,
         start_note,
     )
+    from taskstack.server.sim.session import stack_settings
 
     try:
         preset = load_target(args.target)
@@ -85,10 +88,9 @@ def run_headless(args: argparse.Namespace) -> int:
         run = run_preset(
             preset,
             duration=args.duration,
-            method=args.method,
-            regularization=args.regularization,
-            gamma=args.gamma,
-        )
+            solver=stack_settings(preset.stack, method=args.method,
+                                  regularization=args.regularization, gamma=args.gamma),
+        )  # fmt: skip
     except (TargetError, SessionError) as err:
         print(f"taskstack run: {err}", file=sys.stderr)
         return EXIT_USAGE

@@ -10,10 +10,11 @@ from pathlib import Path
 
 import yaml
 from pydantic import ValidationError
+from taskstack.hlp.settings import SolverSettings
 from taskstack.presets import Preset, list_presets, load_preset
 from taskstack.server.sim.heap import settle_heap
 from taskstack.server.sim.metrics import Metrics, compute_metrics
-from taskstack.server.sim.session import Session, SessionError, SessionEvent, SolverConfig
+from taskstack.server.sim.session import Session, SessionError, SessionEvent
 from taskstack.server.sim.telemetry import StepRecord
 from taskstack.stack import InitialState, StackDocument
 from taskstack.stack.drawing import Clearance
@@ -101,9 +102,7 @@ def run_preset(
     preset: Preset,
     *,
     duration: float | None = None,
-    method: str | None = None,
-    regularization: str | None = None,
-    gamma: float | None = None,
+    solver: SolverSettings | None = None,
     on_step: Callable[[Session, int], None] | None = None,
     label: str | None = None,
     max_wall_s: float | None = None,
@@ -113,7 +112,8 @@ def run_preset(
     Args:
         preset: what to run.
         duration: simulated time [s] (default: the preset's, else 5 s).
-        method, regularization, gamma: solver overrides (None = the stack's settings).
+        solver: the solver to run (None: the one each stack document chooses;
+            :func:`taskstack.server.sim.session.stack_settings` overrides some of it).
         on_step: called as ``on_step(session, k)`` before step ``k`` (tests inject changes).
         label: the ``preset`` field of the metrics (default the preset's name).
         max_wall_s: stop (between steps) once the run took this long [s]; the metrics then
@@ -122,7 +122,7 @@ def run_preset(
     Raises:
         SessionError: the scene cannot be simulated.
     """
-    session = Session(preset, solver=SolverConfig(method, regularization, gamma), capacity=1)
+    session = Session(preset, solver=solver, capacity=1)
     duration = duration if duration is not None else (preset.duration or DEFAULT_DURATION)
     steps = max(1, round(duration / session.ts))
     session.telemetry = type(session.telemetry)(steps)
@@ -136,12 +136,12 @@ def run_preset(
             on_step(session, k)
         records.append(session.step())
     wall = time.perf_counter() - t0
-    method_used, reg_used, *_ = session.solver_settings
+    used = session.solver_settings
     metrics = compute_metrics(
         records,
         preset=label or preset.name,
-        method=method_used,
-        regularization=reg_used,
+        method=used.method.value,
+        regularization=used.regularization.value,
         ts=session.ts,
         wall_time_s=wall,
         steps_planned=steps,

@@ -1,19 +1,15 @@
 """The garbage collector kept out of the control step.
 
 CPython's cyclic collector stops the process for a full (generation 2) collection, which walks
-every tracked object. A loop process holds ~92 000 of them after start-up (MuJoCo, Pinocchio,
-pydantic and numpy modules, the compiled stack), and a full collection of that heap took
-20–25 ms — 4–5 control periods — measured in the live loop's process (dual-arm preset). It
-comes unannounced, whenever enough objects have survived to the oldest generation: in the
-``wlp``-ℓ2 replay of ``taskstack bench step`` one such collection (31 ms) landed inside a
-single DAQP call of four iterations.
+every tracked object; a loop process holds tens of thousands of them after start-up (MuJoCo,
+Pinocchio, pydantic, numpy, the compiled stack), so one full collection costs several control
+periods and comes unannounced, e.g. inside a single QP call (figures: docs/BENCHMARKS.md).
 
 :func:`settle_heap` is called once a loop is built: it collects, then *freezes* what survived
-(``gc.freeze``: those objects stay alive and reference-counted as before, but no collection
-walks them again). After it, in the same process and 2000 steps later, a full collection took
-0.1–0.3 ms. What the loop allocates afterwards is collected as usual; the price is that a
-start-up object which later becomes part of an unreachable cycle is never freed (start-up
-objects live as long as the process).
+(``gc.freeze``: those objects stay alive and reference-counted, but no collection walks them
+again); what the loop allocates afterwards is collected as usual. The price: a start-up object
+that later becomes part of an unreachable cycle is never freed (start-up objects live as long
+as the process).
 """
 
 from __future__ import annotations

@@ -213,7 +213,8 @@ def write_plots(
     prefix: str = "",
     clearance: float | None = None,
 ) -> list[Path]:
-    """The issue's PNGs for one run in ``directory`` (created); returns their paths."""
+    """The PNGs of one run (joint and frame velocities, violations, step times; progress and
+    tool distance when the run has them) in ``directory`` (created); returns their paths."""
     d = Path(directory)
     one = {"run": records}
     out = [

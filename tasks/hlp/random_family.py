@@ -1,12 +1,14 @@
-"""The letter's random benchmark family (Table I, Fig. 3).
+"""Random hierarchical problems: the letter's benchmark family and two test families.
 
-``n`` variables; ``m`` equality rows of rank ``r`` and ``m`` two-sided inequality
-rows of rank ``r`` (``r`` random rows, ``m − r`` more as random combinations of
-them, shuffled). Equalities get ``1e-5·randn`` noise (numerically full rank,
-nearly singular), ``b = randn``; inequalities ``ub = randn``, ``lb = ub − 1``.
-Every row is normalised with its bounds; ``x`` is boxed at ``±1e6``. ``levels``
-counts the hard level: each level takes ``⌊m/levels⌋`` equality and as many
-inequality rows, the last level also the remainder.
+* :func:`random_problem`, the letter's family (Table I, Fig. 3): ``n`` variables; ``m``
+  equality rows of rank ``r`` and ``m`` two-sided inequality rows of rank ``r`` (``r`` random
+  rows, ``m − r`` more as random combinations of them, shuffled). Equalities get
+  ``1e-5·randn`` noise (numerically full rank, nearly singular), ``b = randn``; inequalities
+  ``ub = randn``, ``lb = ub − 1``. Every row is normalised with its bounds; ``x`` is boxed at
+  ``±1e6``. ``levels`` counts the hard level: each level takes ``⌊m/levels⌋`` equality and as
+  many inequality rows, the last level also the remainder.
+* :func:`feasible_hierarchy`: every size and scale a document may hold, a feasible hard level.
+* :func:`make_hierarchy`: small, often conflicting levels with exact ties (degenerate LPs).
 """
 
 from __future__ import annotations
@@ -106,6 +108,42 @@ def feasible_hierarchy(
         s = 10.0 ** rng.uniform(-lg, lg)
         levels.append(Level(f"L{k + 1}", Rows(s * A, s * lb, s * ub)))
     box = float(rng.uniform(2.0, 10.0))
+    return HierarchicalProblem(
+        n=n, levels=tuple(levels), hard=hard, x_lb=np.full(n, -box), x_ub=np.full(n, box)
+    )
+
+
+def make_hierarchy(
+    seed: int, n: int, n_levels: int, *, integer: bool = True, box: float = 2.0
+) -> HierarchicalProblem:
+    """Random levels of 1–4 rows (equalities, one- and two-sided), often conflicting.
+
+    The hard level (box ±``box`` and up to 2 rows) holds at a random ``x0``.
+    Integer coefficients make exact ties (degenerate LPs) common on purpose.
+    """
+    rng = np.random.default_rng(seed)
+
+    def matrix(m: int) -> np.ndarray:
+        if integer:
+            A = rng.integers(-3, 4, size=(m, n)).astype(float)
+            A[np.all(A == 0, axis=1), rng.integers(n)] = 1.0
+            return A
+        return rng.standard_normal((m, n))
+
+    x0 = rng.uniform(-0.5 * box, 0.5 * box, n)
+    mh = int(rng.integers(0, 3))
+    Ah = matrix(mh)
+    slack = rng.uniform(0.0, 1.0, mh)
+    hard = Rows(Ah, Ah @ x0 - slack, Ah @ x0 + rng.uniform(0.0, 1.0, mh))
+    levels = []
+    for k in range(n_levels):
+        m = int(rng.integers(1, 5))
+        A = matrix(m)
+        kind = rng.integers(0, 3, m)  # 0 equality, 1 upper only, 2 two-sided
+        centre = rng.uniform(-3.0, 3.0, m)
+        lb = np.where(kind == 0, centre, np.where(kind == 1, -np.inf, centre - 0.5))
+        ub = np.where(kind == 0, centre, np.where(kind == 1, centre, centre + 0.5))
+        levels.append(Level(f"L{k + 1}", Rows(A, lb, ub)))
     return HierarchicalProblem(
         n=n, levels=tuple(levels), hard=hard, x_lb=np.full(n, -box), x_ub=np.full(n, box)
     )

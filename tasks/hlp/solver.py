@@ -2,26 +2,25 @@
 
 What persists in a ``Solver`` between calls (the hot start of a control loop):
 
-* the compiled elastic LP (:class:`taskstack.hlp.elastic.ElasticLP`): built on the first call and
-  refreshed in place on every later call whose problem has the same structure; a call that
-  does not fit is compiled anew (``plan_builds`` counts them) — never answered approximately;
-* ``wlp``, ``wlp-adaptive``: one HiGHS model, reloaded each call with the previous optimal
-  basis (same LP shape) — usually 0–5 simplex iterations; adaptive WLP also keeps γ per level
-  name;
-* ``slp``: one HiGHS model; each level starts from its own basis of the last call;
-* ``dt``: one HiGHS model, basis kept when the folded LP keeps its shape;
+* the compiled elastic LP (:class:`taskstack.hlp.elastic.ElasticLP`), refreshed in place while
+  the problem keeps its structure, compiled anew otherwise (``plan_builds``);
+* ``wlp``, ``wlp-adaptive``, ``dt``: one HiGHS model reloaded with the last optimal basis
+  (adaptive WLP also keeps γ per level name); ``slp``: one basis per level;
 * ``hqp`` and every ℓ2 step: QPs warm-started from their last result.
 
-Every call is bounded: ``time_limit_s`` (per call, or the Solver's default) is shared by all
-the solves of the call; an overrun ends the call with ``Status.TIME_LIMIT`` and no ``x``.
-Changing the method or regularisation of a ``Solver`` discards that state.
+Methods are built from :data:`METHODS` (method → builder) unless one is given. Every call is
+bounded: ``time_limit_s`` is shared by all the solves of the call; an overrun ends it with
+``Status.TIME_LIMIT`` and no ``x``. A new method or regularisation needs a new ``Solver``.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
+from typing import Any, Protocol
 
 import numpy as np
+from taskstack.hlp.backends.highs import HighsLP
 from taskstack.hlp.diagnose import conflicting_set
 from taskstack.hlp.elastic import REGULARIZATION_LEVEL, ElasticLP
 from taskstack.hlp.hard import HardInfeasible
@@ -35,7 +34,7 @@ from taskstack.hlp.model import BackendStatus
 from taskstack.hlp.problem import HierarchicalProblem
 from taskstack.hlp.result import SolveResult, Status
 from taskstack.hlp.rows import RowRef
-from taskstack.hlp.settings import Method, QPBackend, RateBounds, Regularization
+from taskstack.hlp.settings import Method, QPBackend, RateBounds, Regularization, SolverSettings
 from taskstack.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
 
 _STATUS = {
@@ -45,6 +44,49 @@ _STATUS = {
     BackendStatus.ITERATION_LIMIT: Status.ITERATION_LIMIT,
     BackendStatus.TIME_LIMIT: Status.TIME_LIMIT,
     BackendStatus.ERROR: Status.SOLVER_ERROR,
+}
+
+
+MethodImpl = WeightedLP | AdaptiveWLP | SequentialLP | DualityTrickLP | LexLeastSquares
+
+
+class MethodImplementation(Protocol):
+    """What a ``Solver`` runs each call: a kept method object solving the compiled LP."""
+
+    def solve(self, el: ElasticLP, tally: Tally) -> Outcome:
+        """The answer for ``el`` this call; every backend solve is added to ``tally``."""
+        ...
+
+
+def _wlp(s: SolverSettings, pin: bool, kept_basis: bool) -> MethodImpl:
+    gamma = DEFAULT_GAMMA if s.gamma is None else s.gamma
+    return WeightedLP(gamma=gamma, qp_backend=s.qp_backend, kept_basis=kept_basis)
+
+
+def _wlp_adaptive(s: SolverSettings, pin: bool, kept_basis: bool) -> MethodImpl:
+    g0 = DEFAULT_ADAPTIVE_GAMMA0 if s.gamma is None else s.gamma
+    return AdaptiveWLP(gamma0=g0, pin=pin, qp_backend=s.qp_backend, kept_basis=kept_basis)
+
+
+def _slp(s: SolverSettings, pin: bool, kept_basis: bool) -> MethodImpl:
+    return SequentialLP(qp_backend=s.qp_backend, kept_basis=kept_basis)
+
+
+def _dt(s: SolverSettings, pin: bool, kept_basis: bool) -> MethodImpl:
+    return DualityTrickLP(qp_backend=s.qp_backend)
+
+
+def _hqp(s: SolverSettings, pin: bool, kept_basis: bool) -> MethodImpl:
+    return LexLeastSquares(qp_backend=s.qp_backend)
+
+
+# Method → builder of its kept implementation (settings, adaptive_pin, kept_basis).
+METHODS: dict[Method, Callable[[SolverSettings, bool, bool], MethodImpl]] = {
+    Method.SLP: _slp,
+    Method.WLP: _wlp,
+    Method.WLP_ADAPTIVE: _wlp_adaptive,
+    Method.DT: _dt,
+    Method.HQP: _hqp,
 }
 
 
@@ -64,6 +106,15 @@ class Solver:
         kept_basis: check the last optimal basis before running HiGHS
             (:mod:`taskstack.hlp.backends.kept_basis`); False runs HiGHS for every LP solve
             (benchmarks compare the two; the answers are the same LP optima).
+        settings: method, regularisation, QP backend and γ as one
+            :class:`~taskstack.hlp.settings.SolverSettings` (then those four keywords must
+            be left out); :meth:`from_settings` says the same.
+        implementation: the method object to run instead of the one :data:`METHODS` builds
+            (a variant to compare, e.g. ``DualityTrickLP(fallback=False)``); ``method``
+            still labels the results, ``adaptive_pin`` and ``kept_basis`` are then unused.
+
+    Raises:
+        ValueError: an unknown method, regularisation or backend (what exists is listed).
     """
 
     def __init__(
@@ -77,30 +128,55 @@ class Solver:
         time_limit_s: float | None = None,
         adaptive_pin: bool = True,
         kept_basis: bool = True,
+        settings: SolverSettings | None = None,
+        implementation: MethodImplementation | None = None,
     ) -> None:
-        self.method = Method(method)
-        self.regularization = Regularization(regularization)
-        self.qp_backend = QPBackend(qp_backend)
+        if settings is None:
+            settings = SolverSettings(method, regularization, qp_backend, gamma)
+        elif (method, regularization, qp_backend, gamma) != (
+            Method.WLP, Regularization.NONE, QPBackend.DAQP, None
+        ):  # fmt: skip
+            raise TypeError("give either settings or method/regularization/qp_backend/gamma")
+        self.settings = settings
+        self.method = settings.method
+        self.regularization = settings.regularization
+        self.qp_backend = settings.qp_backend
         self._labels = (self.method.value, self.regularization.value)  # (enum .value: ~1 µs)
         self.l2_Q = l2_Q
         self.time_limit_s = time_limit_s
         self.plan_builds = 0  # compilations of the elastic LP (1 when the structure holds)
         self._plan: ElasticLP | None = None
         self._names: tuple[HierarchicalProblem, tuple[str, ...]] | None = None
-        qp = self.qp_backend.value
-        if self.method == Method.WLP:
-            self._impl = WeightedLP(gamma=DEFAULT_GAMMA if gamma is None else gamma, qp_backend=qp,
-                                    kept_basis=kept_basis)  # fmt: skip
-        elif self.method == Method.WLP_ADAPTIVE:
-            g0 = DEFAULT_ADAPTIVE_GAMMA0 if gamma is None else gamma
-            self._impl = AdaptiveWLP(gamma0=g0, pin=adaptive_pin, qp_backend=qp,
-                                     kept_basis=kept_basis)  # fmt: skip
-        elif self.method == Method.SLP:
-            self._impl = SequentialLP(qp_backend=qp, kept_basis=kept_basis)
-        elif self.method == Method.DT:
-            self._impl = DualityTrickLP(qp_backend=qp)
-        else:
-            self._impl = LexLeastSquares(qp_backend=qp)
+        build = METHODS.get(self.method)
+        if build is None:  # pragma: no cover - every Method has a builder
+            raise ValueError(f"method: no solver for {self.method!r}; methods: "
+                             f"{', '.join(m.value for m in METHODS)}")  # fmt: skip
+        self._impl: MethodImplementation = (
+            build(settings, adaptive_pin, kept_basis) if implementation is None else implementation
+        )
+
+    @classmethod
+    def from_settings(cls, settings: SolverSettings, **options: Any) -> Solver:
+        """A solver for ``settings``; ``options`` are the other keywords of the constructor
+        (``l2_Q``, ``time_limit_s``, ``adaptive_pin``, ``kept_basis``, ``implementation``)."""
+        return cls(settings=settings, **options)
+
+    @property
+    def compiled_lp(self) -> ElasticLP | None:
+        """The elastic LP of the last call (None before the first, or after a failed build)."""
+        return self._plan
+
+    @property
+    def implementation(self) -> MethodImplementation:
+        """The method object this solver runs (built from :data:`METHODS`, or the one given)."""
+        return self._impl
+
+    @property
+    def highs_lp(self) -> HighsLP | None:
+        """The kept HiGHS LP of an LP method (None for ``hqp``): read-only access for
+        benchmarks and diagnostics; the solver owns it."""
+        lp = getattr(self._impl, "_lp", None)
+        return lp if isinstance(lp, HighsLP) else None
 
     def solve(
         self,
@@ -227,8 +303,11 @@ def solve(
     rate_bounds: RateBounds | None = None,
     l2_Q: np.ndarray | None = None,
     time_limit_s: float | None = None,
+    settings: SolverSettings | None = None,
 ) -> SolveResult:
     """Solve once with a fresh (cold) solver. Use ``Solver`` in a loop."""
-    return Solver(method, regularization=regularization, gamma=gamma, l2_Q=l2_Q).solve(
+    if settings is None:
+        settings = SolverSettings(method, regularization, gamma=gamma)
+    return Solver(settings=settings, l2_Q=l2_Q).solve(
         problem, rate_bounds=rate_bounds, time_limit_s=time_limit_s
     )

@@ -1,43 +1,6 @@
-r"""The part of the mink and pink adapters that does not depend on either library.
+"""The part of the mink and pink adapters that does not depend on either library.
 
-mink and pink define a kinematic task the same way: an error :math:`e(q) \in \mathbb{R}^k`, its
-Jacobian :math:`J(q) \in \mathbb{R}^{k \times n_v}` in the tangent space
-(:math:`e(q \oplus \Delta q) \approx e(q) + J \Delta q`), a gain :math:`\alpha \in [0, 1]` and a
-cost vector :math:`c \in \mathbb{R}^k_{\ge 0}`. Their weighted QP minimises
-
-.. math::
-
-    \sum_t \tfrac12 \| \mathrm{diag}(c_t) (J_t \Delta q + \alpha_t e_t) \|^2
-    \quad \text{s.t.} \quad G \Delta q \le h
-
-over the displacement :math:`\Delta q = v\,\mathrm{d}t` and returns
-:math:`v = \Delta q / \mathrm{d}t`. A limit gives rows :math:`G(q) \Delta q \le h(q)`.
-
-Here the decision variable is the same :math:`\Delta q` (tangent space, one displacement over
-``dt``). Level :math:`k` (a list of tasks, highest priority first) becomes the rows
-
-.. math::
-
-    J_{t,i} \Delta q = -\alpha_t e_{t,i} \qquad \text{for every task } t
-    \text{ of the level and every row } i \text{ with } c_{t,i} > 0
-
-(rows of zero cost — cost masks — are dropped), each limit's :math:`G \Delta q \le h` and each
-equality constraint's :math:`J \Delta q = -\alpha e` are hard rows, and :class:`taskstack.Solver`
-finds the lexicographic optimum of the levels' ℓ1 violations
-
-.. math::
-
-    v_k(\Delta q) = \sum_{t \in k} \sum_{i:\,c_{t,i} > 0} w_{t,i}\,
-    | J_{t,i} \Delta q + \alpha_t e_{t,i} |
-
-with :math:`w = 1` (``weighting="mask"``, the default: :math:`v_k` is in the units of the task
-errors — m for a frame position, rad for a frame orientation or a posture) or
-:math:`w = c` (``weighting="cost"``: inside a level rows are traded by their cost, as in the
-weighted QP, and :math:`v_k` is in mink's/pink's [cost] units). Between levels the costs play
-no part: no violation of a level can be reduced without increasing a higher level's. The
-regularisation of the solver (``l1``: :math:`\|\Delta q\|_1`, ``l2``: :math:`\tfrac12\|\Delta
-q\|^2`, both in tangent units) chooses among the remaining optima; it replaces the weighted QP's
-Levenberg–Marquardt ``damping`` and each task's ``lm_damping``, which are not used.
+The rows, the level violations and their weighting: :class:`LevelStack`.
 """
 
 from __future__ import annotations
@@ -104,7 +67,46 @@ class IKSolution(NamedTuple):
 
 
 class LevelStack(abc.ABC):
-    """Levels of another library's tasks, its limits, and one kept :class:`taskstack.Solver`.
+    r"""Levels of another library's tasks, its limits, and one kept :class:`taskstack.Solver`.
+
+    mink and pink define a kinematic task the same way: an error :math:`e(q) \in \mathbb{R}^k`, its
+    Jacobian :math:`J(q) \in \mathbb{R}^{k \times n_v}` in the tangent space
+    (:math:`e(q \oplus \Delta q) \approx e(q) + J \Delta q`), a gain :math:`\alpha \in [0, 1]` and a
+    cost vector :math:`c \in \mathbb{R}^k_{\ge 0}`. Their weighted QP minimises
+
+    .. math::
+
+        \sum_t \tfrac12 \| \mathrm{diag}(c_t) (J_t \Delta q + \alpha_t e_t) \|^2
+        \quad \text{s.t.} \quad G \Delta q \le h
+
+    over the displacement :math:`\Delta q = v\,\mathrm{d}t` and returns
+    :math:`v = \Delta q / \mathrm{d}t`. A limit gives rows :math:`G(q) \Delta q \le h(q)`.
+
+    Here the decision variable is the same :math:`\Delta q` (tangent space, one displacement over
+    ``dt``). Level :math:`k` (a list of tasks, highest priority first) becomes the rows
+
+    .. math::
+
+        J_{t,i} \Delta q = -\alpha_t e_{t,i} \qquad \text{for every task } t
+        \text{ of the level and every row } i \text{ with } c_{t,i} > 0
+
+    (rows of zero cost — cost masks — are dropped), each limit's :math:`G \Delta q \le h` and each
+    equality constraint's :math:`J \Delta q = -\alpha e` are hard rows, and
+    :class:`taskstack.Solver` finds the lexicographic optimum of the levels' ℓ1 violations
+
+    .. math::
+
+        v_k(\Delta q) = \sum_{t \in k} \sum_{i:\,c_{t,i} > 0} w_{t,i}\,
+        | J_{t,i} \Delta q + \alpha_t e_{t,i} |
+
+    with :math:`w = 1` (``weighting="mask"``, the default: :math:`v_k` is in the units of the task
+    errors — m for a frame position, rad for a frame orientation or a posture) or
+    :math:`w = c` (``weighting="cost"``: inside a level rows are traded by their cost, as in the
+    weighted QP, and :math:`v_k` is in mink's/pink's [cost] units). Between levels the costs play
+    no part: no violation of a level can be reduced without increasing a higher level's. The
+    regularisation of the solver (``l1``: :math:`\|\Delta q\|_1`, ``l2``: :math:`\tfrac12\|\Delta
+    q\|^2`, both in tangent units) chooses among the remaining optima; it replaces the weighted QP's
+    Levenberg–Marquardt ``damping`` and each task's ``lm_damping``, which are not used.
 
     Subclasses read that library's objects (:meth:`_task_term`, :meth:`_limit_rows`, ...).
     Keep one instance per task stack in a control loop: its solver is hot-started from the last
@@ -112,12 +114,12 @@ class LevelStack(abc.ABC):
 
     Args:
         levels: lists of tasks, highest priority first; each list is one level.
-        limits: limits whose rows :math:`G \\Delta q \\le h` are hard. ``None``: the library's
+        limits: limits whose rows :math:`G \Delta q \le h` are hard. ``None``: the library's
             own default (see the subclass).
-        constraints: tasks held exactly, :math:`J \\Delta q = -\\alpha e` (all rows, as the
+        constraints: tasks held exactly, :math:`J \Delta q = -\alpha e` (all rows, as the
             ``constraints`` of ``solve_ik``).
         method: the :class:`taskstack.Solver` method (``wlp-adaptive``, as the control loop).
-        regularization: ``none``, ``l1`` (:math:`\\|\\Delta q\\|_1` last) or ``l2``.
+        regularization: ``none``, ``l1`` (:math:`\|\Delta q\|_1` last) or ``l2``.
         gamma: the solver's γ (None: its default).
         names: one name per level (default ``"level 1"``, ...); adaptive WLP keeps γ by name.
         weighting: ``"mask"`` (a task's cost only drops its zero-cost rows) or ``"cost"``

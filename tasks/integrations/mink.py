@@ -1,4 +1,4 @@
-r"""Strict priorities for `mink <https://github.com/kevinzakka/mink>`_ tasks.
+"""Strict priorities for `mink <https://github.com/kevinzakka/mink>`_ tasks.
 
 ``mink.solve_ik(configuration, tasks, dt, solver)`` minimises one weighted sum of the tasks'
 squared errors, so a task's priority is only its cost weight. :func:`solve_ik_levels` takes the
@@ -7,32 +7,11 @@ the strictly hierarchical answer, a velocity in tangent space like ``mink.solve_
 
 .. code-block:: python
 
-    from taskstack.integrations.mink import solve_ik_levels
-
     limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, vmax)]
-    v = solve_ik_levels(configuration, [[left_vertical, right_vertical],   # level 1
-                                        [left_tool, right_tool],           # level 2
-                                        [posture]],                        # level 3
-                        dt, limits=limits)
+    v = solve_ik_levels(configuration, [[vertical], [tool], [posture]], dt, limits=limits)
     configuration.integrate_inplace(v, dt)
 
-Decision variable, rows and units (details in
-:mod:`taskstack.integrations._levels`): the displacement
-:math:`\Delta q = v\,\mathrm{d}t` in the tangent space, as in mink. A task ``t`` of level ``k``
-gives the rows :math:`J_t \Delta q = -\alpha_t e_t` with ``J = task.compute_jacobian``,
-``e = task.compute_error``, ``α = task.gain`` — mink's own Jacobian and error, so frame tasks keep
-mink's body-twist conventions — minus the rows whose ``task.cost`` is zero (cost masks). Each
-limit's ``compute_qp_inequalities(configuration, dt)`` (:math:`G \Delta q \le h`) and each
-``constraints`` task (:math:`J \Delta q = -\alpha e`) are hard rows. Level violations are ℓ1 in
-the units of the task errors: m (``FrameTask`` position rows), rad (``FrameTask`` orientation,
-``PostureTask``), 1 (``AxisAlignTask``); with ``weighting="cost"`` times the rows' costs.
-Two exact ``FrameTask`` s on one frame with one target (a pose split into levels, e.g.
-position above orientation) share one error and Jacobian per call.
-``lm_damping`` and ``solve_ik``'s ``damping`` are not used: the solver's regularisation
-(``l1``: :math:`\|\Delta q\|_1`, default) decides among equal optima.
-
-Tasks that are not :class:`mink.Task` (e.g. ``KineticEnergyRegularizationTask``, only a quadratic
-objective) have no rows and are refused.
+Decision variable, rows, units and refused tasks: :class:`StrictIK`.
 """
 
 from __future__ import annotations
@@ -75,6 +54,23 @@ _FUSED: tuple[type, ...] = tuple(
 
 class StrictIK(LevelStack):
     r"""A strict hierarchy of mink tasks with one kept, hot-started :class:`taskstack.Solver`.
+
+    Decision variable, rows and units (details in :mod:`taskstack.integrations._levels`): the
+    displacement :math:`\Delta q = v\,\mathrm{d}t` in the tangent space, as in mink. A task ``t`` of
+    level ``k`` gives the rows :math:`J_t \Delta q = -\alpha_t e_t` with ``J =
+    task.compute_jacobian``, ``e = task.compute_error``, ``α = task.gain`` — mink's own Jacobian and
+    error, so frame tasks keep mink's body-twist conventions — minus the rows whose ``task.cost`` is
+    zero (cost masks). Each limit's ``compute_qp_inequalities(configuration, dt)`` (:math:`G \Delta
+    q \le h`) and each ``constraints`` task (:math:`J \Delta q = -\alpha e`) are hard rows. Level
+    violations are ℓ1 in the units of the task errors: m (``FrameTask`` position rows), rad
+    (``FrameTask`` orientation, ``PostureTask``), 1 (``AxisAlignTask``); with ``weighting="cost"``
+    times the rows' costs. Two exact ``FrameTask`` s on one frame with one target (a pose split into
+    levels, e.g. position above orientation) share one error and Jacobian per call. ``lm_damping``
+    and ``solve_ik``'s ``damping`` are not used: the solver's regularisation (``l1``:
+    :math:`\|\Delta q\|_1`, default) decides among equal optima.
+
+    Tasks that are not :class:`mink.Task` (e.g. ``KineticEnergyRegularizationTask``, only a
+    quadratic objective) have no rows and are refused.
 
     Keep one per task stack in a control loop (targets and costs may change between calls;
     the tasks, levels and limits should not).

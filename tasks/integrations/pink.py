@@ -5,14 +5,7 @@ pink's tasks and limits have the shape of mink's (pink came first): ``compute_er
 ``compute_qp_inequalities(configuration, dt) -> (G, h) | None`` per limit, over the same
 displacement :math:`\Delta q = v\,\mathrm{d}t`. So the whole adapter is the one of
 :mod:`taskstack.integrations.mink` (rows, units, cost masks: :mod:`taskstack.integrations._levels`)
-with pink's readers:
-
-.. code-block:: python
-
-    from taskstack.integrations.pink import solve_ik_levels
-
-    v = solve_ik_levels(configuration, [[left_tool], [right_tool], [posture]], dt)
-    configuration.integrate_inplace(v, dt)
+with pink's readers: ``v = solve_ik_levels(configuration, [[tool], [posture]], dt)``.
 
 ``limits=None`` takes pink's default (the model's configuration and velocity limits, and its
 floating-base velocity limit when set), as ``pink.solve_ik``. ``barriers`` contribute their
@@ -59,8 +52,8 @@ class StrictIK(LevelStack):
         levels: lists of pink ``Task`` objects, highest priority first.
         limits: pink ``Limit`` objects (hard). None: pink's default limits of the model.
         barriers: pink ``Barrier`` objects; their inequalities are hard rows.
-        constraints: pink tasks held exactly.
-        method, regularization, gamma, names, weighting, solver: as in
+        **kwargs: ``constraints`` (pink tasks held exactly), ``method``, ``regularization``,
+            ``gamma``, ``names``, ``weighting``, ``solver``: as in
             :class:`taskstack.integrations.mink.StrictIK`.
     """
 

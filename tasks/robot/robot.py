@@ -13,23 +13,15 @@ Conventions:
 from __future__ import annotations
 
 import difflib
-import sys
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from taskstack.robot import models
+from taskstack.robot.example_robot_data import EXAMPLE_ROBOTS, example_robot_data_dir
+from taskstack.robot.models import MODEL_NAMES, model_path
+from taskstack.robot.scene_defaults import ACCELERATION_LIMIT, VELOCITY_LIMIT
 
 _WORLD = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-
-# example-robot-data robots available through Robot.from_example_robot_data:
-# name → URDF path inside <share>/example-robot-data/robots/.
-EXAMPLE_ROBOTS = {
-    "panda": "panda_description/urdf/panda.urdf",
-    "ur3": "ur_description/urdf/ur3_robot.urdf",
-    "ur5": "ur_description/urdf/ur5_robot.urdf",
-    "ur10": "ur_description/urdf/ur10_robot.urdf",
-}
 
 
 def name_hint(name: str, known: list[str], preferred: list[str] | None = None) -> str:
@@ -66,16 +58,6 @@ class UnknownJointError(KeyError):
         return f"unknown joint {self.name!r}; the robot has joints: {', '.join(self.known)}"
 
 
-def example_robot_data_dir() -> Path:
-    """``<prefix>/share/example-robot-data/robots`` of the installed example-robot-data wheel."""
-    candidates = [Path(p) for p in sys.path if p] + [Path(sys.prefix) / "lib"]
-    for base in candidates:
-        d = base / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if d.is_dir():
-            return d
-    raise FileNotFoundError("example-robot-data is not installed (no cmeel.prefix/share found)")
-
-
 class Robot:
     """Pinocchio model + data with per-step kinematics.
 
@@ -94,7 +76,7 @@ class Robot:
         model: pin.Model,
         *,
         velocity_limit: float | np.ndarray | None = None,
-        acceleration_limit: float | np.ndarray = models.ACCELERATION_LIMIT,
+        acceleration_limit: float | np.ndarray = ACCELERATION_LIMIT,
         name: str = "robot",
     ) -> None:
         """Wrap a Pinocchio model.
@@ -154,8 +136,8 @@ class Robot:
         cls,
         path: str | Path,
         *,
-        velocity_limit: float | np.ndarray = models.VELOCITY_LIMIT,
-        acceleration_limit: float | np.ndarray = models.ACCELERATION_LIMIT,
+        velocity_limit: float | np.ndarray = VELOCITY_LIMIT,
+        acceleration_limit: float | np.ndarray = ACCELERATION_LIMIT,
     ) -> Robot:
         """Load an MJCF file (e.g. :func:`taskstack.robot.models.dual_iiwa_path`).
 
@@ -173,8 +155,8 @@ class Robot:
     @classmethod
     def from_model_name(cls, name: str) -> Robot:
         """Load a Taskstack scene by name (``"dual_iiwa"``, ``"iiwa"``) or an example robot."""
-        if name in models.MODEL_NAMES:
-            return cls.from_mjcf(models.model_path(name))
+        if name in MODEL_NAMES:
+            return cls.from_mjcf(model_path(name))
         return cls.from_example_robot_data(name)
 
     @classmethod
@@ -182,7 +164,7 @@ class Robot:
         cls,
         name: str,
         *,
-        acceleration_limit: float | np.ndarray = models.ACCELERATION_LIMIT,
+        acceleration_limit: float | np.ndarray = ACCELERATION_LIMIT,
     ) -> Robot:
         """Load a robot of example-robot-data (kinematics only; velocity limits from its URDF).
 

@@ -11,8 +11,8 @@ from taskstack.stack.document import (
     TASK_TYPES,
     InitialState,
     LevelSpec,
-    SolverSettings,
     StackDocument,
+    StackSolverSection,
 )
 from taskstack.stack.normalize import normalize_problem, normalize_rows
 from taskstack.stack.task import Task, TaskSpec
@@ -23,8 +23,8 @@ __all__ = [
     "Context",
     "InitialState",
     "LevelSpec",
-    "SolverSettings",
     "StackDocument",
+    "StackSolverSection",
     "StackState",
     "Task",
     "TaskSpec",

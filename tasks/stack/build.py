@@ -11,17 +11,7 @@ Layout: ``x = [q̇ (robot.nv) | ṡ (doc.progress_variables())]``. Level 0 of th
 hard level (plus ``|q̇ − q̇_prev| ≤ rate_bound·Ts`` if the solver settings set ``rate_bound``);
 levels 1… become ``problem.levels`` in order, with their names and γ. Rows are in physical
 units; pass ``normalize=True`` to :meth:`CompiledStack.problem` for the letter's unit-norm rows
-(:mod:`taskstack.stack.normalize`).
-
-Two forms of the same problem:
-
-* :meth:`CompiledStack.fill` — for the loop. The hard tasks whose rows each bound one variable
-  (joint and progress limits: ``Task.bound_columns``) write *bounds* on x, the others write
-  rows; every task writes into buffers allocated once per stack, and the returned problem (the
-  same object every step, ``stacked`` set) is valid until the next ``fill``.
-* :meth:`CompiledStack.problem` — fresh arrays, every hard task as rows (the letter's counts,
-  e.g. 46 hard rows for the dual arm). Its hard rows are what :meth:`hard_row_owner` names,
-  which is what a conflict report needs.
+(:mod:`taskstack.stack.normalize`). Two forms of the problem: :class:`CompiledStack`.
 """
 
 from __future__ import annotations
@@ -92,7 +82,18 @@ class _Buffer:
 
 @dataclass
 class CompiledStack:
-    """A stack document bound to a robot: runtime tasks and the variable layout."""
+    """A stack document bound to a robot: runtime tasks and the variable layout.
+
+    Two forms of the same problem:
+
+    * :meth:`CompiledStack.fill` — for the loop. The hard tasks whose rows each bound one variable
+      (joint and progress limits: ``Task.bound_columns``) write *bounds* on x, the others write
+      rows; every task writes into buffers allocated once per stack, and the returned problem (the
+      same object every step, ``stacked`` set) is valid until the next ``fill``.
+    * :meth:`CompiledStack.problem` — fresh arrays, every hard task as rows (the letter's counts,
+      e.g. 46 hard rows for the dual arm). Its hard rows are what :meth:`hard_row_owner` names,
+      which is what a conflict report needs.
+    """
 
     document: StackDocument
     robot: Robot

@@ -9,10 +9,7 @@ One inequality row [m/s]::
 
     −nᵀ(J_a − J_b)·q̇ ≤ −K·d          (i.e. ḋ + K·d ≤ 0)
 
-Zero distance: when ``‖p_a − p_b‖ < ZERO_DISTANCE`` the normal is undefined (d is not
-differentiable there); the task then uses the fixed unit vector ``zero_distance_normal``
-(default world x), a valid subgradient direction, so the row stays finite and still pushes the
-frames apart along that direction.
+At zero distance: :class:`CollisionAvoidanceTask`.
 """
 
 from __future__ import annotations
@@ -52,7 +49,13 @@ def distance_normal(
 
 
 class CollisionAvoidanceTask(Task):
-    """Keep ``‖p_a − p_b‖ ≥ d_min`` with first-order feedback ``ḋ ≤ −K·d``."""
+    """Keep ``‖p_a − p_b‖ ≥ d_min`` with first-order feedback ``ḋ ≤ −K·d``.
+
+    Zero distance: when ``‖p_a − p_b‖ < ZERO_DISTANCE`` the normal is undefined (d is not
+    differentiable there); the task then uses the fixed unit vector ``zero_distance_normal``
+    (default world x), a valid subgradient direction, so the row stays finite and still pushes the
+    frames apart along that direction.
+    """
 
     row_units = "m/s"
 

@@ -1,32 +1,6 @@
 """The task-stack document (JSON / YAML; later ``PUT /api/stack``), validated with pydantic v2.
 
-Shape::
-
-    name: dual_arm_assembly
-    robot: dual_iiwa                  # the scene the stack was written for
-    start: {q: {...}, s: {...}}       # optional start state (default: q = 0, progress 0)
-    variables: [s_left, s_right]      # extra decision variables (progress); optional
-    solver:
-      method: wlp                     # slp | wlp | wlp-adaptive | dt | hqp
-      regularization: l1              # none | l1 | l2 (the core adds the term)
-      qp_backend: daqp                # daqp | proxsuite: QPs of hqp and the ℓ2 steps
-      ts: 0.005                       # [s] control period Ts
-      rate_bound: null                # [rad/s²] optional |q̇ − q̇_prev| ≤ rate_bound·Ts, hard
-      gamma: null                     # default γ of levels without their own
-    levels:                           # highest priority first; levels[0] is the HARD level
-      - name: limits
-        tasks:
-          - {name: vel, type: joint_velocity_limit, limit: 0.8727}
-      - name: level1
-        gamma: 150
-        tasks: [...]
-
-Every task has ``name`` (unique in the document), ``type`` and ``enabled`` (default true: a
-disabled task stays in the document and adds no rows); the other fields depend on the type
-(see the ``*Spec`` classes, one per file in ``tasks/stack/``). Errors are
-``pydantic.ValidationError`` whose location names the field, e.g.
-``levels.1.tasks.0.frame_position.gain``. Frame and joint names are checked against a robot when
-the document is validated with one (:meth:`StackDocument.for_robot`, done by the builder).
+Its shape and the rules every task follows: :class:`StackDocument`.
 """
 
 from __future__ import annotations
@@ -92,8 +66,10 @@ class InitialState(BaseModel):
     s: dict[str, Annotated[float, Field(allow_inf_nan=False)]] = Field(default_factory=dict)
 
 
-class SolverSettings(BaseModel):
-    """Solver settings carried by the document (the core reads ``method``/``regularization``)."""
+class StackSolverSection(BaseModel):
+    """The document's ``solver`` section: the solver choice (method, regularisation, QP
+    backend, γ: a :class:`taskstack.hlp.settings.SolverSettings` once validated), the control
+    period and the optional joint-rate bound."""
 
     model_config = ConfigDict(extra="forbid", use_enum_values=True)
 
@@ -117,7 +93,36 @@ class LevelSpec(BaseModel):
 
 
 class StackDocument(BaseModel):
-    """A whole task stack; ``levels[0]`` is the hard level, the rest relaxable, highest first."""
+    """A whole task stack; ``levels[0]`` is the hard level, the rest relaxable, highest first.
+
+    Shape::
+
+        name: dual_arm_assembly
+        robot: dual_iiwa                  # the scene the stack was written for
+        start: {q: {...}, s: {...}}       # optional start state (default: q = 0, progress 0)
+        variables: [s_left, s_right]      # extra decision variables (progress); optional
+        solver:
+          method: wlp                     # slp | wlp | wlp-adaptive | dt | hqp
+          regularization: l1              # none | l1 | l2 (the core adds the term)
+          qp_backend: daqp                # daqp | proxsuite: QPs of hqp and the ℓ2 steps
+          ts: 0.005                       # [s] control period Ts
+          rate_bound: null                # [rad/s²] optional |q̇ − q̇_prev| ≤ rate_bound·Ts, hard
+          gamma: null                     # default γ of levels without their own
+        levels:                           # highest priority first; levels[0] is the HARD level
+          - name: limits
+            tasks:
+              - {name: vel, type: joint_velocity_limit, limit: 0.8727}
+          - name: level1
+            gamma: 150
+            tasks: [...]
+
+    Every task has ``name`` (unique in the document), ``type`` and ``enabled`` (default true: a
+    disabled task stays in the document and adds no rows); the other fields depend on the type
+    (see the ``*Spec`` classes, one per file in ``tasks/stack/``). Errors are
+    ``pydantic.ValidationError`` whose location names the field, e.g.
+    ``levels.1.tasks.0.frame_position.gain``. Frame and joint names are checked against a robot when
+    the document is validated with one (:meth:`StackDocument.for_robot`, done by the builder).
+    """
 
     model_config = ConfigDict(extra="forbid")
 
@@ -127,7 +132,7 @@ class StackDocument(BaseModel):
     # configuration (q = 0) with progress 0. The live session fills in the one it runs from.
     start: InitialState | None = None
     variables: list[str] | None = None
-    solver: SolverSettings = Field(default_factory=SolverSettings)
+    solver: StackSolverSection = Field(default_factory=StackSolverSection)
     levels: list[LevelSpec] = Field(min_length=1)
 
     @model_validator(mode="after")

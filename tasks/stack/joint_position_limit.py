@@ -9,10 +9,7 @@ the limit: after this step it travels ``q̇·Ts`` and then ``q̇²/(2a)`` while 
 
     q̇ ≤ a·(√(Ts² + 2·d/a) − Ts),   d = q_max − q   (and the mirror image at q_min).
 
-Without it, acceleration (rate) bounds and the one-step rows contradict each other
-whenever a joint runs at speed toward its limit: the hard level turns infeasible a
-few steps before the limit (seen on the dual arm). Use ``a`` at most the joint's
-acceleration limit.
+Why the braking rows: :class:`JointPositionLimitTask`.
 """
 
 from __future__ import annotations
@@ -29,7 +26,13 @@ from taskstack.stack.limit import JointTask, JointTaskSpec, per_joint
 
 
 class JointPositionLimitTask(JointTask):
-    """``q_min ≤ q + q̇·Ts ≤ q_max`` on the selected joints."""
+    """``q_min ≤ q + q̇·Ts ≤ q_max`` on the selected joints.
+
+    Without it, acceleration (rate) bounds and the one-step rows contradict each other
+    whenever a joint runs at speed toward its limit: the hard level turns infeasible a
+    few steps before the limit (seen on the dual arm). Use ``a`` at most the joint's
+    acceleration limit.
+    """
 
     row_units = "rad"
 

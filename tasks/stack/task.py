@@ -11,10 +11,7 @@ A task type is two classes in one file:
     ``d/dt e(q(t), s(t)) = J·x`` for ``x = (q̇, ṡ)`` — the finite-difference tests check exactly
     this,
   - ``compute_rows(ctx) → Rows(A, lb, ub)`` — the rows ``lb ≤ A x ≤ ub`` the task adds to its
-    level, in physical units (see ``row_units``).
-
-Typical rows: feedback equality ``J x = −K e`` (position, orientation, path), velocity equality
-``J x = v`` (velocity tasks), one-step-ahead limits ``lo ≤ e + Ts·J x ≤ hi``.
+    level, in physical units (see ``row_units``; typical rows: :class:`Task`).
 """
 
 from __future__ import annotations
@@ -44,6 +41,9 @@ from taskstack.stack.drawing import Drawable
 
 class Task(abc.ABC):
     """A runtime task: error, Jacobian and rows at a :class:`Context`.
+
+    Typical rows: feedback equality ``J x = −K e`` (position, orientation, path), velocity equality
+    ``J x = v`` (velocity tasks), one-step-ahead limits ``lo ≤ e + Ts·J x ≤ hi``.
 
     Attributes:
         name: the task's name in its stack document.

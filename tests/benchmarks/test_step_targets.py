@@ -5,8 +5,8 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
-from taskstack.benchmarks.step import (
-    CONFIGS,
+from taskstack.benchmarks.step import CONFIGS, Series
+from taskstack.benchmarks.step_targets import (
     MINK_REFERENCE_US,
     RUN_PHASE,
     TARGET_ADAPTIVE_RATIO,
@@ -16,7 +16,6 @@ from taskstack.benchmarks.step import (
     TARGET_HQP_MEDIAN_US,
     TARGET_RUN_MEDIAN_US,
     TARGET_SOLVE_MEDIAN_US,
-    Series,
     relative_rows,
     target_rows,
 )

@@ -5,25 +5,9 @@ its end point, and the tool clearance holds."""
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
-EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
-NUMBER = r"[-+]?\d+(?:\.\d*)?(?:e[-+]?\d+)?"
-
-
-def _run(name: str) -> str:
-    done = subprocess.run(
-        [sys.executable, str(EXAMPLES / name)],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=EXAMPLES.parent,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr[-2000:]
-    return done.stdout
+from tests.examples.running import NUMBER, run_example
 
 
 def _rows(text: str, label: str) -> list[list[float]]:
@@ -44,8 +28,9 @@ def _row_of(line: str) -> list[float] | None:
     return [float(x) for x in re.findall(NUMBER, line)]
 
 
-def test_example_1_holds_the_top_levels_and_the_clearance() -> None:
-    text = _run("01_mink_strict_dual_iiwa.py")
+def test_example_8_holds_the_top_levels_and_the_clearance(tmp_path: Path) -> None:
+    """Every printed row of the assembly run has levels 1-2 met and the 0.3 m clearance kept."""
+    text = run_example("08_mink_strict_dual_iiwa.py", cwd=tmp_path)
     rows = [r for r in (_row_of(line) for line in text.splitlines()) if r is not None]
     assert len(rows) == 10  # t = 0.5 … 5 s
     for r in rows:
@@ -55,8 +40,9 @@ def test_example_1_holds_the_top_levels_and_the_clearance() -> None:
     assert "per call" in text
 
 
-def test_example_2_weighted_trades_level_1_and_the_strict_stacks_do_not() -> None:
-    text = _run("02_mink_weighted_vs_strict.py")
+def test_example_9_weighted_trades_level_1_and_the_strict_stacks_do_not(tmp_path: Path) -> None:
+    """Weighted tilts the tools and misses the left end point; both strict stacks do not."""
+    text = run_example("09_mink_weighted_vs_strict.py", cwd=tmp_path)
     weighted, strict, hqp = (_rows(text, k) for k in ("weighted", "strict", "strict hqp"))
     assert len(weighted) == len(strict) == len(hqp) == 2  # the one call, the assembly run
     for w, s, h in zip(weighted, strict, hqp, strict=True):

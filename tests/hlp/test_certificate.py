@@ -1,10 +1,4 @@
-"""Certificates of lexicographic optimality: certify → verify, and what must fail.
-
-Measured when these tests were written (one run each): on 100 random hierarchies and
-60 random-family problems, every optimal answer of slp, wlp-adaptive and dt, with and
-without ℓ1 regularisation, verified; the largest gap was 0.8 % of its tolerance. Those
-numbers are not asserted here; the properties below are.
-"""
+"""Certificates of lexicographic optimality: certify → verify, and what must fail."""
 
 from __future__ import annotations
 

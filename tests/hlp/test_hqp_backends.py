@@ -18,10 +18,8 @@ from taskstack.hlp.methods.common import Tally
 from taskstack.hlp.methods.hqp import LexLeastSquares, build_hierarchy
 from taskstack.hlp.model import BackendStatus
 from taskstack.hlp.problem import HierarchicalProblem, Level, Rows, row_violation
-from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.random_family import make_hierarchy, random_problem
 from taskstack.tolerances import HQP_DAMPING
-
-from tests.hlp.strategies import make_hierarchy
 
 
 def exact_cascade(

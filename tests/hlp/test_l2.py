@@ -10,13 +10,6 @@ The reference is independent of the code under test in formulation, algorithm an
   Hanson's LDP algorithm through ``scipy.optimize.nnls`` (an exact finite active-set NNLS,
   not the dual active-set of DAQP nor ProxSuite's augmented Lagrangian). Its answer is
   certified here by the KKT conditions, and the sets are kept at ``v_k*`` exactly.
-
-Measured with the former ℓ2 step (weighted QP first, "accepted when it attains every
-optimum"): 6 of the 24 box-bounded hierarchies below off by more than 1e-6 (up to 0.91 in x,
-½‖x‖² up to 3.0× the minimum) with every level at its optimum, 3 of the 80 strategies
-problems (up to 1.6), and 195 of 200 dual-arm steps (median 1.6e-2). The new step: at most
-8.4e-10 on the first two families (both backends), 2.6e-13 (DAQP) and 2.7e-8 (ProxSuite) on
-the dual-arm steps.
 """
 
 from __future__ import annotations
@@ -34,11 +27,10 @@ from taskstack.hlp.methods.common import Tally
 from taskstack.hlp.methods.l2 import l2_step
 from taskstack.hlp.model import BackendStatus
 from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
+from taskstack.hlp.random_family import make_hierarchy
 from taskstack.hlp.solver import solve
 
-from tests.hlp.strategies import make_hierarchy
-
-X_TOL = 1e-6  # the issue's bar: the ℓ2 answer equals the minimum-norm point to 1e-6 in x
+X_TOL = 1e-6  # the ℓ2 answer equals the minimum-norm point to 1e-6 in x
 
 
 # ---------------------------------------------------------------- the reference

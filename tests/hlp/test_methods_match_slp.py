@@ -7,10 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from taskstack.hlp.compare import level_mismatch
 from taskstack.hlp.problem import HierarchicalProblem
-from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.random_family import make_hierarchy, random_problem
 from taskstack.hlp.solver import Solver, solve
 
-from tests.hlp.strategies import hierarchies, make_hierarchy
+from tests.hlp.strategies import hierarchies
 
 EXACT = [
     ("wlp-adaptive", {}),

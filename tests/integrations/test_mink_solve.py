@@ -9,9 +9,9 @@ import mink
 import numpy as np
 import pytest
 from taskstack import Solver, Status
-from taskstack.benchmarks.mink_baseline import preset_start
 from taskstack.integrations import mink as adapter
 from taskstack.integrations.mink import StrictIK, solve_ik_levels
+from taskstack.presets.dual_arm import preset_start
 
 from tests.integrations.mink_scenes import DT, configuration, joint_names, model, random_pose
 

@@ -10,8 +10,8 @@ import pink
 import pinocchio as pin
 import pytest
 from taskstack import HierarchicalProblem, Level, Rows, Solver
-from taskstack.benchmarks.mink_baseline import preset_start
 from taskstack.integrations.pink import NoSolutionFound, StrictIK, solve_ik_levels
+from taskstack.presets.dual_arm import preset_start
 from taskstack.robot.models import VELOCITY_LIMIT, dual_iiwa_path
 
 from tests.integrations.mink_scenes import FD_ATOL, FD_STEP

@@ -8,7 +8,7 @@ import pytest
 from taskstack.robot import models
 from taskstack.robot.robot import Robot
 
-FK_AGREEMENT = 1e-9  # positions [m], rotations [–], Jacobians [m/rad, 1] — the issue's bound
+FK_AGREEMENT = 1e-9  # positions [m], rotations [–], Jacobians [m/rad, 1]
 N_CONFIGURATIONS = 100
 
 SCENES = {
@@ -36,6 +36,7 @@ def _mujoco_columns(m: mujoco.MjModel, robot: Robot) -> np.ndarray:
 
 @pytest.mark.parametrize("scene", sorted(SCENES))
 def test_pinocchio_matches_mujoco_at_random_configurations(scene: str) -> None:
+    """Pinocchio and MuJoCo give the same site positions, rotations and Jacobians."""
     path = models.model_path(scene)
     robot = Robot.from_mjcf(path)
     m = mujoco.MjModel.from_xml_path(str(path))
@@ -67,10 +68,12 @@ def test_pinocchio_matches_mujoco_at_random_configurations(scene: str) -> None:
 
 @pytest.mark.parametrize("scene", sorted(models.MODEL_NAMES))
 def test_model_files_are_generated_from_the_generator(scene: str) -> None:
+    """Each scene on disk is exactly what its generator writes now (none is stale)."""
     assert models.model_path(scene).read_text() == models.MODEL_NAMES[scene]()
 
 
 def test_iiwa14_kinematics_at_zero() -> None:
+    """At q = 0 the flange and tool sites sit straight up at the iiwa14 R820 heights."""
     robot = Robot.from_mjcf(models.iiwa_path())
     robot.update(np.zeros(7))
     height = models.IIWA_D1 + models.IIWA_D3 + models.IIWA_D5 + models.IIWA_FLANGE
@@ -104,6 +107,7 @@ def test_bases_rotate_with_the_turntable() -> None:
 
 
 def test_limits_are_the_letters() -> None:
+    """Velocity, acceleration and position limits are the letter's."""
     robot = Robot.from_mjcf(models.dual_iiwa_path())
     assert robot.joint_names[0] == "turntable"
     np.testing.assert_allclose(robot.v_max, np.deg2rad(50.0))

@@ -12,7 +12,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from taskstack.robot import models
+from taskstack.robot import example_robot_data, models
 from taskstack.robot.robot import Robot
 
 FK_AGREEMENT = 1e-9  # positions [m], rotations [–], Jacobians [m/rad, 1]
@@ -39,6 +39,7 @@ def _mujoco_maps(m: mujoco.MjModel, robot: Robot) -> tuple[np.ndarray, np.ndarra
 
 @pytest.mark.parametrize("arm", ARMS)
 def test_pinocchio_matches_mujoco_at_random_configurations(arm: str) -> None:
+    """The converted scene, read by Pinocchio and MuJoCo, reproduces the URDF frames."""
     path = models.model_path(arm)
     robot = Robot.from_mjcf(path)
     m = mujoco.MjModel.from_xml_path(str(path))
@@ -89,10 +90,13 @@ def test_scene_reproduces_the_urdf_kinematics(arm: str) -> None:
 
 @pytest.mark.parametrize("arm", ARMS)
 def test_joints_limits_and_actuators_are_the_urdfs(arm: str) -> None:
+    """Every joint is an arm joint with the URDF's limits and a velocity actuator."""
     path = models.model_path(arm)
     m = mujoco.MjModel.from_xml_path(str(path))
     scene = Robot.from_mjcf(path)
-    urdf = pin.buildModelFromUrdf(str(models.example_robots_dir() / models.EXAMPLE_ARMS[arm].urdf))
+    urdf = pin.buildModelFromUrdf(
+        str(example_robot_data.example_robot_data_dir() / example_robot_data.EXAMPLE_ARMS[arm].urdf)
+    )
     assert len(scene.joint_names) == scene.nv == m.njnt == m.nu == N_JOINTS[arm]
     assert not [j for j in scene.joint_names if "finger" in j]  # Panda: fingers welded
     for a in range(m.nu):
@@ -111,6 +115,7 @@ def test_joints_limits_and_actuators_are_the_urdfs(arm: str) -> None:
 
 @pytest.mark.parametrize("arm", ARMS)
 def test_velocity_actuators_track_commands(arm: str) -> None:
+    """Gravity-compensated joints follow their velocity commands closely."""
     m = mujoco.MjModel.from_xml_path(str(models.model_path(arm)))
     d = mujoco.MjData(m)
     d.qpos[:] = 0.5 * (m.jnt_range[:, 0] + m.jnt_range[:, 1]).clip(-1.5, 1.5)
@@ -124,6 +129,7 @@ def test_velocity_actuators_track_commands(arm: str) -> None:
 
 
 def test_example_arms_are_listed_but_not_written_to_the_repository(tmp_path: Path) -> None:
+    """The example arms are scenes by name, but write_models keeps only the iiwa files."""
     assert {"dual_iiwa", "iiwa", "ur5", "panda"} <= set(models.MODEL_NAMES)
     written = models.write_models(tmp_path)
     assert sorted(p.name for p in written) == ["dual_iiwa.xml", "iiwa.xml"]
@@ -133,7 +139,8 @@ def test_example_arms_are_listed_but_not_written_to_the_repository(tmp_path: Pat
 
 @pytest.mark.parametrize("arm", ARMS)
 def test_generated_file_is_written_once_with_absolute_mesh_paths(arm: str, tmp_path: Path) -> None:
-    path = models.generated_model_path(arm, tmp_path)
+    """A generated scene is written once, atomically, with absolute STL mesh paths."""
+    path = example_robot_data.generated_model_path(arm, tmp_path)
     assert path.name == f"{arm}.xml" and path.parent.parent == tmp_path
     text = path.read_text()
     assert text == models.MODEL_NAMES[arm]()
@@ -144,7 +151,7 @@ def test_generated_file_is_written_once_with_absolute_mesh_paths(arm: str, tmp_p
         assert Path(mesh.file).is_absolute() and Path(mesh.file).is_file()
         assert mesh.file.endswith(".stl")
     stamp = path.stat().st_mtime_ns
-    assert models.generated_model_path(arm, tmp_path) == path
+    assert example_robot_data.generated_model_path(arm, tmp_path) == path
     assert path.stat().st_mtime_ns == stamp  # not rewritten
     assert not [p for p in path.parent.iterdir() if p.name != path.name]  # no temporary left
 
@@ -167,7 +174,7 @@ _LOAD = (
 
 
 def test_fresh_home_generates_the_scenes_in_its_cache(tmp_path: Path) -> None:
-    """A machine that never ran Taskstack (empty HOME): the scenes appear in ~/.cache."""
+    """A user who never ran Taskstack (empty HOME): the scenes appear in ~/.cache."""
     home = tmp_path / "home"
     home.mkdir()
     out = subprocess.run([sys.executable, "-c", _LOAD], env=_clean_env(HOME=str(home)),
@@ -179,6 +186,7 @@ def test_fresh_home_generates_the_scenes_in_its_cache(tmp_path: Path) -> None:
 
 
 def test_unwritable_cache_falls_back_to_the_temporary_directory(tmp_path: Path) -> None:
+    """An unwritable cache directory falls back to the temporary directory."""
     blocker = tmp_path / "not_a_directory"
     blocker.write_text("")
     env = _clean_env(TASKSTACK_CACHE_DIR=str(blocker), TMPDIR=str(tmp_path / "tmp"))
@@ -190,10 +198,11 @@ def test_unwritable_cache_falls_back_to_the_temporary_directory(tmp_path: Path) 
 
 
 def test_cache_dir_honours_the_environment(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """The cache directory follows TASKSTACK_CACHE_DIR, then XDG_CACHE_HOME."""
     monkeypatch.setenv("TASKSTACK_CACHE_DIR", str(tmp_path))
-    assert models.cache_dir() == tmp_path / "models"
+    assert example_robot_data.cache_dir() == tmp_path / "models"
     monkeypatch.delenv("TASKSTACK_CACHE_DIR")
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
-    assert models.cache_dir() == tmp_path / "xdg" / "taskstack" / "models"
+    assert example_robot_data.cache_dir() == tmp_path / "xdg" / "taskstack" / "models"
     with pytest.raises(KeyError, match="not a generated scene"):
-        models.generated_model_path("iiwa", tmp_path)
+        example_robot_data.generated_model_path("iiwa", tmp_path)

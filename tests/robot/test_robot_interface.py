@@ -14,6 +14,7 @@ def dual() -> Robot:
 
 
 def test_unknown_frame_is_a_clear_key_error(dual: Robot) -> None:
+    """An unknown frame raises UnknownFrameError naming it and the closest site."""
     with pytest.raises(KeyError) as info:
         dual.frame_position("left_flang")
     assert isinstance(info.value, UnknownFrameError)
@@ -23,16 +24,19 @@ def test_unknown_frame_is_a_clear_key_error(dual: Robot) -> None:
 
 
 def test_unknown_joint(dual: Robot) -> None:
+    """An unknown joint raises UnknownJointError naming it."""
     with pytest.raises(UnknownJointError, match="left_joint9"):
         dual.joint_velocity_index("left_joint9")
 
 
 def test_wrong_q_shape(dual: Robot) -> None:
+    """A configuration of the wrong size is a ValueError naming its shape."""
     with pytest.raises(ValueError, match="shape"):
         dual.update(np.zeros(7))
 
 
 def test_jacobian_cache_is_invalidated_on_update(dual: Robot) -> None:
+    """An update at a new q gives new, read-only Jacobians."""
     dual.update(np.zeros(15))
     J0 = dual.frame_jacobian("left_flange").copy()
     q = np.full(15, 0.4)
@@ -47,6 +51,7 @@ def test_jacobian_cache_is_invalidated_on_update(dual: Robot) -> None:
 def test_update_at_the_same_q_keeps_the_kinematics_and_a_written_q_is_not_trusted(
     dual: Robot,
 ) -> None:
+    """The same q keeps the caches; a q written in place is recomputed."""
     q = np.full(15, 0.2)
     dual.update(q)
     J = dual.frame_jacobian("left_flange")
@@ -64,6 +69,7 @@ def test_update_at_the_same_q_keeps_the_kinematics_and_a_written_q_is_not_truste
 
 @pytest.mark.parametrize(("name", "nv", "frame"), [("panda", 9, "panda_hand"), ("ur5", 6, "tool0")])
 def test_example_robot_data_loads(name: str, nv: int, frame: str) -> None:
+    """Example-robot-data robots load with finite velocity limits and consistent Jacobians."""
     robot = Robot.from_example_robot_data(name)
     assert robot.nv == nv
     assert np.all(np.isfinite(robot.v_max)) and np.all(robot.v_max > 0)
@@ -82,11 +88,13 @@ def test_example_robot_data_loads(name: str, nv: int, frame: str) -> None:
 
 
 def test_unknown_example_robot() -> None:
+    """An unknown example-robot-data name is a KeyError listing the known ones."""
     with pytest.raises(KeyError, match="iiwa"):
         Robot.from_example_robot_data("iiwa")
 
 
 def test_model_names() -> None:
+    """Scenes load by name, and an unknown name is a KeyError."""
     assert Robot.from_model_name("iiwa").nv == 7
     with pytest.raises(KeyError, match="unknown model"):
         models.model_path("triple_iiwa")

@@ -98,7 +98,7 @@ def test_console_script_prints_clean_json() -> None:
 
 
 def test_dt_refusal_is_a_usage_error(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
-    from tests.hlp.test_dt_plan import one_row_levels
+    from tests.hlp.dt_cases import one_row_levels
 
     path = tmp_path / "deep.json"
     path.write_text(json.dumps(problem_to_document(one_row_levels(14))))

@@ -1,4 +1,4 @@
-// End-to-end, issue 12 (the playground comes alive) against a real `taskstack serve`: the
+// End-to-end, the playground comes alive, against a real `taskstack serve`: the
 // timeline segment, the ghost robot, stacks built in the page (palette, parameters, levels,
 // undo), export/import, infeasibility explained, a target moving the arm. A screenshot of each
 // state goes to e2e/artifacts/.

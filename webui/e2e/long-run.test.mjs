@@ -9,7 +9,7 @@ import { client, jointsDrawn, open, plotsMoving, shot, tid, waitFor } from "./he
 import { startServer } from "./server.mjs";
 
 const TEN_MINUTES = 600; // [s] simulated
-const REACTION_BOUND_MS = 5000; // generous: the issue asks for a second; the measured time is printed
+const REACTION_BOUND_MS = 5000; // generous against the 1 s requirement; the measured time is printed
 
 let server, browser, page, srv;
 const errors = [];

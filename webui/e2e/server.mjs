@@ -6,7 +6,8 @@ import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
 
 export const REPO = resolve(dirname(fileURLToPath(import.meta.url)), "..", "..");
-export const WEBUI_DIST = join(REPO, "webui", "dist");
+// `npm run build` writes the page into the `taskstack.server` package, where the server finds it.
+export const WEBUI_DIST = join(REPO, "server", "web");
 
 export function freePort() {
   return new Promise((ok, fail) => {
@@ -40,7 +41,7 @@ export async function startServer({ preset, timeoutMs = 30000 } = {}) {
   if (preset) args.push("--preset", preset);
   const proc = spawn(cmd, args, {
     cwd: REPO,
-    env: { ...process.env, TASKSTACK_WEBUI_DIST: WEBUI_DIST, PYTHONUNBUFFERED: "1" },
+    env: { ...process.env, PYTHONUNBUFFERED: "1" },
     stdio: ["ignore", "pipe", "pipe"],
   });
   const reap = () => proc.exitCode === null && proc.kill("SIGKILL");

@@ -2,7 +2,7 @@
  *  `TelemetryMessage` (server/api/ws_models.py; the server's tests hold live messages to it).
  *  It is written here by hand because its fields are *absent* until known (before the first
  *  step, while the ghost is off), which the generated types render as present-but-null. */
-import type { Method, QPBackend, Regularization, TelemetryRecord } from "./api";
+import type { Method, QPBackend, Regularization, TelemetryRecord, Verification } from "./api";
 
 type StepFields = Pick<
   TelemetryRecord,
@@ -28,7 +28,7 @@ type StepFields = Pick<
 export interface StepMessage extends Partial<StepFields> {
   step: number;
   t: number;
-  verification?: string | null;
+  verification?: Verification | null;
 }
 
 /** The ghost robot's step, with the solver it runs. */

@@ -4,29 +4,11 @@ DAQP (Arnström, Bemporad, Axehill, IEEE TAC 2022) solves
 
     minimise ½ zᵀHz + fᵀz   subject to   col_lb ≤ z ≤ col_ub,   row_lb ≤ A z ≤ row_ub
 
-by a dual active-set method on the least-distance form ``u = R z`` (``H = RᵀR``). What this
-module relies on, all measured with daqp 0.11 (../shared/reference/toolnotes.md):
-
-* Column bounds are passed as DAQP's simple bounds (the first ``ncol`` entries of
-  ``bupper``/``blower``), rows after them; ``lb == ub`` is an equality (sense 5).
-* Its default primal tolerance 1e-6 is far above what the lexicographic steps need:
-  ``DAQP_PRIMAL_TOL`` (1e-9) is used throughout.
-* The bound of a solve is ``iter_limit`` (``DAQP_ITER_LIMIT``) and ``time_limit`` (wall
-  clock, checked inside its iterations); DAQP releases the GIL while it solves. An overrun is
-  reported as ``ITERATION_LIMIT`` / ``TIME_LIMIT``, never an answer.
-* A singular ``H`` (an LP-like block) switches DAQP to proximal-point iterations, which were
-  unreliable on thin feasible sets: the ℓ2 step therefore gives it PD problems in x only.
-
-**Hierarchies** (:func:`solve_hierarchy`): with ``break_points`` DAQP minimises, level after
-level, the squared violation of that level's rows, keeping the residuals it reached; the rows
-before the first break point are hard. Quirks: ``f`` must be ``None`` (a zero vector gives
-exitflag −8), ``H = None`` means the identity (``Model.setup(None, …)`` raises, so the
-one-shot ``daqp.solve`` is used), and **DAQP normalises every row** ``m = a R⁻¹`` to unit
-norm: a level's objective is ``Σ_j (r_j / ‖m_j‖)²``, not ``Σ_j r_j²`` — callers that want
-another row weighting must give the level rows of equal norm (see
-``taskstack.hlp.methods.hqp``). When a level fails DAQP returns exitflag 3 with the point from
-before that level; :func:`solve_hierarchy` reports that as a failure (with the limit that
-caused it when one did).
+by a dual active-set method on the least-distance form ``u = R z`` (``H = RᵀR``).
+:class:`DaqpQP` is the QP backend of the ℓ2 steps; :func:`solve_hierarchy` runs DAQP's own
+lexicographic least squares for ``hqp``. The behaviour of DAQP this module relies on is that of
+daqp 0.11 (the version pyproject.toml names), written where it is used; tests/hlp/test_daqp.py
+checks the statuses, the budgets and the row normalisation.
 """
 
 from __future__ import annotations
@@ -78,7 +60,7 @@ def _bounds(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """DAQP's ``blower``, ``bupper`` and ``sense`` (equalities where ``lb == ub``).
 
-    DAQP accepts ±inf (measured); they are passed as they are.
+    DAQP accepts ±inf bounds; they are passed as they are.
     """
     bl = np.concatenate([col_lb, row_lb]).astype(float, copy=False)
     bu = np.concatenate([col_ub, row_ub]).astype(float, copy=False)
@@ -91,8 +73,18 @@ class DaqpQP:
     """A kept DAQP QP: one ``solve`` per model, tolerances and budget fixed here.
 
     DAQP allocates its workspace per solve (the ``Model`` class would keep it, but the ℓ2
-    step's models change shape every round, and a cold DAQP solve of these sizes costs tens of
-    µs); what this object keeps is its settings.
+    step's models change shape every round, and a cold DAQP solve of these sizes is cheap);
+    what this object keeps is its settings. How DAQP is driven:
+
+    * column bounds are DAQP's simple bounds (the first ``ncol`` entries of ``bupper`` /
+      ``blower``), rows after them; ``lb == ub`` is an equality (sense 5);
+    * DAQP's default primal tolerance 1e-6 is far above what the lexicographic steps need:
+      ``DAQP_PRIMAL_TOL`` (1e-9) is used throughout;
+    * a solve is bounded by ``iter_limit`` (``DAQP_ITER_LIMIT``) and ``time_limit`` (wall
+      clock, checked inside its iterations; DAQP releases the GIL while it solves). An overrun
+      is reported as ``ITERATION_LIMIT`` / ``TIME_LIMIT``, never an answer;
+    * a singular ``H`` (an LP-like block) switches DAQP to proximal-point iterations, which are
+      unreliable on thin feasible sets: the ℓ2 step therefore gives it PD problems in x only.
     """
 
     exact_active_set = True  # an active-set method: its answer solves the KKT system exactly
@@ -108,7 +100,7 @@ class DaqpQP:
 
         Args:
             model: the QP; ``H`` should be positive definite (a singular ``H`` makes DAQP
-                iterate proximal points, see the module docstring).
+                iterate proximal points, see the class docstring).
             time_limit_s: wall-clock budget [s] of this solve (``QP_TIME_LIMIT`` if None).
 
         Returns:
@@ -169,6 +161,14 @@ def solve_hierarchy(
     iter_limit: int = DAQP_ITER_LIMIT,
 ) -> BackendSolution:
     """Solve a hierarchy with DAQP's ``break_points`` (see :class:`Hierarchy`).
+
+    With ``break_points`` DAQP minimises, level after level, the squared violation of that
+    level's rows, keeping the residuals it reached; the rows before the first break point are
+    hard. Quirks: ``f`` must be ``None`` (a zero vector gives exitflag −8), and ``H = None``
+    means the identity (``Model.setup(None, …)`` raises, so the one-shot ``daqp.solve`` is
+    used). **DAQP normalises every row** ``m = a R⁻¹`` to unit norm: a level's objective is
+    ``Σ_j (r_j / ‖m_j‖)²``, not ``Σ_j r_j²``; a caller that wants another row weighting gives
+    the level rows of equal norm (see ``taskstack.hlp.methods.hqp``).
 
     DAQP hides a failed level behind exitflag 3 and the point from before it: that is
     reported as ``ITERATION_LIMIT`` when the iterations reached ``iter_limit``, as

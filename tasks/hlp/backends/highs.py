@@ -1,24 +1,17 @@
-"""HiGHS backend: a persistent LP with hot starts.
+"""HiGHS backend: a persistent LP with hot starts (docs/ARCHITECTURE.md "The compiled LP").
 
-One ``HighsLP`` keeps one ``highspy.Highs`` object alive. Hot-start rules (measured, see
-docs/ARCHITECTURE.md "The compiled LP"):
-
-* ``load`` passes a whole new model in row-wise form (``passModel`` of arrays: the fastest
-  build, ~20 µs for the dual-arm LP; ``changeCoeff`` costs ~0.8 µs per entry).
-  ``passModel`` discards the basis, so when the dimensions are unchanged the previous basis
-  (or one the caller saved) is restored with ``setBasis``.
-* ``set_costs`` and ``set_row_bounds`` change the loaded model in place; HiGHS keeps its
-  basis, so the next ``run`` starts from the last optimum.
+* ``load`` passes a whole new model in row-wise form (``passModel`` of arrays: faster than
+  ``changeCoeff`` per entry); it discards the basis, so when the dimensions are unchanged the
+  previous basis (or one the caller saved) is restored with ``setBasis``.
+* ``set_costs`` and ``set_row_bounds`` change the loaded model in place; HiGHS keeps its basis.
 * Presolve is off: it invalidates the basis, and it has declared feasible rank-deficient steps
-  infeasible. ``threads = 1``: otherwise every ``run`` re-reads the CPU topology (~20 µs).
-  Simplex scaling is chosen per model: off when no coefficient and no finite bound exceeds
-  ``LP_UNSCALED_MAX`` (the control-loop LPs: unit-normalised rows, bounds of a few rad/s —
-  ``taskstack bench highs`` measures it faster there), HiGHS's own otherwise (the letter's
-  random family has a ±1e6 box: unscaled, HiGHS calls bounded levels "Unbounded").
-* Pricing: HiGHS's choice (dual steepest edge) for the small LPs; Devex for DT's folded LP
-  (``LARGE_LP_OPTIONS``), where computing the edge weights of each hot start used up the budget.
-* Every ``solve`` is bounded: a time limit (the caller's budget, else ``LP_TIME_LIMIT``) and
-  an iteration limit (``LP_ITERATION_LIMIT``). An overrun is a status, not a hang.
+  infeasible. ``threads = 1``: otherwise every ``run`` re-reads the processor topology.
+  Simplex scaling is off when no coefficient and no finite bound exceeds ``LP_UNSCALED_MAX``
+  (the control-loop LPs, faster so: ``taskstack bench highs``), HiGHS's own otherwise (the
+  letter's ±1e6 box: unscaled, HiGHS calls bounded levels "Unbounded").
+* Pricing: HiGHS's default for the small LPs, Devex for DT's folded LP (``LARGE_LP_OPTIONS``).
+* Every ``solve`` is bounded by a time limit (the caller's budget, else ``LP_TIME_LIMIT``) and
+  an iteration limit (``LP_ITERATION_LIMIT``): an overrun is a status, not a hang.
 """
 
 from __future__ import annotations
@@ -67,12 +60,12 @@ HIGHS_OPTIONS: dict[str, object] = {
     "simplex_iteration_limit": LP_ITERATION_LIMIT,
 }
 
-#: Over HIGHS_OPTIONS for the large LPs hot-started every call (DT's fold: 626 × 642 on the
-#: dual arm): Devex pricing. HiGHS's default there, dual steepest edge, starts a hot start by
-#: computing the given basis' exact edge weights (a BTRAN per row): replaying 1500 dual-arm
-#: states with the live 2 ms budget, 203 of DT's runs used it up before their first iteration,
-#: 30 with Devex (their median: 38 iterations); medians unchanged (`taskstack bench highs`).
-#: On the 35-row WLP pricing changed nothing measurable, so the small LPs keep the default.
+#: Over HIGHS_OPTIONS for the large LPs hot-started every call (DT's fold): Devex pricing.
+#: HiGHS's default there, dual steepest edge, starts a hot start by computing the given basis'
+#: exact edge weights (a BTRAN per row), which used up the live budget before the first
+#: iteration on many more of DT's runs than Devex does, medians unchanged (docs/BENCHMARKS.md,
+#: `taskstack bench highs`). On the small WLP pricing changed nothing measurable, so the small
+#: LPs keep the default.
 LARGE_LP_OPTIONS: dict[str, object] = {"simplex_dual_edge_weight_strategy": 1}
 
 
@@ -151,12 +144,12 @@ class HighsLP:
 
     The pause: a call whose (counted) check fails makes the next calls run HiGHS directly
     until ``KEPT_BASIS_RESUME_AFTER`` calls in a row had their counted HiGHS runs take 0
-    iterations. Measured on the dual-arm sequence under the live budget, one process, the
-    variants alternating every 50 steps: SLP overran 0.4·Ts on 88 of 2000 steps without the
-    pause, 45 with it (one calm call ending it; 99 counting only the first level), 32 with
-    HiGHS every solve (median 824, 817, 1307 µs); in a slower phase, on 3000 steps, 229 with
-    one calm call, 156 with three, 155 with eight, 130 with HiGHS every solve (median 926,
-    931, 949, 1475 µs). WLP: 3, 0, 1 and 2 overruns (median 354, 350, 355, 588 µs).
+    iterations. On the dual-arm sequence under the live budget the pause roughly halves SLP's
+    overruns of 0.4·Ts against no pause, close to running HiGHS every solve at a much lower
+    median (docs/BENCHMARKS.md).
+
+    ``first_run_errors`` counts the solves whose first HiGHS run ended in an error status (a
+    failed hot start, retried from scratch: :meth:`solve`).
     """
 
     def __init__(
@@ -173,6 +166,7 @@ class HighsLP:
         self._try_check = check_basis  # reset by every load
         self.pause = CheckPause(any_solve=pause_on_any_miss)
         self._auto_scale = options is None or "simplex_scale_strategy" not in options
+        self.first_run_errors = 0  # solves whose first HiGHS run ended in an error status
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
         self._rejected = False
@@ -195,6 +189,17 @@ class HighsLP:
     @property
     def shape(self) -> tuple[int, int] | None:
         return self._shape
+
+    def set_option(self, name: str, value: object) -> None:
+        """Set the HiGHS option ``name`` to ``value`` from the next solve on.
+
+        Setting ``simplex_scale_strategy`` ends the automatic choice of scaling (module
+        docstring). Raises ``ValueError`` for a name or value HiGHS does not accept.
+        """
+        if self._h.setOptionValue(name, value) != highspy.HighsStatus.kOk:
+            raise ValueError(f"HiGHS option {name!r}: cannot set it to {value!r}")
+        if name == "simplex_scale_strategy":
+            self._auto_scale = False
 
     def load(self, model: RowwiseLP | LinearModel, *, basis: Basis | None = None) -> None:
         """Take ``model``; keep a hot start if the dimensions did not change.
@@ -381,6 +386,7 @@ class HighsLP:
             msg = "HiGHS rejected the model (a coefficient or bound out of its range)"
             return BackendSolution(BackendStatus.ERROR, None, float("nan"), 0, 0.0, msg)
         sol = self._run(budget - (time.perf_counter() - t0))
+        self.first_run_errors += sol.status == BackendStatus.ERROR
         if sol.status in _RETRYABLE or (sol.status == BackendStatus.UNBOUNDED
                                         and self._bounded_below()):  # fmt: skip
             left = budget - (time.perf_counter() - t0)

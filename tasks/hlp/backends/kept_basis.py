@@ -1,4 +1,4 @@
-r"""The last optimal basis, checked against a changed LP before HiGHS is run.
+"""The last optimal basis, checked against a changed LP before HiGHS is run.
 
 A control loop changes its LP a little every step and the last optimal basis usually stays
 optimal: hot-started, HiGHS then runs 0 simplex iterations, yet a ``passModel`` and a ``run``
@@ -6,26 +6,7 @@ cost ~100–300 µs of fixed work (model pass, scaling, factorisation, its own c
 module does what that run does, on the LP's dense form, for LPs up to ``KEPT_BASIS_MAX_ENTRIES``
 matrix entries. In the LP
 
-.. math::  \min c^\top z \quad\text{s.t.}\quad s = A z,\;\; l \le z \le u,\;\; L \le s \le U
-
-a basis names ``m`` basic variables among the columns ``z`` and the row activities ``s``.
-The nonbasic ones sit on the bound their status names; the basic columns solve
-``A[N_r, B_c] z_B = s_{N_r} − A[N_r, N_c] z_N`` over the nonbasic rows (as many as there are
-basic columns); the row duals solve ``A[N_r, B_c]^\top y_{N_r} = c_{B_c}`` (``y = 0`` on basic
-rows), the reduced costs are ``d = c − A^\top y``. The basis is **accepted** only when
-
-* the nonbasic rows' activities land on their bounds and the basic columns' reduced costs
-  vanish, to the tolerances below (else the factor is too ill-conditioned to trust);
-* the point is primal feasible: every column and every row activity within its bounds
-  ± ``LP_PRIMAL_FEASIBILITY``;
-* it is dual feasible: a column at its lower bound has ``d ≥ −LP_DUAL_FEASIBILITY``, at its
-  upper ``d ≤ +tol``, a free nonbasic ``|d| ≤ tol``, a fixed one any sign; a row at its lower
-  bound ``y ≥ −tol``, at its upper ``y ≤ tol`` (HiGHS's sign convention), an equality any.
-
-Those are HiGHS's own optimality conditions with HiGHS's own tolerances (the two constants are
-the options HiGHS gets), checked on the unscaled LP: an accepted basis is an optimal basis of
-the LP, and its point is what HiGHS returns from it after 0 iterations. A rejected one is
-handed to HiGHS as the hot start (:class:`taskstack.hlp.backends.highs.HighsLP`).
+The conditions checked and why they suffice: :class:`KeptBasis`.
 """
 
 from __future__ import annotations
@@ -33,7 +14,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.linalg import lapack
 from taskstack.tolerances import KEPT_BASIS_MAX_ENTRIES, LP_DUAL_FEASIBILITY, LP_PRIMAL_FEASIBILITY
 
 # HiGHS's basis statuses (highspy.HighsBasisStatus).
@@ -87,7 +67,28 @@ class KeptDuals(NamedTuple):
 
 
 class KeptBasis:
-    """A basis (HiGHS statuses) with the index sets its check needs.
+    r"""A basis (HiGHS statuses) with the index sets its check needs.
+
+    .. math::  \min c^\top z \quad\text{s.t.}\quad s = A z,\;\; l \le z \le u,\;\; L \le s \le U
+
+    a basis names ``m`` basic variables among the columns ``z`` and the row activities ``s``.
+    The nonbasic ones sit on the bound their status names; the basic columns solve
+    ``A[N_r, B_c] z_B = s_{N_r} − A[N_r, N_c] z_N`` over the nonbasic rows (as many as there are
+    basic columns); the row duals solve ``A[N_r, B_c]^\top y_{N_r} = c_{B_c}`` (``y = 0`` on basic
+    rows), the reduced costs are ``d = c − A^\top y``. The basis is **accepted** only when
+
+    * the nonbasic rows' activities land on their bounds and the basic columns' reduced costs
+      vanish, to the tolerances below (else the factor is too ill-conditioned to trust);
+    * the point is primal feasible: every column and every row activity within its bounds
+      ± ``LP_PRIMAL_FEASIBILITY``;
+    * it is dual feasible: a column at its lower bound has ``d ≥ −LP_DUAL_FEASIBILITY``, at its
+      upper ``d ≤ +tol``, a free nonbasic ``|d| ≤ tol``, a fixed one any sign; a row at its lower
+      bound ``y ≥ −tol``, at its upper ``y ≤ tol`` (HiGHS's sign convention), an equality any.
+
+    Those are HiGHS's own optimality conditions with HiGHS's own tolerances (the two constants are
+    the options HiGHS gets), checked on the unscaled LP: an accepted basis is an optimal basis of
+    the LP, and its point is what HiGHS returns from it after 0 iterations. A rejected one is
+    handed to HiGHS as the hot start (:class:`taskstack.hlp.backends.highs.HighsLP`).
 
     Variables are ``[columns | rows]`` (a row's variable is its activity), as in the
     bounds ``lb``, ``ub`` that :meth:`check` takes.
@@ -137,6 +138,8 @@ class KeptBasis:
         basis is not optimal for it (or singular, or its solves do not reproduce the bounds
         the nonbasic rows sit on). ``bounds``: ``[lb | ub | 0]`` in one array, if the caller
         keeps one (``lb`` and ``ub`` its views)."""
+        from scipy.linalg import lapack  # on first use: a slow import the CLI skips
+
         if not self.usable or A.shape != self.shape:
             return None
         nrow, ncol = self.shape
@@ -190,6 +193,8 @@ class KeptBasis:
     ) -> np.ndarray | None:
         """:meth:`duals` of the objective ``gc`` on the columns (0 on the rows), without
         building it over ``[columns | rows]``; ``gc`` is overwritten."""
+        from scipy.linalg import lapack  # on first use: a slow import the CLI skips
+
         bc = self.basic_cols
         y = np.zeros(self.shape[0])
         y[self.rows], _ = lapack.dgetrs(factor.lu, factor.piv, gc.take(bc), trans=1)
@@ -200,6 +205,8 @@ class KeptBasis:
     def btran(self, A: np.ndarray, factor: CheckedBasis, rhs: np.ndarray) -> np.ndarray:
         """``y`` with ``Bᵀy = rhs`` for ``B = [A[:, B_c] | I[:, B_r]]`` (``rhs`` in the order
         of :attr:`basic_variables`): the row duals of an objective with these basic costs."""
+        from scipy.linalg import lapack  # on first use: a slow import the CLI skips
+
         k = self.basic_cols.size
         rc, rr = rhs[:k], rhs[k:]
         y = np.zeros(self.shape[0])

@@ -9,22 +9,7 @@ of 30 problems (3 and 6 levels, 0.25 s budget) against 3 and 0 started cold, and
 ℓ2 QPs change their cuts every step. ``eps_abs`` is tight (``QP_EPS_ABS``): at 1e-6 ProxSuite
 drifted to wrong priorities while reporting SOLVED.
 
-**Budget.** ProxSuite has no clock, and a solve that stalls runs to its iteration caps while
-holding the GIL (seconds at the defaults). Every solve is bounded by ``QP_MAX_ITER`` outer ×
-``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` (less what the QP's update
-or init took) pays for ``N = time_limit_s / s_inner`` inner iterations, at ``s_inner`` seconds
-each — measured by this
-QP (``solve time / inner iterations`` of its last solve, or half the previous estimate if that
-is larger; restarted when the shape changes), and before any measurement
-``QP_PROXSUITE_S_PER_ITER · (columns + rows)²`` (the cost of one inner iteration grows with
-the square of the size: 217 µs at 60 columns and 200 rows, measured; the prior is 2.5× that).
-The caps split ``N``: inner ``= clamp(√N / 2, QP_MIN_ITER_IN, QP_MAX_ITER_IN)``, outer
-``= N / inner``, so even a solve that uses every inner iteration of every outer one stops
-within about the budget, while a converging one (ProxSuite takes ~1 inner iteration per outer
-one on the dual arm's ℓ2 step, ~12 outer) is not cut short: with an outer cap that assumed
-all ``QP_MAX_ITER_IN`` inner iterations, every dual-arm ℓ2 step ended at a cap of 1–4 outer
-iterations in the live budget. A solve stopped by caps the budget lowered is reported as
-``TIME_LIMIT``, otherwise as ``ITERATION_LIMIT``.
+The budget (ProxSuite has no clock): :class:`ProxQP`.
 """
 
 from __future__ import annotations
@@ -61,7 +46,25 @@ PROXSUITE_DEFAULT_PRIMAL_INF = 1e-4  # ProxSuite's own default
 
 
 class ProxQP:
-    """A kept ProxSuite dense QP (reused while the shape repeats; budget: module docs)."""
+    """A kept ProxSuite dense QP (reused while the shape repeats; budget: module docs).
+
+    **Budget.** ProxSuite has no clock, and a solve that stalls runs to its iteration caps while
+    holding the GIL (seconds at the defaults). Every solve is bounded by ``QP_MAX_ITER`` outer ×
+    ``QP_MAX_ITER_IN`` inner iterations; a time budget ``time_limit_s`` (less what the QP's update
+    or init took) pays for ``N = time_limit_s / s_inner`` inner iterations, at ``s_inner`` seconds
+    each — measured by this
+    QP (``solve time / inner iterations`` of its last solve, or half the previous estimate if that
+    is larger; restarted when the shape changes), and before any measurement
+    ``QP_PROXSUITE_S_PER_ITER · (columns + rows)²`` (the cost of one inner iteration grows with
+    the square of the size: 217 µs at 60 columns and 200 rows, measured; the prior is 2.5× that).
+    The caps split ``N``: inner ``= clamp(√N / 2, QP_MIN_ITER_IN, QP_MAX_ITER_IN)``, outer
+    ``= N / inner``, so even a solve that uses every inner iteration of every outer one stops
+    within about the budget, while a converging one (ProxSuite takes ~1 inner iteration per outer
+    one on the dual arm's ℓ2 step, ~12 outer) is not cut short: with an outer cap that assumed
+    all ``QP_MAX_ITER_IN`` inner iterations, every dual-arm ℓ2 step ended at a cap of 1–4 outer
+    iterations in the live budget. A solve stopped by caps the budget lowered is reported as
+    ``TIME_LIMIT``, otherwise as ``ITERATION_LIMIT``.
+    """
 
     def __init__(self, *, max_iter: int = QP_MAX_ITER, max_iter_in: int = QP_MAX_ITER_IN) -> None:
         self._qp: proxsuite.proxqp.dense.QP | None = None

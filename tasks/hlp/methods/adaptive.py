@@ -5,26 +5,7 @@ Each call solves the WLP once, then checks it level by level, top down. A level
 
     min  v_i(x)   s.t.  v_k(x) ≤ v_k(x_wlp)  for k < i        (sum rows bounded)
 
-started from the WLP's optimal basis; when the WLP answer is right this takes few or no pivots
-— and usually no solve at all: the WLP basis itself is tried first as the proof
-(:mod:`taskstack.hlp.methods.basis_proof`, one BTRAN and a sign test of reduced costs). Levels
-above ``i`` were already checked or are unviolated, so a check that finds no better ``v_i``
-proves level ``i`` optimal, and passing all checks proves the WLP answer lexicographically
-optimal (the last level needs no check: with every higher level at its optimum the weighted
-objective makes it optimal). A check that finds a better ``v_i`` is a *hierarchy failure*: γ_i
-is raised (kept for later calls: the failure is likely to recur), and — unlike the letter,
-which only re-solves with the raised γ — levels ``≤ i`` are pinned at their verified optima
-through their sum rows so the re-solve cannot fail there again. ``pin=False`` gives the
-letter's plain γ-raising loop. If the budget runs out, SLP finishes the call (as it does when a
-pinned re-solve fails numerically), so the answer stays exact and the report says so.
-
-γ persists across calls by level name and only grows (bounded so that the weights span at most
-``ADAPT_MAX_WEIGHT_SPAN``). Every call is checked: the letter's shortcut — skip the checks
-while the active set is unchanged — is not a proof (the data change under the same basis), and
-it was measured to return answers worse than SLP's (11 of 9000 steps on random mink stacks). In
-a control loop the checks start from the WLP's basis and usually need no pivot. With ℓ2
-regularisation the verified LP levels are followed by one QP ``min ½ xᵀQx`` over their optimum
-set (the letter's single weighted QP is ``wlp`` with ``l2``).
+The basis proof, the repair and the persistent γ: :class:`AdaptiveWLP`.
 """
 
 from __future__ import annotations
@@ -54,7 +35,29 @@ from taskstack.tolerances import (
 
 
 class AdaptiveWLP:
-    """Persistent adaptive WLP: kept HiGHS model, γ per level name."""
+    """Persistent adaptive WLP: kept HiGHS model, γ per level name.
+
+    started from the WLP's optimal basis; when the WLP answer is right this takes few or no pivots
+    — and usually no solve at all: the WLP basis itself is tried first as the proof
+    (:mod:`taskstack.hlp.methods.basis_proof`, one BTRAN and a sign test of reduced costs). Levels
+    above ``i`` were already checked or are unviolated, so a check that finds no better ``v_i``
+    proves level ``i`` optimal, and passing all checks proves the WLP answer lexicographically
+    optimal (the last level needs no check: with every higher level at its optimum the weighted
+    objective makes it optimal). A check that finds a better ``v_i`` is a *hierarchy failure*: γ_i
+    is raised (kept for later calls: the failure is likely to recur), and — unlike the letter,
+    which only re-solves with the raised γ — levels ``≤ i`` are pinned at their verified optima
+    through their sum rows so the re-solve cannot fail there again. ``pin=False`` gives the
+    letter's plain γ-raising loop. If the budget runs out, SLP finishes the call (as it does when a
+    pinned re-solve fails numerically), so the answer stays exact and the report says so.
+
+    γ persists across calls by level name and only grows (bounded so that the weights span at most
+    ``ADAPT_MAX_WEIGHT_SPAN``). Every call is checked: the letter's shortcut — skip the checks
+    while the active set is unchanged — is not a proof (the data change under the same basis), and
+    it was measured to return answers worse than SLP's (11 of 9000 steps on random mink stacks). In
+    a control loop the checks start from the WLP's basis and usually need no pivot. With ℓ2
+    regularisation the verified LP levels are followed by one QP ``min ½ xᵀQx`` over their optimum
+    set (the letter's single weighted QP is ``wlp`` with ``l2``).
+    """
 
     def __init__(
         self,

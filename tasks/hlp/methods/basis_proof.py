@@ -11,28 +11,7 @@ costs of ``g = c_i + Σ_{k<i} λ_k c_k`` with respect to ``B`` dual feasible, ``
 
 .. math::  c_i^\top z \ge c_i^\top z^* + \sum_k λ_k (v_k - c_k^\top z) \ge c_i^\top z^*.
 
-Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold their slacks at ~0
-in the check LP: their slack columns need no sign. The check LP lets those slacks reach ``v_k`` in
-total; with a multiplier ``μ_k = max_j(−d_j / c_kj)⁺`` on that sum the same duals stay feasible, so
-by weak duality ``c_i^\top z`` can fall by at most ``Σ_k μ_k v_k``; the proof counts only when that
-is within the margin too. Violated levels above ``i`` get multipliers: first the WLP's own
-weights, ``λ_k = ε_k / ε_i`` (the letter's check: the weighted objective with the levels below
-``i`` dropped; one solve); if that fails and one level is violated, one ``λ`` from the interval
-the two levels' reduced costs allow, the sample with the most room. Either way the duals of
-``c_i + Σ λ_k c_k`` are solved afresh and held to level ``i``'s tolerance, since a large ``λ``
-magnifies rounding. When the duals fail, or
-when the basis proves nothing, :func:`basis_proves_level` returns False and the caller solves the
-check LP. It never reports a failure: only a check LP can find a better point.
-
-The reduced costs, in the LP ``min gᵀz, A z = s, l ≤ z ≤ u, L ≤ s ≤ U``: the row duals
-``y = B⁻ᵀ g_B`` come from HiGHS's own factor of the basis (one BTRAN, ``g_B`` the basic
-variables' costs, 0 for a basic row), ``d = g − Aᵀy``. A basic column needs ``d = 0`` and a
-basic row ``y = 0`` (checked: a badly conditioned basis proves nothing); a nonbasic column at
-its lower bound ``d ≥ 0``, at its upper ``d ≤ 0``, free ``d = 0``, fixed any; a nonbasic row at
-its lower bound ``y ≥ 0``, at its upper ``y ≤ 0``, an equality any. Measured: on the dual-arm
-sequence the basis proves all but 8 of ~10 000 checks, on the mink stacks all but 16 of ~1700
-(with the clearance limit), on the letter's random family 76 % (564 of 747, 2–10 levels; 43 %
-with λ at the interval's end and no proof past one violated level above).
+Quiet levels, the λ of one violated level above, the reduced costs: :func:`basis_proves_level`.
 """
 
 from __future__ import annotations
@@ -58,8 +37,31 @@ def basis_proves_level(
     kept: KeptDuals | None = None,
     weights: np.ndarray | None = None,
 ) -> bool:
-    """True when the basis proves that no point of level ``i``'s check LP has a violation
+    r"""True when the basis proves that no point of level ``i``'s check LP has a violation
     below ``v[i] − margins[i]`` (see the module docstring).
+
+    Levels above ``i`` that are *quiet* (``v_k`` within the check's own margin) hold their slacks at
+    ~0 in the check LP: their slack columns need no sign. The check LP lets those slacks reach
+    ``v_k`` in total; with a multiplier ``μ_k = max_j(−d_j / c_kj)⁺`` on that sum the same duals
+    stay feasible, so by weak duality ``c_i^\top z`` can fall by at most ``Σ_k μ_k v_k``; the proof
+    counts only when that is within the margin too. Violated levels above ``i`` get multipliers:
+    first the WLP's own weights, ``λ_k = ε_k / ε_i`` (the letter's check: the weighted objective
+    with the levels below ``i`` dropped; one solve); if that fails and one level is violated, one
+    ``λ`` from the interval the two levels' reduced costs allow, the sample with the most room.
+    Either way the duals of ``c_i + Σ λ_k c_k`` are solved afresh and held to level ``i``'s
+    tolerance, since a large ``λ`` magnifies rounding. When the duals fail, or when the basis proves
+    nothing, :func:`basis_proves_level` returns False and the caller solves the check LP. It never
+    reports a failure: only a check LP can find a better point.
+
+    The reduced costs, in the LP ``min gᵀz, A z = s, l ≤ z ≤ u, L ≤ s ≤ U``: the row duals
+    ``y = B⁻ᵀ g_B`` come from HiGHS's own factor of the basis (one BTRAN, ``g_B`` the basic
+    variables' costs, 0 for a basic row), ``d = g − Aᵀy``. A basic column needs ``d = 0`` and a
+    basic row ``y = 0`` (checked: a badly conditioned basis proves nothing); a nonbasic column at
+    its lower bound ``d ≥ 0``, at its upper ``d ≤ 0``, free ``d = 0``, fixed any; a nonbasic row at
+    its lower bound ``y ≥ 0``, at its upper ``y ≤ 0``, an equality any. Measured: on the dual-arm
+    sequence the basis proves all but 8 of ~10 000 checks, on the mink stacks all but 16 of ~1700
+    (with the clearance limit), on the letter's random family 76 % (564 of 747, 2–10 levels; 43 %
+    with λ at the interval's end and no proof past one violated level above).
 
     Args:
         el: the elastic LP, with its own bounds (no sum row bounded).

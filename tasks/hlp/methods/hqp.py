@@ -5,59 +5,11 @@ Level ``k`` solves, over ``(x, v)`` with ``v`` free,
     min ½‖v‖²   s.t.  lb_k ≤ A_k x − v ≤ ub_k,  hard rows and bounds,
                       every higher level's residuals v_j* kept   (j < k),
 
-in the problem's own units (``v`` is row ``j``'s distance to ``[lb_j, ub_j]`` in the
-document's units, not normalised). Regularisation is HQP's Tikhonov damping: the last level
-adds ``½ δ xᵀQx`` (``δ = HQP_DAMPING``; ``l1`` and ``l2`` both mean it here, since the
-least-squares version of the rows ``x = 0`` is ``½‖x‖²``). This is the ℓ2 hierarchy the
-letter compares sparsity against; its ℓ1 violations are reported but are not those of the
-ℓ1 hierarchy.
-
-**DAQP** (``qp_backend="daqp"``, default): one call with ``break_points``
-(``taskstack.hlp.backends.daqp.solve_hierarchy``). DAQP weights each row of a level by
-``1/‖a‖²`` (it normalises rows), while the levels here are in the problem's units. So every
-level's rows are given one common norm ``ν_k`` before DAQP sees them — normalising then only
-scales that level's objective by ``1/ν_k²``, which does not move its minimisers:
-
-* the level is divided by ``ν_k`` (its largest row norm): levels scaled 1e6 apart (the
-  feasible-hierarchy family) made DAQP fail at the smaller one;
-* a row of norm ``‖a‖/ν_k ≥ HQP_PAD`` is padded with ``√(1 − ‖a‖²/ν_k²)`` on one extra column
-  ``d`` fixed at 0 (its residual is unchanged, its norm becomes 1);
-* a shorter row (padding would cancel digits) gets a residual variable ``e``: hard rows
-  ``lb/ν_k ≤ a·x/ν_k − e ≤ ub/ν_k``, soft row ``e = 0``;
-* the damping: rows ``√δ Lᵀx = 0`` (``Q = LLᵀ``) join the last level, padded the same way,
-  so it minimises ``(Σ v_j² + δ xᵀQx)/ν_p²``.
-
-A first version with a residual variable for every row and 17 more variables carrying the
-damping was 2.7× slower inside DAQP (154 against 57 µs per dual-arm step); damping rows put
-straight into the last level without padding are normalised to weight 1 (both measured).
-DAQP fixes the residuals a level reached to its primal tolerance: the first attempt's 1e-11
-makes it agree
-with an exact cascade to ~5e-10 (its default 1e-6 to ~1e-6). What freedom is left after the
-last level goes to ``min ½‖z‖²`` (DAQP's identity metric): with regularisation ``none`` the
-answer is the minimum-norm least-squares point.
-
-In a control loop the hierarchy's arrays are kept (``_Layout``): allocated with their constant
-entries when the structure is first seen (level sizes, short rows, damping) and refilled in
-place each step, with the elastic plan's own row norms and without its LP numbers
-(``ElasticLP(lp_values=False)``); a row without direction, or an empty level, takes the
-general build. ``tests/hlp/test_hqp_backends.py`` checks the refilled arrays against the
-general build to the bit. Measured on the dual-arm loop, alternating runs: ``Solver.solve``
-333 → 265 µs median (the ElasticLP refresh 44 → 29).
-
-DAQP's dual active set can still fail on degenerate stacks (rank-deficient, duplicated rows)
-or return a point that misses a hard row by ~1e-8, erratically in its settings. So the call
-tries ``HQP_DAQP_ATTEMPTS`` — pairs (ρ, primal tolerance), the later ones looser — until an
-answer meets the hard level to ``HQP_HARD_RETRY``; an answer off it by more than ``L2_HARD``
-is never returned. Measured on the feasible-hierarchy family (200 problems, 1–40 variables,
-levels scaled 10^±6): 185 answered at the first attempt, all 200 within six; without the
-retries 11 failed. When no attempt answers and the hard level alone is infeasible, the
-status is INFEASIBLE (the solver then names the rows).
-
-**ProxSuite** (``qp_backend="proxsuite"``): the former cascade, one kept QP per level (each
-solve started cold: see the backend); a solved level's residuals become equalities (slabs
-of ±``HQP_FIX_TOL`` on a retry). A separate last QP over the fixed set would be exact but is
-often a single point, which ProxSuite then calls infeasible: hence the damping folded into
-the last level.
+in the problem's own units (``v`` is row ``j``'s distance to ``[lb_j, ub_j]`` in the document's
+units, not normalised). Regularisation is HQP's Tikhonov damping: the last level adds ``½ δ xᵀQx``
+(``δ = HQP_DAMPING``; ``l1`` and ``l2`` both mean it here, since the least-squares version of the
+rows ``x = 0`` is ``½‖x‖²``). The letter's ℓ2 baseline: its ℓ1 violations are reported, not
+minimised. The backends, the scaling and the retries: :class:`LexLeastSquares`.
 """
 
 from __future__ import annotations
@@ -87,6 +39,51 @@ from taskstack.tolerances import (
 
 class LexLeastSquares:
     """Persistent lexicographic least squares.
+
+    **DAQP** (``qp_backend="daqp"``, default): one call with ``break_points``
+    (``taskstack.hlp.backends.daqp.solve_hierarchy``). DAQP weights each row of a level by
+    ``1/‖a‖²`` (it normalises rows), while the levels here are in the problem's units. So every
+    level's rows are given one common norm ``ν_k`` before DAQP sees them — normalising then only
+    scales that level's objective by ``1/ν_k²``, which does not move its minimisers:
+
+    * the level is divided by ``ν_k`` (its largest row norm): levels scaled 1e6 apart (the
+      feasible-hierarchy family) made DAQP fail at the smaller one;
+    * a row of norm ``‖a‖/ν_k ≥ HQP_PAD`` is padded with ``√(1 − ‖a‖²/ν_k²)`` on one extra column
+      ``d`` fixed at 0 (its residual is unchanged, its norm becomes 1);
+    * a shorter row (padding would cancel digits) gets a residual variable ``e``: hard rows
+      ``lb/ν_k ≤ a·x/ν_k − e ≤ ub/ν_k``, soft row ``e = 0``;
+    * the damping: rows ``√δ Lᵀx = 0`` (``Q = LLᵀ``) join the last level, padded the same way,
+      so it minimises ``(Σ v_j² + δ xᵀQx)/ν_p²``.
+
+    A first version with a residual variable for every row and 17 more variables carrying the
+    damping was 2.7× slower inside DAQP; damping rows put straight into the last level without
+    padding are normalised to weight 1 (both measured). DAQP fixes the residuals a level reached to
+    its primal tolerance: the first attempt's 1e-11 makes it agree with an exact cascade to ~5e-10
+    (its default 1e-6 to ~1e-6). What freedom is left after the last level goes to ``min ½‖z‖²``
+    (DAQP's identity metric): with regularisation ``none`` the answer is the minimum-norm
+    least-squares point.
+
+    In a control loop the hierarchy's arrays are kept (``_Layout``): allocated with their constant
+    entries when the structure is first seen (level sizes, short rows, damping) and refilled in
+    place each step, with the elastic plan's own row norms and without its LP numbers
+    (``ElasticLP(lp_values=False)``); a row without direction, or an empty level, takes the
+    general build. ``tests/hlp/test_hqp_backends.py`` checks the refilled arrays against the
+    general build to the bit.
+
+    DAQP's dual active set can still fail on degenerate stacks (rank-deficient, duplicated rows)
+    or return a point that misses a hard row by ~1e-8, erratically in its settings. So the call
+    tries ``HQP_DAQP_ATTEMPTS`` — pairs (ρ, primal tolerance), the later ones looser — until an
+    answer meets the hard level to ``HQP_HARD_RETRY``; an answer off it by more than ``L2_HARD``
+    is never returned. Measured on the feasible-hierarchy family (200 problems, 1–40 variables,
+    levels scaled 10^±6): 185 answered at the first attempt, all 200 within six; without the
+    retries 11 failed. When no attempt answers and the hard level alone is infeasible, the
+    status is INFEASIBLE (the solver then names the rows).
+
+    **ProxSuite** (``qp_backend="proxsuite"``): the former cascade, one kept QP per level (each
+    solve started cold: see the backend); a solved level's residuals become equalities (slabs
+    of ±``HQP_FIX_TOL`` on a retry). A separate last QP over the fixed set would be exact but is
+    often a single point, which ProxSuite then calls infeasible: hence the damping folded into
+    the last level.
 
     Args:
         qp_backend: ``daqp`` (one hierarchical DAQP call) or ``proxsuite`` (a cascade of

@@ -10,46 +10,7 @@ polyhedron ``S = {x : hard rows and box, v_k(x) ≤ u_k for all k}`` with ``u_k 
 exactly; widened by ``kept_bound`` only when the QP finds ``S`` empty by rounding). For
 ``Q ≻ 0`` the minimiser of ½ xᵀQx over ``S`` is unique.
 
-**Why not the sum-row QP.** ``S`` is the x-projection of the elastic LP's face
-``{(x, s) : sum rows ≤ u}``, but that QP has a zero Hessian on the slacks and a feasible set
-that is thin by construction: every bounded sum row is an implicit equality. Measured on 24
-box-bounded hierarchies and 200 of ``tests/hlp/strategies.py``: DAQP (proximal iterations for
-the zero block, or a small slack Hessian) declared between 1 and 16 of the 24 infeasible
-depending on its settings; ProxSuite at 1e-9 answered all, but 1 was 2.7e-6 off in x, and
-with the keep widened ×10 it ended at its iteration cap on 9 and called 2 infeasible.
-
-**Why not the weighted QP first** (the former fast path). ``Σ ε_k v_k + ½ xᵀQx`` scaled by
-``1/max ε`` (ε up to ~1e11) leaves the ℓ2 term and its gradient at ~1e-11, below ProxSuite's
-1e-9 residual tolerance: the solver stops anywhere on the optimal face with every level at its
-optimum, which is exactly what "accepted when it attains every optimum" tested. Measured
-against the reference of ``tests/hlp/test_l2.py``: 6 of 24 box-bounded hierarchies off by more
-than 1e-6 (up to 0.91 in x, ½‖x‖² up to 3.0× the minimum), 3 of 80 strategies problems (up to
-1.6, 4.1×), and 195 of 200 steps of the dual-arm sequence (median 1.6e-2).
-
-**Cuts in x (what this module does).** ``v_k(x) = max_σ L_σ(x)`` over the linear forms
-``L_σ(x) = Σ_j ‖a_j‖ σ_j(x)``, ``σ_j ∈ {0, l̂_j − â_j·x, â_j·x − û_j}``, so ``S`` is the
-intersection of the half-spaces ``L_σ(x) ≤ u_k``. The step solves the strictly convex QP in x
-alone (Hessian ``Q/max_i Q_ii``, unit-normalised rows) over an *outer* approximation: the hard
-rows, the rows of every level whose optimum is zero (``≤ L2_SATISFIED·N_k``, ``N_k = Σ_j ‖a_kj‖``;
-then ``v_k ≤ 0`` *is* "every row met"), and a growing set of cuts ``L_σ(x) ≤ u_k``. After each
-solve, a level with ``v_k(x) > u_k + L2_CUT·N_k`` gets the cut of the piece ``x`` lies on
-(``σ_j`` the violated side of each row, unit-normalised), which ``x`` violates by exactly that
-excess; a piece's cut is never added twice, so the rounds end (typically 1–8).
-
-**Acceptance (honest).** ``x`` is returned only when (a) the QP backend reports its QP solved,
-(b) no level exceeds ``u_k + L2_CUT·N_k`` at ``x`` (evaluated here with the problem's rows),
-and (c) ``x`` meets the hard level to ``L2_HARD``. Then ``x`` minimises ½ xᵀQx over a set
-that contains ``S`` and ``x ∈ S`` up to those tolerances: ``x`` is the minimiser over ``S``,
-to the backend's optimality tolerance (DAQP: exact on its final active set). Anything else is
-a failure status, never an ``x``. Against that reference the error was ≤ 8.4e-10 in x on the
-24 box-bounded hierarchies and ≤ 1.4e-12 on the 80 strategies problems (both backends;
-ProxSuite called one feasible cut QP infeasible, a reported failure), and ≤ 2.6e-13 (DAQP) /
-2.7e-8 (ProxSuite) on 200 dual-arm steps, where the backends agree to 2.7e-8 over 999 steps.
-
-**ProxSuite** answers are not exact on their active set (they sat up to ~1e-6 off it): each
-one is *polished* (:func:`_polish`) — the exact minimiser on its apparent active set, kept
-only when its KKT conditions certify it. DAQP's answers need none
-(``exact_active_set = True``).
+Why not the sum-row QP nor the weighted QP, the cuts and the acceptance: :func:`l2_step`.
 """
 
 from __future__ import annotations
@@ -57,7 +18,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.optimize import nnls
 from taskstack.hlp.backends.qp import QPSolver
 from taskstack.hlp.elastic import ElasticLP
 from taskstack.hlp.methods.common import Outcome, Tally, failed, kept_bound
@@ -147,7 +107,48 @@ def l2_step(
     time_limit_s: float | None = None,
     x0: np.ndarray | None = None,
 ) -> Outcome:
-    """``min ½ xᵀQx`` over the lexicographic optimal set (module docstring: set, cuts, test).
+    """``min ½ xᵀQx`` over the lexicographic optimal set ``S`` (the module docstring defines it).
+
+    **Why not the sum-row QP.** ``S`` is the x-projection of the elastic LP's face
+    ``{(x, s) : sum rows ≤ u}``, but that QP has a zero Hessian on the slacks and a feasible set
+    that is thin by construction: every bounded sum row is an implicit equality. Measured on 24
+    box-bounded hierarchies and 200 of ``tests/hlp/strategies.py``: DAQP (proximal iterations for
+    the zero block, or a small slack Hessian) declared between 1 and 16 of the 24 infeasible
+    depending on its settings; ProxSuite at 1e-9 answered all, but 1 was 2.7e-6 off in x, and
+    with the keep widened ×10 it ended at its iteration cap on 9 and called 2 infeasible.
+
+    **Why not the weighted QP first** (the former fast path). ``Σ ε_k v_k + ½ xᵀQx`` scaled by
+    ``1/max ε`` (ε up to ~1e11) leaves the ℓ2 term and its gradient at ~1e-11, below ProxSuite's
+    1e-9 residual tolerance: the solver stops anywhere on the optimal face with every level at its
+    optimum, which is exactly what "accepted when it attains every optimum" tested. Measured
+    against the reference of ``tests/hlp/test_l2.py``: 6 of 24 box-bounded hierarchies off by more
+    than 1e-6 (up to 0.91 in x, ½‖x‖² up to 3.0× the minimum), 3 of 80 strategies problems (up to
+    1.6, 4.1×), and 195 of 200 steps of the dual-arm sequence (median 1.6e-2).
+
+    **Cuts in x (what this module does).** ``v_k(x) = max_σ L_σ(x)`` over the linear forms ``L_σ(x)
+    = Σ_j ‖a_j‖ σ_j(x)``, ``σ_j ∈ {0, l̂_j − â_j·x, â_j·x − û_j}``, so ``S`` is the intersection of
+    the half-spaces ``L_σ(x) ≤ u_k``. The step solves the strictly convex QP in x alone (Hessian
+    ``Q/max_i Q_ii``, unit-normalised rows) over an *outer* approximation: the hard rows, the rows
+    of every level whose optimum is zero (``≤ L2_SATISFIED·N_k``, ``N_k = Σ_j ‖a_kj‖``; then ``v_k ≤
+    0`` *is* "every row met"), and a growing set of cuts ``L_σ(x) ≤ u_k``. After each solve, a level
+    with ``v_k(x) > u_k + L2_CUT·N_k`` gets the cut of the piece ``x`` lies on (``σ_j`` the violated
+    side of each row, unit-normalised), which ``x`` violates by exactly that excess; a piece's cut
+    is never added twice, so the rounds end (typically 1–8).
+
+    **Acceptance (honest).** ``x`` is returned only when (a) the QP backend reports its QP solved,
+    (b) no level exceeds ``u_k + L2_CUT·N_k`` at ``x`` (evaluated here with the problem's rows),
+    and (c) ``x`` meets the hard level to ``L2_HARD``. Then ``x`` minimises ½ xᵀQx over a set
+    that contains ``S`` and ``x ∈ S`` up to those tolerances: ``x`` is the minimiser over ``S``,
+    to the backend's optimality tolerance (DAQP: exact on its final active set). Anything else is
+    a failure status, never an ``x``. Against that reference the error was ≤ 8.4e-10 in x on the
+    24 box-bounded hierarchies and ≤ 1.4e-12 on the 80 strategies problems (both backends;
+    ProxSuite called one feasible cut QP infeasible, a reported failure), and ≤ 2.6e-13 (DAQP) /
+    2.7e-8 (ProxSuite) on 200 dual-arm steps, where the backends agree to 2.7e-8 over 999 steps.
+
+    **ProxSuite** answers are not exact on their active set (they sat up to ~1e-6 off it): each
+    one is *polished* (:func:`_polish`) — the exact minimiser on its apparent active set, kept
+    only when its KKT conditions certify it. DAQP's answers need none
+    (``exact_active_set = True``).
 
     Args:
         el: the elastic LP (``el.Q`` set: ℓ2 regularisation).
@@ -328,6 +329,8 @@ def _polish(model: LinearModel, z: np.ndarray) -> np.ndarray | None:
     cols = (Ga * side[:, None]).T
     free = eq[act]
     M = np.concatenate([cols, -cols[:, free]], axis=1)
+    from scipy.optimize import nnls  # on first use: a slow import the CLI skips
+
     grad = H @ zs + c
     _, res = nnls(M, -grad)
     if res > L2_POLISH_FEASIBLE * max(1.0, float(np.linalg.norm(grad))):

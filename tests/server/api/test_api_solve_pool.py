@@ -9,6 +9,7 @@ from taskstack.hlp.certificate import verify_result
 from taskstack.hlp.document import parse_documents, problem_to_document
 from taskstack.hlp.problem import HierarchicalProblem
 from taskstack.hlp.random_family import random_problem
+from taskstack.hlp.settings import Method, Regularization, SolverSettings
 from taskstack.server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
 
 DOC = {
@@ -18,9 +19,10 @@ DOC = {
 }
 
 
-def job(docs, *, method="wlp-adaptive", time_limit=10.0, certificate=False, stall_s=0.0
+def job(docs, *, method=Method.WLP_ADAPTIVE, time_limit=10.0, certificate=False, stall_s=0.0
         ) -> SolveJob:  # fmt: skip
-    return SolveJob(docs, method, "l1", None, "daqp", certificate, time_limit, stall_s)
+    settings = SolverSettings(method, Regularization.L1)
+    return SolveJob(docs, settings, certificate, time_limit, stall_s)
 
 
 def big_document(seed: int = 1) -> dict:

@@ -95,9 +95,9 @@ def test_clearance_colours():
 
 
 def test_the_ghost_is_drawn_while_it_runs(scene: LiveScene, live: LiveClient):
-    from taskstack.server.live import GhostSettings
+    from taskstack.hlp.settings import SolverSettings
 
-    live.set_ghost(GhostSettings("slp", "l2"))
+    live.set_ghost(SolverSettings("slp", "l2"))
     assert wait_for(lambda: scene.ghost is not None, timeout=10)
     assert len(scene.ghost._handles) >= 14  # a translucent body per moving link
     live.set_ghost(None)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from taskstack.hlp.settings import Method, Regularization, SolverSettings
 from taskstack.server.sim.headless import run_preset
 
 from tests.server.sim.conftest import TOL_HARD, V_MAX, max_rate
@@ -14,7 +15,7 @@ SEGMENTS = ((0, 200), (200, 400), (400, 600), (600, 1100))  # steps of each time
 
 @pytest.fixture(scope="module")
 def run(didactical):
-    return run_preset(didactical, method="wlp", regularization="l1")
+    return run_preset(didactical, solver=SolverSettings(Method.WLP, Regularization.L1))
 
 
 def test_timeline_switches_at_1_2_3_s(run):

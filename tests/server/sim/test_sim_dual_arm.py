@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from taskstack.hlp.settings import Method, Regularization, SolverSettings
 from taskstack.server.sim.headless import run_preset
 
 from tests.server.sim.conftest import A_MAX, CLEARANCE, TOL_HARD, V_MAX, max_rate
@@ -11,7 +12,7 @@ from tests.server.sim.conftest import A_MAX, CLEARANCE, TOL_HARD, V_MAX, max_rat
 
 @pytest.fixture(scope="module")
 def run(dual_arm):
-    return run_preset(dual_arm, method="wlp", regularization="l1")
+    return run_preset(dual_arm, solver=SolverSettings(Method.WLP, Regularization.L1))
 
 
 def test_runs_the_whole_duration_without_failure(run):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from taskstack.hlp.settings import Method, Regularization, SolverSettings
 from taskstack.server.sim.headless import run_preset
 from taskstack.server.sim.session import Session
 from taskstack.stack import StackDocument
@@ -24,12 +25,12 @@ def _variants(doc: StackDocument) -> list[StackDocument]:
 
 def test_stack_change_every_step(dual_arm):
     docs = _variants(dual_arm.stack)
-    methods = ["wlp", "wlp-adaptive", "slp"]
+    methods = [Method.WLP, Method.WLP_ADAPTIVE, Method.SLP]
 
     def change(session: Session, k: int) -> None:
         session.set_stack(docs[k % len(docs)])
         if k % 10 == 0:
-            session.set_solver(methods[(k // 10) % len(methods)], "l1")
+            session.set_solver(SolverSettings(methods[(k // 10) % len(methods)], Regularization.L1))
 
     run = run_preset(dual_arm, duration=0.4, on_step=change)
     m = run.metrics

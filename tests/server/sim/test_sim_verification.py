@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+from taskstack.hlp.result import Verification
+from taskstack.hlp.settings import Method, Regularization, SolverSettings
 from taskstack.presets import load_preset
-from taskstack.server.sim.session import Session, SolverConfig
+from taskstack.server.sim.session import Session
 
-VERIFICATIONS = {"verified", "corrected", "slp_fallback"}
+VERIFICATIONS = {v.value for v in Verification}
 
 
 def test_adaptive_steps_report_their_verification() -> None:
-    s = Session(load_preset("dual_arm_assembly"), solver=SolverConfig("wlp-adaptive", "l1", None))
+    s = Session(
+        load_preset("dual_arm_assembly"),
+        solver=SolverSettings(Method.WLP_ADAPTIVE, Regularization.L1),
+    )
     records = [s.step() for _ in range(30)]
     assert all(r.ok for r in records)
     seen = {r.verification for r in records}
@@ -18,7 +23,9 @@ def test_adaptive_steps_report_their_verification() -> None:
 
 
 def test_other_methods_report_no_verification() -> None:
-    s = Session(load_preset("dual_arm_assembly"), solver=SolverConfig("wlp", "l1", None))
+    s = Session(
+        load_preset("dual_arm_assembly"), solver=SolverSettings(Method.WLP, Regularization.L1)
+    )
     assert s.step().verification is None
 
 

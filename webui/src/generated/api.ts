@@ -792,9 +792,15 @@ export interface components {
              */
             type: "frame_position";
         };
-        /** GhostRequest */
+        /**
+         * GhostRequest
+         * @description The ghost robot's solver.
+         */
         GhostRequest: {
-            /** Gamma */
+            /**
+             * Gamma
+             * @description γ of levels without one
+             */
             gamma?: number | null;
             method: components["schemas"]["Method"];
             /** @default daqp */
@@ -802,7 +808,10 @@ export interface components {
             /** @default l1 */
             regularization: components["schemas"]["Regularization"];
         };
-        /** GhostState */
+        /**
+         * GhostState
+         * @description Whether the ghost runs; its solver when it does.
+         */
         GhostState: {
             /** Gamma */
             gamma?: number | null;
@@ -833,8 +842,7 @@ export interface components {
             joints_actuated: number;
             /** Levels */
             levels: string[];
-            /** Method */
-            method: string;
+            method: components["schemas"]["Method"];
             /** Ok */
             ok: boolean;
             /** Progress */
@@ -851,10 +859,8 @@ export interface components {
             qdot_cmd: (number | null)[];
             /** Qdot Meas */
             qdot_meas: (number | null)[];
-            /** Qp Backend */
-            qp_backend: string;
-            /** Regularization */
-            regularization: string;
+            qp_backend: components["schemas"]["QPBackend"];
+            regularization: components["schemas"]["Regularization"];
             /** Segment */
             segment: number;
             /** Solve Wall Time S */
@@ -871,8 +877,7 @@ export interface components {
             step_time_s: number | null;
             /** T */
             t: number;
-            /** Verification */
-            verification: string | null;
+            verification: components["schemas"]["Verification"] | null;
             /** Violations */
             violations: (number | null)[];
         };
@@ -1075,6 +1080,7 @@ export interface components {
         };
         /**
          * Method
+         * @description The hierarchical methods (:data:`taskstack.hlp.solver.METHODS` builds each).
          * @enum {string}
          */
         Method: "slp" | "wlp" | "wlp-adaptive" | "dt" | "hqp";
@@ -1179,10 +1185,14 @@ export interface components {
         PresetInfo: {
             /** Description */
             description: string;
-            /** Model */
+            /**
+             * Model
+             * @description the robot model's name (``robot.name``)
+             */
             model: string;
             /** Name */
             name: string;
+            robot: components["schemas"]["RobotInfo"];
         };
         /** PresetList */
         PresetList: {
@@ -1316,6 +1326,22 @@ export interface components {
              */
             variables: "all" | "joints" | "progress";
         };
+        /**
+         * RobotInfo
+         * @description A robot model the server simulates.
+         */
+        RobotInfo: {
+            /**
+             * Label
+             * @description what to call it on a page, e.g. 'KUKA iiwa14'
+             */
+            label: string;
+            /**
+             * Name
+             * @description the scene's name (a preset's ``model``)
+             */
+            name: string;
+        };
         /** RowsDoc */
         RowsDoc: {
             /** A */
@@ -1374,7 +1400,7 @@ export interface components {
             speed: number;
             /**
              * Step
-             * @description control steps run by this session (all resets)
+             * @description control steps run since the preset was loaded (all resets)
              */
             step: number;
             /**
@@ -1438,18 +1464,15 @@ export interface components {
             lp_size: number[] | null;
             /** Message */
             message: string;
-            /** Method */
-            method: string;
-            /** Regularization */
-            regularization: string;
+            method: components["schemas"]["Method"];
+            regularization: components["schemas"]["Regularization"];
             /** Solve Time S */
             solve_time_s: number | null;
             /** Solves */
             solves: number;
-            /** Status */
-            status: string;
-            /** Verification */
-            verification: string | null;
+            status: components["schemas"]["Status"];
+            /** @description how optimality was established (null: by the method itself) */
+            verification: components["schemas"]["Verification"] | null;
             /** Violations */
             violations: (number | null)[];
             /** Wall Time S */
@@ -1460,27 +1483,6 @@ export interface components {
             x: number[] | null;
         } & {
             [key: string]: unknown;
-        };
-        /**
-         * SolverSettings
-         * @description Solver settings carried by the document (the core reads ``method``/``regularization``).
-         */
-        SolverSettings: {
-            /** Gamma */
-            gamma?: number | null;
-            /** @default wlp */
-            method: components["schemas"]["Method"];
-            /** @default daqp */
-            qp_backend: components["schemas"]["QPBackend"];
-            /** Rate Bound */
-            rate_bound?: number | null;
-            /** @default l1 */
-            regularization: components["schemas"]["Regularization"];
-            /**
-             * Ts
-             * @default 0.005
-             */
-            ts: number;
         };
         /** SolverSettingsModel */
         SolverSettingsModel: {
@@ -1531,6 +1533,34 @@ export interface components {
         /**
          * StackDocument
          * @description A whole task stack; ``levels[0]`` is the hard level, the rest relaxable, highest first.
+         *
+         *     Shape::
+         *
+         *         name: dual_arm_assembly
+         *         robot: dual_iiwa                  # the scene the stack was written for
+         *         start: {q: {...}, s: {...}}       # optional start state (default: q = 0, progress 0)
+         *         variables: [s_left, s_right]      # extra decision variables (progress); optional
+         *         solver:
+         *           method: wlp                     # slp | wlp | wlp-adaptive | dt | hqp
+         *           regularization: l1              # none | l1 | l2 (the core adds the term)
+         *           qp_backend: daqp                # daqp | proxsuite: QPs of hqp and the ℓ2 steps
+         *           ts: 0.005                       # [s] control period Ts
+         *           rate_bound: null                # [rad/s²] optional |q̇ − q̇_prev| ≤ rate_bound·Ts, hard
+         *           gamma: null                     # default γ of levels without their own
+         *         levels:                           # highest priority first; levels[0] is the HARD level
+         *           - name: limits
+         *             tasks:
+         *               - {name: vel, type: joint_velocity_limit, limit: 0.8727}
+         *           - name: level1
+         *             gamma: 150
+         *             tasks: [...]
+         *
+         *     Every task has ``name`` (unique in the document), ``type`` and ``enabled`` (default true: a
+         *     disabled task stays in the document and adds no rows); the other fields depend on the type
+         *     (see the ``*Spec`` classes, one per file in ``tasks/stack/``). Errors are
+         *     ``pydantic.ValidationError`` whose location names the field, e.g.
+         *     ``levels.1.tasks.0.frame_position.gain``. Frame and joint names are checked against a robot when
+         *     the document is validated with one (:meth:`StackDocument.for_robot`, done by the builder).
          */
         StackDocument: {
             /** Levels */
@@ -1542,7 +1572,7 @@ export interface components {
             name: string;
             /** Robot */
             robot?: string | null;
-            solver?: components["schemas"]["SolverSettings"];
+            solver?: components["schemas"]["StackSolverSection"];
             start?: components["schemas"]["InitialState"] | null;
             /** Variables */
             variables?: string[] | null;
@@ -1566,6 +1596,35 @@ export interface components {
              */
             version: number;
         };
+        /**
+         * StackSolverSection
+         * @description The document's ``solver`` section: the solver choice (method, regularisation, QP
+         *     backend, γ: a :class:`taskstack.hlp.settings.SolverSettings` once validated), the control
+         *     period and the optional joint-rate bound.
+         */
+        StackSolverSection: {
+            /** Gamma */
+            gamma?: number | null;
+            /** @default wlp */
+            method: components["schemas"]["Method"];
+            /** @default daqp */
+            qp_backend: components["schemas"]["QPBackend"];
+            /** Rate Bound */
+            rate_bound?: number | null;
+            /** @default l1 */
+            regularization: components["schemas"]["Regularization"];
+            /**
+             * Ts
+             * @default 0.005
+             */
+            ts: number;
+        };
+        /**
+         * Status
+         * @description Outcome of one hierarchical solve. Only ``OPTIMAL`` carries an ``x``.
+         * @enum {string}
+         */
+        Status: "optimal" | "infeasible_hard" | "iteration_limit" | "time_limit" | "unbounded" | "solver_error";
         /**
          * StepMessage
          * @description One robot's latest control step in a telemetry message.
@@ -1617,10 +1676,19 @@ export interface components {
             step_time_s: number | null;
             /** T */
             t: number;
-            /** Verification */
-            verification: string | null;
+            verification: components["schemas"]["Verification"] | null;
             /** Violations */
             violations: (number | null)[];
+            $defs: {
+                /**
+                 * Verification
+                 * @description How an answer's lexicographic optimality was established (None: by the method itself).
+                 *
+                 *     Adaptive WLP checks every call; DT reports only its fallback.
+                 * @enum {string}
+                 */
+                Verification: "verified" | "corrected" | "slp_fallback";
+            };
         };
         /** StepRequest */
         StepRequest: {
@@ -1853,11 +1921,8 @@ export interface components {
              * @constant
              */
             type: "telemetry";
-            /**
-             * Verification
-             * @default null
-             */
-            verification: string | null;
+            /** @default null */
+            verification: components["schemas"]["Verification"] | null;
             /**
              * Version
              * @description stack version: GET /api/stack on a change
@@ -1945,6 +2010,8 @@ export interface components {
             step_time_s: number | null;
             /** T */
             t: number;
+            /** @description how the step's optimality was established (null: by the method) */
+            verification?: components["schemas"]["Verification"] | null;
             /** Violations */
             violations: (number | null)[];
         } & {
@@ -1958,10 +2025,18 @@ export interface components {
             records: components["schemas"]["TelemetryRecord"][];
             /**
              * Total
-             * @description steps recorded by this session (all resets)
+             * @description steps recorded since the preset was loaded (all resets)
              */
             total: number;
         };
+        /**
+         * Verification
+         * @description How an answer's lexicographic optimality was established (None: by the method itself).
+         *
+         *     Adaptive WLP checks every call; DT reports only its fallback.
+         * @enum {string}
+         */
+        Verification: "verified" | "corrected" | "slp_fallback";
     };
     responses: never;
     parameters: never;

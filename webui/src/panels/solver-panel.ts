@@ -4,6 +4,7 @@ import type { SolverUpdate } from "../api";
 import { $, setOptions } from "../dom";
 import type { Editor } from "../edits";
 import type { Store } from "../store";
+import { VERIFICATION_TITLE, verificationText } from "../verification";
 
 export class SolverPanel {
   /** the field whose edit the server just answered: it is overwritten even with the focus */
@@ -85,11 +86,10 @@ export class SolverPanel {
       status.title = m.ok === false ? `robot A's last step failed (${m.status}): it brakes safely` : `robot A's last step: ${m.status}`;
     }
     status.className = m.status === undefined ? "pill" : m.status === "optimal" && m.ok !== false ? "pill ok" : "pill bad";
-    const method = this.store.state.solver?.method;
-    const ver = method !== "wlp-adaptive" ? "verification n/a" : m.verification == null ? "not verified" : m.verification;
+    const ver = verificationText(m.verification);
     if ($("verification").textContent !== ver) $("verification").textContent = ver;
     $("verification").className = "pill";
-    $("verification").title = "adaptive WLP: verified, cached, corrected or slp_fallback (wlp-adaptive only)";
+    $("verification").title = VERIFICATION_TITLE;
     const rt = m.realtime_factor == null ? "–" : `${m.realtime_factor.toFixed(2)}×`;
     if ($("realtime").textContent !== rt) $("realtime").textContent = rt;
     $("realtime").className = "pill";

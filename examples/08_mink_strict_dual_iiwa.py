@@ -1,4 +1,4 @@
-"""Example 1: the dual-iiwa assembly stack written with mink tasks, solved with strict priorities.
+"""Example 8: the dual-iiwa assembly stack written with mink tasks, solved with strict priorities.
 
 The ``dual_arm_assembly`` preset with mink objects (mink has no path-progress variables, so the
 tool targets move along the preset's paths instead). Levels, highest priority first:
@@ -8,12 +8,10 @@ tool targets move along the preset's paths instead). Levels, highest priority fi
 3. right tool tip on its path (m): lower priority, so it is the one that yields,
 4. posture — ``PostureTask`` to the start pose (rad).
 
-Hard: ``ConfigurationLimit``, ``VelocityLimit`` (50 °/s) and a ``CollisionAvoidanceLimit`` between
-two 0.15 m spheres at the tool tips (the preset's 0.3 m clearance; added to a copy of the model,
-whose own geoms do not collide). The paths end 0.1 m apart, so the clearance makes levels 2 and
-3 conflict: the left tool reaches its end point, the right one stops 0.3 m from it.
-
-Run: ``.venv/bin/python examples/01_mink_strict_dual_iiwa.py``
+Hard: the configuration and 50 °/s velocity limits, and a 0.3 m tool clearance
+(``CollisionAvoidanceLimit`` between two spheres at the tool tips). The paths end 0.1 m apart:
+levels 2 and 3 conflict, the left tool reaches its end point, the right one stops 0.3 m from it.
+Run: ``.venv/bin/python examples/08_mink_strict_dual_iiwa.py``
 """
 
 from __future__ import annotations
@@ -22,8 +20,8 @@ import time
 
 import mink
 import numpy as np
-from taskstack.benchmarks.mink_baseline import dual_iiwa_model, preset_paths, preset_start
 from taskstack.integrations.mink import StrictIK
+from taskstack.presets.dual_arm import dual_iiwa_model, preset_paths, preset_start
 
 DT = 0.005  # [s]
 DURATION = 5.0  # [s]
