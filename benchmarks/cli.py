@@ -39,6 +39,9 @@ BENCHMARKS: dict[str, Benchmark] = {
         "highs_options", "HiGHS options for the control loop: run() time, hot-start errors"
     ),
     "qp": Benchmark("qp_backends", "QP backends: hqp on DAQP vs ProxSuite, the exact ℓ2 step"),
+    "hqp-accuracy": Benchmark(
+        "hqp_accuracy", "hqp vs an exact lexicographic least-squares reference, per level"
+    ),
     "soak": Benchmark(
         "soak",
         "a soak of taskstack serve: concurrent clients, limits held (exit 1: a miss)",
@@ -50,6 +53,9 @@ BENCHMARKS: dict[str, Benchmark] = {
         "mink.solve_ik (weighted) vs the strict mink adapter, dual iiwa",
         requires=("mink", "qpsolvers"),
         extra="mink",
+    ),
+    "solve-cost": Benchmark(
+        "solve_cost", "the /api/solve cost model against measured solve times, dense documents"
     ),
     "cli": Benchmark(
         "cli_startup", "start-up of the taskstack command: --help, solve, verify (process runs)"

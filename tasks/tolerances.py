@@ -59,6 +59,9 @@ LEVEL_MATCH_REL = 1e-5
 
 # Robot metrics
 JOINT_ACTUATED = 1e-3  # [rad/s] a joint moves when |q̇| is at least this
+# Every applied command (solved, or a failed step's hard-level fallback) meets the hard level
+# to this: rows in their units, bounds in x units (rad/s, 1/s). The solved steps' figure.
+HARD_LEVEL_APPLIED = 1e-7
 
 # HQP baseline: a solved level's least-squares residual is fixed to within HQP_FIX_TOL;
 # Tikhonov damping δ of the last level (the letter's ℓ2 weight was 1e-6)
@@ -86,6 +89,15 @@ CERT_GAP_DISTANCE = 1e-9  # = LP_PRIMAL_FEASIBILITY: the margin HiGHS itself wor
 # projects onto them, and what the projection moves shows up in the stationarity residual.
 CERT_SIGN = 0.0
 CERT_PSD = 1e-9  # ℓ2 step: λ_min(Q) ≥ −PSD · max(1, ‖Q‖₂), else no ℓ2 certificate
+# Least-squares levels (hqp): certify solves min ∇f(x)·x' over the level's kept set for the
+# multipliers; where the box is infinite x' is held within TRUST·max(1, ‖x‖∞) of x, so rounding
+# noise in ∇f along a free direction cannot make that LP unbounded (a multiplier of this
+# artificial box is then ~noise and falls into the stationarity residual).
+CERT_QP_TRUST = 1e3
+# ... and it linearises at x polished on x's active set: constraints and sides within ACTIVE
+# (a distance, relative to max(1, ‖x‖∞)) of x are held; hqp's answers sit ~1e-9 from theirs.
+# A wrong guess costs nothing: the polished candidate is kept only when its bound is best.
+CERT_QP_ACTIVE = 1e-6
 
 # DAQP (tasks/hlp/backends/daqp.py). Its default primal_tol 1e-6 is also the accuracy of the
 # residuals a hierarchy fixes: 1e-6 errors in x against the exact cascade (measured); 1e-9
@@ -137,3 +149,25 @@ DT_MAX_ROWS = 50_000
 # checked against them, and solved with them if it misses one): as coefficients of the
 # weak-duality rows the random family's ±1e6 box made HiGHS fail (measured).
 DT_BOX_RELAX = 1e3
+
+# Lexicographic least-squares reference (tasks/hlp/lexls_reference.py) and hqp's level check.
+# Rank of an equality block: singular values above RANK × the largest (scale-aware, never an
+# absolute threshold on entries: a Jacobian entry of −8e-19 is a column, not a zero).
+HQP_REF_RANK = 1e-10
+HQP_REF_ACTIVE = 1e-8  # unit row within this (× (1 + ‖x‖∞)) of a bound: active when polishing
+HQP_REF_MET = 1e-9  # unit row within this (× (1 + ‖x‖∞)) of its interval: residual 0, kept as a row
+HQP_REF_MAX_ITER = 2000  # active-set iterations of one reference level
+# hqp against the reference, per level: |‖v_k‖ − ‖v_k*‖| ≤ REL·max(both) + ABS·ν_k·(1 + ‖x‖∞),
+# ν_k the level's largest row norm (ABS is a distance in x units: DAQP's hard rows hold to ~1e-9)
+HQP_MATCH_REL = 1e-6
+HQP_MATCH_ABS = 1e-8
+# hqp's cheap level check: the part of a level's gradient outside the active constraints'
+# span, relative to the gradient (DAQP's answers hold their active sets to ~1e-11)
+HQP_CHECK_STATIONARITY = 1e-7
+# ... plus the gradient a residual error of this distance [x units] leaves (levels met to
+# rounding have no relative gradient to speak of); 1e-8 let two wrong answers pass
+HQP_CHECK_FLOOR = 1e-11
+# The second route (tasks/hlp/lexls_judge.py): HiGHS QP keeps a solved level's scaled residuals
+# within KEEP; a competitor point dominates an answer only if it meets the hard level to HARD.
+HQP_JUDGE_KEEP = 1e-9
+HQP_JUDGE_HARD = 1e-7

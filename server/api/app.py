@@ -13,8 +13,9 @@ from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
 from taskstack.hlp.document import ProblemDocument
 from taskstack.server.api import routes_debug, routes_session, routes_solve, routes_stack
+from taskstack.server.api.body_deadline import BodyDeadline
 from taskstack.server.api.errors import BodyGuard, install_error_handlers
-from taskstack.server.api.solve_pool import SolvePool
+from taskstack.server.api.solve_pool import SolveLanes
 from taskstack.server.api.ws_models import message_schemas
 from taskstack.server.live import LiveClient
 
@@ -110,9 +111,10 @@ def create_app(
     app.state.live = live
     app.state.viser_url = viser_url
     app.state.scene = scene
-    app.state.solve_pool = SolvePool()
+    app.state.solve_pool = SolveLanes()
     install_error_handlers(app)
     app.add_middleware(BodyGuard)
+    app.add_middleware(BodyDeadline)  # outermost: the deadline covers BodyGuard's read too
     for module in (routes_session, routes_stack, routes_solve):
         app.include_router(module.router)
     if test_hooks:

@@ -68,8 +68,15 @@ def error_response(kind: str, items: list[tuple[str, str, str]], **extra: Any) -
     return JSONResponse(error_body(items, **extra), status_code=status, headers=headers)
 
 
+#: Where a request's parts are named from: a field already under one keeps its name.
+REQUEST_PARTS = ("body", "path", "query")
+
+
 def prefixed(prefix: str, field: str) -> str:
-    """``prefix.field`` (just ``prefix`` for an empty field)."""
+    """``prefix.field`` (just ``prefix`` for an empty field; ``field`` as it is when it
+    already names its part of the request, ``path.name``)."""
+    if field.split(".", 1)[0] in REQUEST_PARTS:
+        return field
     return f"{prefix}.{field}" if field else prefix
 
 
@@ -193,7 +200,9 @@ class BodyGuard:
                 return
             chunks.append(chunk)
         body = b"".join(chunks)
-        problem = _check_json(body, headers.get(b"content-type", b""))
+        # /api/solve bodies (up to 4 MiB) are parsed in its worker process, off the event loop.
+        checked = scope["path"] != SOLVE_PATH
+        problem = _check_json(body, headers.get(b"content-type", b"")) if checked else None
         if problem is not None:
             kind, field, msg = problem
             await error_response(kind, [(field, msg, "json_invalid")])(scope, receive, send)

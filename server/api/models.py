@@ -24,6 +24,8 @@ PositiveFinite = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NonNegativeFinite = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 LevelIndex = Annotated[int, Field(ge=0, le=MAX_LEVELS)]
 Name = Annotated[str, Field(min_length=1, max_length=200)]
+# Which command a step applied (taskstack.server.sim.safe_stop.Fallback)
+FallbackName = Literal["none", "hard_level", "brake"]
 
 
 class _Body(BaseModel):
@@ -41,10 +43,17 @@ class ErrorItem(BaseModel):
 
 
 class ConflictRow(BaseModel):
-    """One hard row of an irreducible conflict: row ``row`` (0-based) of task ``task``."""
+    """One task of an irreducible conflict: row ``row`` (0-based) of task ``task`` — for a
+    joint task the joint's position in it, named in ``joint`` — and why (``message``)."""
 
     task: str
     row: int
+    joint: str | None = Field(default=None, description="the joint, for a joint task")
+    message: str | None = Field(
+        default=None,
+        description="the contradiction in the task's terms, e.g. "
+        "'position_limits[left_joint4]: lower 1.5 > upper 1.0'",
+    )
 
 
 class ErrorResponse(BaseModel):
@@ -54,6 +63,49 @@ class ErrorResponse(BaseModel):
     detail: list[ErrorItem]
     conflict: list[ConflictRow] | None = Field(
         default=None, description="an infeasible stack: the hard task rows in conflict"
+    )
+
+
+# --------------------------------------------------------------------- failures
+class FailureCountsModel(BaseModel):
+    """The main robot's steps over one span, and the failed ones among them
+    (:class:`taskstack.server.sim.failures.FailureCounts`)."""
+
+    steps: int = Field(description="every step of the span, solved or failed")
+    failed: int = Field(description="steps whose solve gave no answer (the safe stop acted)")
+    by_status: dict[str, int] = Field(description="failed steps per solve status "
+                                      "(time_limit, infeasible_hard, solver_error, …)")  # fmt: skip
+    by_fallback: dict[FallbackName, int] = Field(
+        description="every step per command applied: none (solved), hard_level, brake"
+    )
+
+
+class FailureNoteModel(BaseModel):
+    """One failed step of the main robot."""
+
+    step: int
+    t: float = Field(description="simulated time at the start of the step [s]")
+    wall_time: float = Field(description="Unix time of the step [s]")
+    status: str
+    fallback: FallbackName
+    message: str = Field(description="status, the solver's message and the safe stop that acted")
+
+
+class FailureReportModel(BaseModel):
+    """Failure accounting of the main robot (:mod:`taskstack.server.sim.failures`)."""
+
+    window_s: float = Field(description="the span of last_minute [s] (wall time)")
+    last_minute: FailureCountsModel = Field(description="steps of the last window_s seconds")
+    since_server_start: FailureCountsModel = Field(
+        description="since the server started: every preset, experiment and reset"
+    )
+    since_session_start: FailureCountsModel = Field(
+        description="since the preset (or experiment) in force was loaded, resets included"
+    )
+    server_started: float = Field(description="Unix time the server's loop started [s]")
+    session_started: float = Field(description="Unix time the session was loaded [s]")
+    recent: list[FailureNoteModel] = Field(
+        description="the session's last failures (at most 8), oldest first"
     )
 
 
@@ -70,6 +122,9 @@ class Health(BaseModel):
     telemetry_clients: int
     viser_url: str | None = None
     scene_frames: int | None = Field(None, description="frames the 3D scene has drawn")
+    failure_counts: FailureReportModel | None = Field(
+        None, description="failed steps of the main robot (null before the loop reports)"
+    )
 
 
 class RobotInfo(BaseModel):
@@ -95,6 +150,15 @@ class PresetRequest(_Body):
     name: Name
 
 
+class AppliedFiguresModel(BaseModel):
+    """The commands the loop applied with one fallback, since it started (both robots)."""
+
+    steps: int
+    hard_violation_max: Num = Field(description="max hard-level violation at those commands")
+    misses: int = Field(description="commands off the hard level although it was not known "
+                        "infeasible at that state")  # fmt: skip
+
+
 class SimStatusModel(BaseModel):
     preset: str
     model: str
@@ -115,6 +179,10 @@ class SimStatusModel(BaseModel):
         default_factory=list,
         description="the robot's joint names, in the order of q, qdot_cmd and qdot_meas",
     )
+    applied: dict[FallbackName, AppliedFiguresModel] = Field(
+        default_factory=dict, description="every applied command by fallback"
+    )
+    epoch: int = Field(0, description="increments at every reset and preset switch")
 
 
 class SpeedRequest(_Body):
@@ -301,12 +369,28 @@ class TelemetryRecord(BaseModel):
         default=None, description="how the step's optimality was established (null: by the method)"
     )
     measured: bool = Field(default=False, description="derived figures filled in")
+    fallback: FallbackName = Field(
+        default="none", description="the command applied: the solver's (none), a failed "
+        "step's hard level solved alone (hard_level) or the brake",
+    )  # fmt: skip
+    hard_satisfiable: bool | None = Field(
+        default=None, description="the hard level could be met at the step's state (null: "
+        "unknown)",
+    )  # fmt: skip
+    conflict: list[ConflictRow] = Field(
+        default_factory=list, description="an infeasible hard level's members, by task/joint"
+    )
+    failure: str = Field(default="", description="why the solve failed ('' when solved)")
+    stack_version: int = Field(default=0, description="the stack version this step ran")
 
 
 class TelemetryResponse(BaseModel):
     records: list[TelemetryRecord]
     total: int = Field(description="steps recorded since the preset was loaded (all resets)")
     capacity: int
+    failure_counts: FailureReportModel | None = Field(
+        None, description="failed steps of the main robot (null before the loop reports)"
+    )
 
 
 # --------------------------------------------------------------------- stateless solve

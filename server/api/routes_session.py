@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import functools
+from dataclasses import asdict
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Depends, Query, Request, WebSocket
@@ -12,6 +13,7 @@ from taskstack.presets import list_presets, load_preset
 from taskstack.server.api.deps import BODY_ERRORS, errors, get_live, status_reply
 from taskstack.server.api.errors import ApiError, from_loop
 from taskstack.server.api.models import (
+    FailureReportModel,
     GhostRequest,
     GhostState,
     Health,
@@ -26,7 +28,7 @@ from taskstack.server.api.models import (
     TelemetryRecord,
     TelemetryResponse,
 )
-from taskstack.server.live import GHOST, MAIN, LiveClient, LoopError
+from taskstack.server.live import GHOST, MAIN, LiveClient, LoopError, SimStatus
 from taskstack.server.live.client import HISTORY
 
 # What the page calls each scene of taskstack.robot.models.MODEL_NAMES (a test holds the two
@@ -46,8 +48,9 @@ SIM_ERRORS = errors(503)
 
 @router.get("/api/health", response_model=Health, tags=["session"])
 def health(live: Live, request: Request) -> Health:
-    """Liveness: the preset, whether the simulation runs (and is on time), its time and the
-    stack version. Answered from the last telemetry: never waits for the simulation."""
+    """Liveness: the preset, whether the simulation runs (and is on time), its time, the
+    stack version and the failed steps (last minute, since the server and the session
+    started). Answered from the last telemetry: never waits for the simulation."""
     st = live.status()
     scene = request.app.state.scene
     return Health(
@@ -55,7 +58,13 @@ def health(live: Live, request: Request) -> Health:
         t=st.t, step=st.step, version=live.stack().version, telemetry_clients=live.hub.clients,
         viser_url=request.app.state.viser_url,
         scene_frames=None if scene is None else scene.frames,
+        failure_counts=_failure_counts(st),
     )  # fmt: skip
+
+
+def _failure_counts(status: SimStatus) -> FailureReportModel | None:
+    report = status.failure_counts
+    return None if report is None else FailureReportModel.model_validate(asdict(report))
 
 
 def robot_info(model: str) -> RobotInfo:
@@ -196,7 +205,8 @@ def telemetry(
     if robot == GHOST and live.ghost is None:
         raise ApiError("invalid", [("query.robot", "the ghost is off")])
     return TelemetryResponse(records=[TelemetryRecord.model_validate(r) for r in records],
-                             total=total, capacity=HISTORY)  # fmt: skip
+                             total=total, capacity=HISTORY,
+                             failure_counts=_failure_counts(live.status()))  # fmt: skip
 
 
 @router.websocket("/ws/telemetry")

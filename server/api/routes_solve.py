@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
-import json
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import JSONResponse
-from taskstack.hlp.document import DocumentError, parse_documents
-from taskstack.hlp.methods.dt_plan import dt_refusal
 from taskstack.hlp.settings import Method, QPBackend, Regularization, SolverSettings
 from taskstack.limits import MAX_BATCH, MAX_ROWS, MAX_VARIABLES
 from taskstack.server.api.deps import errors
-from taskstack.server.api.errors import error_response, from_document, non_finite_path
+from taskstack.server.api.errors import error_response
 from taskstack.server.api.models import PositiveFinite, SolveResponse
-from taskstack.server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
+from taskstack.server.api.solve_pool import (
+    PoolBusy,
+    PoolRefused,
+    PoolTimeout,
+    SolveJob,
+    SolvePool,
+)
 
 router = APIRouter(tags=["solve"])
 
@@ -42,39 +45,20 @@ async def solve(
 ) -> JSONResponse:
     """Stateless solve of a problem document or a JSON array of them (CLI flags as query).
 
-    Limits (tasks/limits.py): n ≤ MAX_VARIABLES, rows ≤ MAX_ROWS per document, every number
-    finite and ≤ MAX_MAGNITUDE, at most MAX_BATCH documents, body ≤ 4 MiB (413). Solves run in
-    a worker process, at most one request at a time and four waiting (429 with Retry-After
-    beyond); a request has 10 s for all its documents (504 past it). ``certificate=true``
-    adds to each optimal result the multipliers that prove it lexicographically optimal
-    (``taskstack verify`` checks them). ``method=dt`` refuses (422) a document whose folded
-    LP would pass DT_MAX_ROWS rows or DT_MAX_NNZ non-zeros (it doubles per level).
+    Limits (``taskstack.limits``): n ≤ MAX_VARIABLES, rows ≤ MAX_ROWS per document, every
+    number finite and ≤ MAX_MAGNITUDE, at most MAX_BATCH documents, body ≤ 4 MiB (413), read
+    within 5 s (408). The body is parsed, checked and solved in a worker process, in one of two
+    lanes by size (small bodies never wait behind a large one); each lane runs one request at a
+    time with a few waiting (429 with Retry-After beyond). A request has 10 s from its
+    admission for all its documents (504 past it); one whose estimated cost passes 3 × that is
+    refused before solving (422), as is ``method=dt`` on a document whose folded LP would pass
+    DT_MAX_ROWS rows or DT_MAX_NNZ non-zeros. ``certificate=true`` adds to each optimal result
+    the multipliers that prove it lexicographically optimal (``taskstack verify`` checks them).
     """
-    try:
-        data = json.loads(await request.body())
-    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
-        return error_response("malformed", [("body", f"malformed JSON: {err}", "json_invalid")])
-    bad = non_finite_path(data)  # the guard skips bodies not labelled JSON
-    if bad is not None:
-        return error_response("invalid", [(bad, "NaN and infinite numbers are not accepted",
-                                           "value")])  # fmt: skip
-    try:
-        docs, batch = parse_documents(data)
-    except DocumentError as err:
-        raise from_document(err) from None
-
-    if method == Method.DT:  # refused before a worker is busy with it
-        for i, d in enumerate(docs):
-            why = dt_refusal(d.to_problem(), regularization=regularization,
-                             rate_bounds=d.to_rate_bounds())  # fmt: skip
-            if why is not None:
-                where = f"body[{i}]" if batch else "body"
-                return error_response("invalid", [(where, f"method=dt: {why}", "too_large")])
-
-    pool: SolvePool = request.app.state.solve_pool
+    body = await request.body()
+    pool: SolvePool = request.app.state.solve_pool.pick(len(body))
     settings = SolverSettings(method, regularization, qp_backend, gamma)
-    job = SolveJob([d.model_dump(mode="json") for d in docs], settings, certificate,
-                   pool.time_limit)  # fmt: skip
+    job = SolveJob(body, settings, certificate, pool.time_limit)
     try:
         results = await pool.run(job)
     except PoolBusy:
@@ -83,9 +67,11 @@ async def solve(
     except PoolTimeout:
         msg = f"the solve ran past its time limit of {pool.time_limit:g} s"
         return error_response("timeout", [("", msg, "timeout")])
+    except PoolRefused as err:
+        return error_response(err.refusal.kind, err.refusal.items)
     except RuntimeError as err:
         return error_response("internal", [("", str(err), "internal")])
-    return JSONResponse(results if batch else results[0])
+    return JSONResponse(results)
 
 
 __all__ = ["MAX_BATCH", "MAX_ROWS", "MAX_VARIABLES", "router"]

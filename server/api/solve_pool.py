@@ -1,14 +1,13 @@
 """Worker processes for ``POST /api/solve``: stateless solves off the API and off the loop.
 
-A solve can be long (large documents, DT on many levels) and holds the GIL while HiGHS or a
-QP solver runs, so it never runs in the API process: :class:`SolvePool` keeps ``workers``
-processes (started on first use, at a lower CPU priority than the simulation loop), each fed
-one request at a time through a pipe. At most ``workers + queue`` requests are admitted; more
-are refused at once (HTTP 429 with ``Retry-After``). Each request has ``time_limit`` seconds
-for all its documents: every solver is given what is left of it, and a worker that is still
-busy past the limit (a slow build, a solver ignoring its limit) is killed and replaced — the
-request gets HTTP 504. A worker is also replaced after ``recycle_after`` requests, which keeps
-memory flat however long the server runs.
+A solve — and parsing a large body — holds the GIL, so neither runs in the API process: a
+:class:`SolvePool` keeps ``workers`` processes (started on first use, at a lower CPU priority
+than the simulation loop), each fed one request at a time through a pipe. At most ``workers +
+queue`` requests are admitted; more are refused at once (HTTP 429 with ``Retry-After``). A
+request has ``time_limit`` seconds from its admission, queueing included: every solver gets what
+is left, and a worker still busy past it is killed and replaced (HTTP 504 within the limit +
+``KILL_GRACE``). A worker is replaced after ``recycle_after`` requests (memory stays flat).
+:class:`SolveLanes` keeps two pools, so that small requests never wait behind a large one.
 """
 
 from __future__ import annotations
@@ -19,15 +18,17 @@ import multiprocessing as mp
 import os
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from multiprocessing.connection import Connection
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from taskstack.hlp.settings import SolverSettings
 
-SOLVE_WORKERS = 1  # processes (the loop process needs a core of its own)
-SOLVE_QUEUE = 4  # requests waiting for a worker beyond the busy ones
+SOLVE_WORKERS = 1  # processes per lane (the loop process needs a core of its own)
+SOLVE_QUEUE = 4  # requests waiting for a worker beyond the busy ones (small lane)
+LARGE_QUEUE = 1  # the same, large lane
+KILL_GRACE = 0.8  # [s] past its limit a request's worker is killed (504 within limit + 1 s)
 SOLVE_TIME_LIMIT = 10.0  # [s] one request, all its documents
 RECYCLE_AFTER = 200  # requests a worker serves before it is replaced
 WORKER_NICE = 10  # solves yield the CPU to the simulation loop
@@ -36,9 +37,10 @@ WORKER_START_LIMIT = 60.0  # [s] a new worker's imports (~1 s; more on a loaded 
 
 @dataclass(frozen=True)
 class SolveJob:
-    """One request: its documents (validated JSON) and the solver settings."""
+    """One request: its documents (validated JSON, or the raw body the worker parses and
+    checks: :func:`taskstack.server.api.solve_cost.prepare`) and the solver settings."""
 
-    documents: list[dict[str, Any]]
+    documents: list[dict[str, Any]] | bytes
     settings: SolverSettings
     certificate: bool
     time_limit: float
@@ -53,19 +55,36 @@ class PoolTimeout(Exception):
     """The request ran past its time limit."""
 
 
-def solve_job(job: SolveJob, deadline: float) -> list[dict[str, Any]]:
-    """The results of ``job`` (what ``taskstack solve`` prints), within ``deadline``."""
+class PoolRefused(Exception):
+    """The worker refused the request before solving (:class:`~.solve_cost.Refusal`)."""
+
+    def __init__(self, refusal: Any) -> None:
+        super().__init__(refusal.items)
+        self.refusal = refusal
+
+
+def solve_job(job: SolveJob, deadline: float) -> list[dict[str, Any]] | dict[str, Any]:
+    """The results of ``job`` (what ``taskstack solve`` prints), within ``deadline``: a list
+    for a batch or a body of documents, one result for a body of one document.
+
+    Raises:
+        RefusedRequest: the body was refused before solving.
+    """
     from taskstack.hlp.certificate import certify_result
     from taskstack.hlp.document import ProblemDocument
     from taskstack.hlp.solver import Solver
+    from taskstack.server.api.solve_cost import prepare
     from taskstack.server.jsonable import finite_json
 
     if job.stall_s > 0.0:
         time.sleep(job.stall_s)
+    if isinstance(job.documents, bytes):
+        docs, batch = prepare(job.documents, job.settings, max(deadline - time.perf_counter(), 0))
+    else:
+        docs, batch = [ProblemDocument.model_validate(d) for d in job.documents], True
     solver = Solver.from_settings(job.settings)
     out = []
-    for data in job.documents:
-        doc = ProblemDocument.model_validate(data)
+    for doc in docs:
         problem, rb = doc.to_problem(), doc.to_rate_bounds()
         left = max(deadline - time.perf_counter(), 0.0)
         res = solver.solve(problem, rate_bounds=rb, time_limit_s=left)
@@ -73,7 +92,7 @@ def solve_job(job: SolveJob, deadline: float) -> list[dict[str, Any]]:
             out.append(certify_result(problem, res, rate_bounds=rb))
         else:
             out.append(res.to_json())
-    return finite_json(out)
+    return finite_json(out if batch else out[0])
 
 
 def _worker(conn: Connection) -> None:
@@ -83,6 +102,7 @@ def _worker(conn: Connection) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the API process stops its workers
     import taskstack.hlp.certificate  # imported before the first job's clock starts
     import taskstack.hlp.solver  # noqa: F401
+    from taskstack.server.api.solve_cost import RefusedRequest
 
     with contextlib.suppress(OSError):
         os.nice(WORKER_NICE)
@@ -97,6 +117,8 @@ def _worker(conn: Connection) -> None:
             return
         try:
             result: Any = ("ok", solve_job(job, time.perf_counter() + job.time_limit))
+        except RefusedRequest as err:
+            result = ("refused", err.refusal)
         except Exception as err:  # reported to the request, the worker goes on
             result = ("error", f"{type(err).__name__}: {err}")
         try:
@@ -182,29 +204,45 @@ class SolvePool:
         with self._lock:
             self._idle.append(w)
 
-    async def run(self, job: SolveJob) -> list[dict[str, Any]]:
-        """The results of ``job``.
+    def pick(self, body_bytes: int) -> SolvePool:
+        """The pool for a body of ``body_bytes`` (one lane: itself)."""
+        return self
+
+    async def run(self, job: SolveJob) -> Any:
+        """The results of ``job`` (see :func:`solve_job`).
 
         Raises:
             PoolBusy: too many requests are admitted already.
-            PoolTimeout: the job ran past ``time_limit`` (its worker was replaced).
+            PoolTimeout: the job ran past ``time_limit`` from its admission (waiting for a
+                worker included; a worker still busy was replaced).
+            PoolRefused: the worker refused the body before solving.
             RuntimeError: the worker failed (its message).
         """
         self._admit()
+        admitted = time.perf_counter()
         try:
             if self._free is None:
                 self._free = asyncio.Semaphore(self.workers)
-            async with self._free:
-                return await asyncio.to_thread(self._run_blocking, job)
+            try:
+                await asyncio.wait_for(self._free.acquire(), job.time_limit)
+            except TimeoutError:
+                raise PoolTimeout from None
+            try:
+                left = job.time_limit - (time.perf_counter() - admitted)
+                if left <= 0.0:
+                    raise PoolTimeout
+                return await asyncio.to_thread(self._run_blocking, replace(job, time_limit=left))
+            finally:
+                self._free.release()
         finally:
             self._release()
 
-    def _run_blocking(self, job: SolveJob) -> list[dict[str, Any]]:
+    def _run_blocking(self, job: SolveJob) -> Any:
         w = self._take()
         try:
             w.wait_ready()
             w.conn.send(job)
-            if not w.conn.poll(job.time_limit + 1.0):  # solvers stop themselves before that
+            if not w.conn.poll(job.time_limit + KILL_GRACE):  # solvers stop before that
                 raise PoolTimeout
             kind, value = w.conn.recv()
         except PoolTimeout:
@@ -215,6 +253,8 @@ class SolvePool:
             raise RuntimeError("the solve worker stopped") from err
         w.served += 1
         self._give_back(w)
+        if kind == "refused":
+            raise PoolRefused(value)
         if kind != "ok":
             raise RuntimeError(value)
         return value
@@ -239,3 +279,27 @@ class SolvePool:
             idle, self._idle = self._idle, []
         for w in idle:
             w.stop()
+
+
+class SolveLanes:
+    """Two pools: bodies under ``LARGE_BODY_BYTES`` in the small lane, the rest in the large
+    one, each with its own worker and queue — a large request never delays a small one."""
+
+    def __init__(self, *, time_limit: float = SOLVE_TIME_LIMIT) -> None:
+        self.small = SolvePool(queue=SOLVE_QUEUE, time_limit=time_limit)
+        self.large = SolvePool(queue=LARGE_QUEUE, time_limit=time_limit)
+        self.time_limit = time_limit
+
+    def pick(self, body_bytes: int) -> SolvePool:
+        """The lane of a body of ``body_bytes``."""
+        from taskstack.server.api.solve_cost import LARGE_BODY_BYTES
+
+        return self.large if body_bytes >= LARGE_BODY_BYTES else self.small
+
+    def warm(self) -> None:
+        """Start the small lane's worker now; the large lane starts on first use."""
+        self.small.warm()
+
+    def close(self) -> None:
+        self.small.close()
+        self.large.close()

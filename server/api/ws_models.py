@@ -16,7 +16,13 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, create_model
 from taskstack.hlp.result import Verification
 from taskstack.hlp.settings import Method, QPBackend, Regularization
-from taskstack.server.api.models import Num  # a non-finite number is sent as null
+from taskstack.server.api.models import (  # a non-finite number is sent as null
+    AppliedFiguresModel,
+    ConflictRow,
+    FailureReportModel,
+    FallbackName,
+    Num,
+)
 
 # One control step of a robot, as sent (taskstack.server.live.client._record_message).
 _STEP_FIELDS: dict[str, Any] = {
@@ -42,6 +48,10 @@ _STEP_FIELDS: dict[str, Any] = {
     "qdot_cmd": list[Num],  # [rad/s]
     "qdot_meas": list[Num],  # [rad/s]
     "segment": int,
+    "fallback": FallbackName,  # none / hard_level / brake: which command was applied
+    "hard_satisfiable": bool | None,
+    "conflict": list[ConflictRow],  # an infeasible hard level's members, by task and joint
+    "stack_version": int,  # the stack version this step ran (≤ the message's version)
 }
 
 _FORBID = ConfigDict(extra="forbid")
@@ -75,6 +85,7 @@ TelemetryMessage: type[BaseModel] = create_model(
     preset=(str | None, None),
     version=(int | None, Field(None, description="stack version: GET /api/stack on a change")),
     generation=(int | None, Field(None, description="increments on a preset switch")),
+    epoch=(int | None, Field(None, description="increments at every reset and preset switch")),
     paused=(bool | None, None),
     ts=(float | None, None),
     failures=(int | None, None),
@@ -83,6 +94,14 @@ TelemetryMessage: type[BaseModel] = create_model(
     speed=(float | None, None),
     step_gap_s=(float | None, Field(None, description="longest wall time between two steps [s]")),
     joints=(list[str] | None, Field(None, description="joint names, in the order of q, q̇")),
+    applied=(
+        dict[FallbackName, AppliedFiguresModel] | None,
+        Field(None, description="every applied command by fallback"),
+    ),
+    failure_counts=(
+        FailureReportModel | None,
+        Field(None, description="failed steps of the main robot: last minute, since start"),
+    ),
     ghost=(GhostStepMessage | None, None),
     **{name: (kind | None, None) for name, kind in _STEP_FIELDS.items()},
 )

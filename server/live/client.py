@@ -8,6 +8,12 @@ WebSocket message every 1/30 s from that state whatever the loop does — when n
 for ``LATE_AFTER`` it says so (``loop_late``, ``late_s``) — so a stuck loop cannot silence the
 telemetry, the REST reads or the scene.
 
+Every status and batch carries the loop's ``epoch`` (it grows at every reset and session
+switch): the history is emptied when a newer epoch shows up, by a reply or a batch, and a
+batch of an older epoch is dropped, so no record of before a reset is ever served after its
+reply. Of two statuses the one the loop made last is kept (``serial``), so the version and
+the step a reader sees never go back.
+
 Stack edits are pure document transforms (:mod:`taskstack.stack.edits`) applied here to the stack
 in force; the result goes to the loop as one ``Install`` with the version it was made from.
 If the loop changed the stack meanwhile (a timeline segment), the edit is made again on the
@@ -24,7 +30,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import asdict, replace
 from typing import Any
 
 import numpy as np
@@ -85,6 +91,7 @@ class LiveClient:
         self._events: deque[str] = deque(maxlen=256)
         self._ghost: SolverSettings | None = None
         self._last_batch = 0.0  # perf_counter of the last batch
+        self._epoch = 0  # the newest epoch seen (older batches are stale)
         self._stop = threading.Event()
         ctx = mp.get_context("spawn")  # threads live here: never fork this process
         self._cmd, child_cmd = ctx.Pipe()
@@ -147,8 +154,19 @@ class LiveClient:
             raise LoopError(reply.kind, list(reply.errors), reply.value)
         if isinstance(reply.value, p.SimStatus):
             with self._state_lock:
-                self._status = reply.value
+                self._take_status(reply.value)
         return reply.value
+
+    def _take_status(self, status: p.SimStatus) -> None:
+        """Keep ``status`` if it is newer; a newer epoch empties the history (under the
+        state lock)."""
+        if status.epoch > self._epoch:
+            self._epoch = status.epoch
+            for hist in self._history.values():
+                hist.clear()
+            self._latest.clear()
+        if self._status is None or status.serial > self._status.serial:
+            self._status = status
 
     def edit(self, change: Callable[[StackDocument], StackDocument]) -> p.StackView:
         """Install ``change(stack in force)``; the new view (its version is in force).
@@ -195,10 +213,10 @@ class LiveClient:
         return self.call(p.SetSpeed, factor=factor)
 
     def reset(self) -> p.SimStatus:
+        """Back to the start state (the reply's epoch empties the history); the stack in
+        force is read again (a reset to the preset's stack is a new version)."""
         status = self.call(p.Reset)
-        with self._state_lock:
-            for h in self._history.values():
-                h.clear()
+        self._set_view(self.call(p.GetStack))
         return status
 
     def load_preset(self, name: str) -> p.SimStatus:
@@ -213,11 +231,10 @@ class LiveClient:
         return self._new_session(self.call(p.LoadExperiment, preset=preset, timeout=PRESET_TIMEOUT))
 
     def _new_session(self, status: p.SimStatus) -> p.SimStatus:
-        """After the loop replaced its session: its stack, and no history or ghost."""
+        """After the loop replaced its session: its stack, and no ghost (the reply's epoch
+        emptied the history)."""
         self._set_view(self.call(p.GetStack))
         with self._state_lock:
-            self._history.clear()
-            self._latest.clear()
             self._ghost = None
         return status
 
@@ -241,6 +258,10 @@ class LiveClient:
     def stall(self, seconds: float) -> p.SimStatus:
         """Test hook: the loop's next step takes ``seconds`` longer."""
         return self.call(p.Stall, seconds=seconds)
+
+    def set_solve_budget(self, fraction: float | None) -> p.SimStatus:
+        """Test hook: each step's solve may take ``fraction`` × Ts (tiny: every step fails)."""
+        return self.call(p.SolveBudget, fraction=fraction)
 
     # ----------------------------------------------------------------- state (never waits)
     def stack(self) -> p.StackView:
@@ -304,7 +325,9 @@ class LiveClient:
                 return
             with self._state_lock:
                 self._last_batch = time.perf_counter()
-                self._status = batch.status
+                if batch.status.epoch < self._epoch:  # sent before a reset or switch
+                    continue
+                self._take_status(batch.status)
                 for robot, recs in batch.records.items():
                     hist = self._history.setdefault(robot, deque(maxlen=HISTORY))
                     hist.extend(recs)
@@ -350,7 +373,9 @@ class LiveClient:
                        realtime_factor=None if late else status.realtime_factor,
                        joints_actuated_optimum=status.joints_actuated_optimum,
                        speed=status.speed, step_gap_s=status.step_gap_s,
-                       joints=list(status.joints))  # fmt: skip
+                       joints=list(status.joints), epoch=status.epoch,
+                       applied={k: asdict(v) for k, v in status.applied.items()},
+                       failure_counts=_failure_counts(status))  # fmt: skip
         main = latest.get(p.MAIN)
         if main is not None:
             msg.update(_record_message(main))
@@ -393,5 +418,13 @@ def _record_message(rec: StepRecord) -> dict[str, Any]:
         "hard_violation": rec.hard_violation, "q": rec.q.tolist(),
         "joint_limit_violation": rec.joint_limit_violation,
         "qdot_cmd": rec.qdot_cmd.tolist(), "qdot_meas": rec.qdot_meas.tolist(),
-        "segment": rec.segment,
+        "segment": rec.segment, "fallback": rec.fallback,
+        "hard_satisfiable": rec.hard_satisfiable, "conflict": [dict(c) for c in rec.conflict],
+        "stack_version": rec.stack_version,
     }  # fmt: skip
+
+
+def _failure_counts(status: p.SimStatus) -> dict[str, Any] | None:
+    """The status's failure accounting as JSON (None before the loop counts)."""
+    report = status.failure_counts
+    return None if report is None else asdict(report)

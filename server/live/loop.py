@@ -9,7 +9,11 @@ nothing the API process does (requests, WebSocket clients, the 3D scene) can del
 A stack is installed whole or not at all: the loop compiles the document once for each robot,
 checks it at the current state (names, period, finite rows, a feasible hard level), solves it
 once to prime the hot start, and only then puts it in force and increments the version. A
-refused install leaves the stack in force untouched and says why, field by field.
+refused install leaves the stack in force untouched and says why, field by field. The version
+is the main session's (every stack that comes into force, a timeline segment and a reset to
+the preset's stack too), so a step's record carries the version it ran; a new session starts
+above the last one, so versions only grow. ``epoch`` grows at every reset and session switch:
+no record of an earlier epoch is sent after it.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from taskstack.hlp.settings import SolverSettings
 from taskstack.limits import MAX_STEPS_PER_CALL
 from taskstack.presets import Preset, list_presets, load_preset
 from taskstack.server.live import protocol as p
+from taskstack.server.sim.failures import FailureTally
 from taskstack.server.sim.heap import settle_heap
 from taskstack.server.sim.session import (
     SOLVE_BUDGET,
@@ -36,6 +41,7 @@ from taskstack.server.sim.session import (
     SessionError,
     StackRefused,
 )
+from taskstack.server.sim.telemetry import AppliedTally
 
 TELEMETRY_RATE = 30.0  # [Hz] batches to the API process (≥ 20 Hz with margin)
 RT_WINDOW = 1.0  # [s] of wall time the real-time factor is measured over
@@ -51,7 +57,7 @@ class LoopConfig:
     preset: str
     paused: bool = False
     telemetry_rate: float = TELEMETRY_RATE
-    allow_stall: bool = False  # accept the ``Stall`` test hook
+    allow_stall: bool = False  # accept the test hooks (``Stall``, ``SolveBudget``)
 
 
 class Refused(Exception):
@@ -63,8 +69,9 @@ class Refused(Exception):
         self.kind, self.errors, self.value = kind, errors, value
 
 
-def _new_session(preset: str | Preset) -> Session:
-    """A live session of the preset named ``preset`` (or of that preset document)."""
+def _new_session(preset: str | Preset, first_version: int = 1) -> Session:
+    """A live session of the preset named ``preset`` (or of that preset document), its first
+    stack at version ``first_version``."""
     if isinstance(preset, str):
         if preset not in list_presets():
             msg = f"unknown preset {preset!r}; presets: {list_presets()}"
@@ -72,7 +79,7 @@ def _new_session(preset: str | Preset) -> Session:
         preset = load_preset(preset)
     try:
         return Session(preset, capacity=CAPACITY, measure_every_step=False,
-                       solve_budget=SOLVE_BUDGET)  # fmt: skip
+                       solve_budget=SOLVE_BUDGET, first_version=first_version)  # fmt: skip
     except SessionError as err:
         raise Refused("invalid", [("model", str(err))]) from None
     except StackRefused as err:
@@ -96,8 +103,9 @@ class Loop:
         self.config = config
         self.paused = config.paused
         self.speed = 1.0  # × real time; 0: as fast as possible
-        self.version = 0
         self.generation = 0
+        self.epoch = 0  # resets and session switches
+        self._serial = 0  # statuses made (the API process keeps the newest)
         self.events: deque[str] = deque(maxlen=64)
         self.ghost: SolverSettings | None = None
         self.sessions: dict[str, Session] = {}
@@ -108,6 +116,8 @@ class Loop:
         self._last_step: float | None = None  # wall time of the last step (None: not running)
         self._gap = 0.0  # longest gap between two steps since the last batch [s]
         self.stopped = False
+        self.applied = AppliedTally()  # every applied command, across sessions
+        self.failures = FailureTally()  # the main robot's steps, across sessions
         self._install_session(_new_session(config.preset))
 
     # ----------------------------------------------------------------- sessions
@@ -115,20 +125,31 @@ class Loop:
     def main(self) -> Session:
         return self.sessions[p.MAIN]
 
+    @property
+    def version(self) -> int:
+        """The stack version in force (the main session's)."""
+        return self.main.version
+
+    def _new_session(self, preset: str | Preset) -> Session:
+        """A session of ``preset`` whose first version comes after the one in force."""
+        return _new_session(preset, self.version + 1)
+
     def _install_session(self, session: Session) -> None:
         self._last_step = None  # the gap across a session switch is not a step gap
         self.sessions = {p.MAIN: session}
         self.ghost = None
-        self.version += 1
         self.generation += 1
+        self.epoch += 1
         self._sent = {}
         self._rt.clear()
+        self.failures.new_session()
 
     def view(self) -> p.StackView:
         return p.StackView(self.version, self.main.document, self.main.following_timeline)
 
     def status(self) -> p.SimStatus:
         s = self.main
+        self._serial += 1
         return p.SimStatus(
             preset=s.preset.name, model=s.preset.model, paused=self.paused, running=True,
             step=s.telemetry.total, t=s.t, ts=s.ts, version=self.version,
@@ -136,6 +157,8 @@ class Loop:
             realtime_factor=None if self.paused else self._realtime_factor(),
             segment=s.segment, joints_actuated_optimum=s.preset.joints_actuated_optimum,
             speed=self.speed, step_gap_s=self._gap, joints=tuple(s.robot.joint_names),
+            applied=self.applied.figures(), epoch=self.epoch, serial=self._serial,
+            failure_counts=self.failures.report(),
         )  # fmt: skip
 
     def _realtime_factor(self) -> float | None:
@@ -155,14 +178,16 @@ class Loop:
         version = main.document
         for session in self.sessions.values():
             rec = session.step()
-            if session is main and rec.event:
-                self.events.append(f"t={rec.t:.3f}: {rec.event}")
+            self.applied.add(rec)
+            if session is main:
+                self.failures.add(rec)
+                if rec.event:
+                    self.events.append(f"t={rec.t:.3f}: {rec.event}")
         if main.document is not version:  # a timeline segment came into force
-            self.version += 1
             ghost = self.sessions.get(p.GHOST)
             if ghost is not None:
                 with contextlib.suppress(StackRefused):
-                    ghost.install(ghost.compile(main.document))
+                    self._ghost_install(ghost, ghost.compile(main.document))
         now = time.perf_counter()
         if self._last_step is not None:
             self._gap = max(self._gap, now - self._last_step)
@@ -230,13 +255,18 @@ class Loop:
                 if time.perf_counter() > end:  # slow steps: answer, do not block the API
                     break
         elif isinstance(cmd, p.Reset):
+            keep = not self.main.following_timeline
             for session in self.sessions.values():
-                session.reset(keep_stack=not self.main.following_timeline)
+                session.reset(keep_stack=keep)
+            ghost = self.sessions.get(p.GHOST)
+            if ghost is not None:
+                ghost.version = self.version
             self.events.append("reset")
-            self._sent = {}
+            self.epoch += 1
+            self._sent = {name: s.telemetry.total for name, s in self.sessions.items()}
             self._rt.clear()
         elif isinstance(cmd, p.LoadPreset):
-            self._install_session(_new_session(cmd.name))
+            self._install_session(self._new_session(cmd.name))
             self.events.append(f"preset {cmd.name}")
         elif isinstance(cmd, p.GetExperiment):
             return experiment(self.main)
@@ -245,7 +275,7 @@ class Loop:
                 preset = Preset.model_validate(cmd.preset)
             except ValidationError as err:
                 raise Refused("invalid", error_fields(err.errors())) from None
-            self._install_session(_new_session(preset))
+            self._install_session(self._new_session(preset))
             self.events.append(f"experiment {preset.name}")
         elif isinstance(cmd, p.SetGhost):
             self.set_ghost(cmd.settings)
@@ -255,6 +285,11 @@ class Loop:
             if not self.config.allow_stall:
                 raise Refused("invalid", [("command", "the loop was not started for tests")])
             self._stall = float(cmd.seconds)
+        elif isinstance(cmd, p.SolveBudget):
+            if not self.config.allow_stall:
+                raise Refused("invalid", [("command", "the loop was not started for tests")])
+            for session in self.sessions.values():
+                session.set_solve_budget(cmd.fraction)
         elif isinstance(cmd, p.Stop):
             self.stopped = True
         else:  # pragma: no cover - the protocol has no other command
@@ -272,14 +307,18 @@ class Loop:
             ghost = self.sessions.get(p.GHOST)
             ghost_plan = ghost.compile(document) if ghost is not None else None
         except StackRefused as err:
-            conflict = [{"task": r.task, "row": r.row} for r in err.conflict]
+            conflict = [r.to_json() for r in err.conflict]
             raise Refused("invalid", err.errors, {"conflict": conflict}) from None
         main.install(plan)
         if ghost is not None and ghost_plan is not None:
-            ghost.install(ghost_plan)
-        self.version += 1
+            self._ghost_install(ghost, ghost_plan)
         self.events.append(f"stack v{self.version}")
         return self.view()
+
+    def _ghost_install(self, ghost: Session, plan: Any) -> None:
+        """Run the main robot's stack (compiled for the ghost) on the ghost, at its version."""
+        ghost.install(plan)
+        ghost.version = self.version
 
     def set_ghost(self, settings: SolverSettings | None) -> None:
         if settings is None:
@@ -293,7 +332,8 @@ class Loop:
                             measure_every_step=False, solve_budget=SOLVE_BUDGET)  # fmt: skip
             with contextlib.suppress(StackRefused):
                 if not main.following_timeline:
-                    ghost.install(ghost.compile(main.document))
+                    self._ghost_install(ghost, ghost.compile(main.document))
+            ghost.version = self.version
             self._sync(ghost)
             self.sessions[p.GHOST] = ghost
             self._sent.pop(p.GHOST, None)

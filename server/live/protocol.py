@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from taskstack.hlp.settings import SolverSettings
-from taskstack.server.sim.telemetry import StepRecord
+from taskstack.server.sim.failures import FailureReport
+from taskstack.server.sim.telemetry import AppliedFigures, StepRecord
 from taskstack.stack import StackDocument
 
 MAIN = "main"  # the robot the stack edits drive
@@ -41,6 +42,11 @@ class SimStatus:
     step_gap_s: float = 0.0  # [s] longest wall time between two steps since the last batch
     joints_actuated_optimum: int | None = None  # the preset's sparsest joints actuated
     joints: tuple[str, ...] = ()  # the robot's joint names, in the order of q and q̇
+    # every command the loop applied (both robots, since it started), by fallback
+    applied: dict[str, AppliedFigures] = field(default_factory=dict)
+    epoch: int = 0  # increments at every reset and session switch (records of before: stale)
+    serial: int = 0  # the loop's count of statuses: a larger one is newer
+    failure_counts: FailureReport | None = None  # the main robot's failed steps
 
 
 @dataclass(frozen=True)
@@ -152,6 +158,14 @@ class Stall(Command):
     ``seconds`` longer, holding the loop process busy."""
 
     seconds: float
+
+
+@dataclass(frozen=True)
+class SolveBudget(Command):
+    """Test hook (only with ``allow_stall``): each step's solve may take ``fraction`` × Ts of
+    wall time from now on (tiny: every step fails with ``time_limit``; None: no limit)."""
+
+    fraction: float | None
 
 
 @dataclass(frozen=True)

@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 from taskstack.server.sim.session import EXCEPTION_STATUS
 from taskstack.server.sim.telemetry import StepRecord
+from taskstack.tolerances import HARD_LEVEL_APPLIED
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,13 @@ class Metrics:
     hard_violation_max: float  # hard rows at the applied command, solved steps (rad, rad/s, –)
     hard_violation_by_task: dict[str, float]  # the same per hard task
     hard_violation_max_failed_steps: float  # the same over failed (safe-stop) steps
+    # per fallback (none / hard_level / brake): the steps that applied it and their max hard
+    # violation (the solved steps' figure is hard_violation_max)
+    fallback_steps: dict[str, int]
+    hard_violation_max_by_fallback: dict[str, float]
+    # applied commands off the hard level by more than HARD_LEVEL_APPLIED although it was not
+    # known infeasible at that state (every step's; a safe stop that should have held it)
+    hard_level_misses: int
     joint_limit_violation_max: float  # measured q outside the joint ranges [rad]
     velocity_command_max: float  # max |q̇_cmd| [rad/s]
     acceleration_command_max: float  # max |Δq̇_cmd|/ts [rad/s²] (first step from rest included)
@@ -140,6 +148,11 @@ def compute_metrics(
     statuses: dict[str, int] = {}
     for r in failed:
         statuses[r.status] = statuses.get(r.status, 0) + 1
+    kinds: dict[str, list[float]] = {}
+    for r in records:
+        kinds.setdefault(r.fallback, []).append(r.hard_violation)
+    misses = sum(1 for r in records if r.hard_satisfiable is not False
+                 and not r.hard_violation <= HARD_LEVEL_APPLIED)  # fmt: skip
     qd = np.array([r.qdot_cmd for r in records]) if n else np.zeros((0, 0))
     acc = 0.0
     if n:
@@ -171,6 +184,9 @@ def compute_metrics(
         hard_violation_max=_max([r.hard_violation for r in ok]),
         hard_violation_by_task=by_task,
         hard_violation_max_failed_steps=_max([r.hard_violation for r in failed]),
+        fallback_steps={k: len(v) for k, v in kinds.items()},
+        hard_violation_max_by_fallback={k: _max(v) for k, v in kinds.items()},
+        hard_level_misses=misses,
         joint_limit_violation_max=_max([r.joint_limit_violation for r in records]),
         velocity_command_max=float(np.abs(qd).max()) if n else 0.0,
         acceleration_command_max=acc,

@@ -8,10 +8,11 @@ Each control step (period ``ts`` from the stack's solver settings)::
 A session belongs to one thread. A new stack is compiled once (:meth:`Session.compile`),
 may be checked against the current state (:meth:`Session.check`) and is installed between
 two steps (:meth:`Session.install`), solved once at the current state so the first step that
-counts starts hot. A failed solve never stops the loop: the previous command is brought
-toward zero by at most the rate bound (``|Δq̇| ≤ q̈_max·Ts``), progress is frozen, the event
-is recorded and counted, and the next step tries again. Parts: :mod:`.plant` (MuJoCo),
-:mod:`.plan` (compile and check a stack), :mod:`.records` (telemetry glue).
+counts starts hot. A failed solve never stops the loop: the step applies the command of
+its hard level closest to the brake, or the brake itself when the hard level is infeasible
+(:mod:`.safe_stop`); progress is frozen, the event is recorded and counted, and the next step
+tries again. Parts: :mod:`.plant` (MuJoCo), :mod:`.plan` (compile and check a stack),
+:mod:`.records` (telemetry glue).
 """
 
 from __future__ import annotations
@@ -25,40 +26,44 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from taskstack.hlp.methods.dt_plan import dt_refusal
-from taskstack.hlp.result import SolveResult
-from taskstack.hlp.settings import Method, SolverSettings
+from taskstack.hlp.result import SolveResult, Status
+from taskstack.hlp.settings import SolverSettings
 from taskstack.hlp.solver import Solver
 from taskstack.presets import Preset
 from taskstack.robot import models
 from taskstack.server.sim import records
-from taskstack.server.sim.plan import Plan, StackRefused, check_rows, compile_plan, hard_conflict
+from taskstack.server.sim.plan import (
+    Plan,
+    StackRefused,
+    check_plan,
+    compile_plan,
+    fit_progress,
+    hard_conflict,
+    stack_settings,
+)
 from taskstack.server.sim.plant import Plant, SessionError
 from taskstack.server.sim.records import EXCEPTION_STATUS
+from taskstack.server.sim.safe_stop import (
+    Fallback,
+    HardLevelAnswer,
+    HardLevelLP,
+    brake,
+    name_conflict,
+)
 from taskstack.server.sim.telemetry import StepRecord, TelemetryBuffer
 from taskstack.stack import CompiledStack, StackDocument, StackState
 
 DEFAULT_EXCLUDED_JOINTS = ("turntable",)  # not "arm joints" for the joints-actuated count
 SOLVE_BUDGET = 0.4  # real time: the whole solve of a step may take this fraction of Ts
 PRIME_BUDGET = 1.0  # real time: a new stack/solver is first solved cold within this × Ts
+# real time: a failed step's hard-level LP may take this × Ts more (with the solve's, within Ts)
+SAFE_STOP_BUDGET = 0.4
 
 __all__ = [
-    "DEFAULT_EXCLUDED_JOINTS", "EXCEPTION_STATUS", "PRIME_BUDGET", "SOLVE_BUDGET", "Plan",
-    "Session", "SessionError", "SessionEvent", "StackRefused", "hard_conflict",
-    "stack_settings",
+    "DEFAULT_EXCLUDED_JOINTS", "EXCEPTION_STATUS", "PRIME_BUDGET", "SAFE_STOP_BUDGET",
+    "SOLVE_BUDGET", "Fallback", "Plan", "Session", "SessionError", "SessionEvent",
+    "StackRefused", "hard_conflict", "stack_settings",
 ]  # fmt: skip
-
-
-def stack_settings(doc: StackDocument, **overrides: Any) -> SolverSettings:
-    """The solver a stack document chooses, with the ``overrides`` that are not None.
-
-    The document's own γ is not among them: compiling the stack gives it to every level
-    without one, so the solver's default γ is only ever an override.
-    """
-    s = doc.solver
-    chosen = SolverSettings(s.method, s.regularization, s.qp_backend)
-    given = {k: v for k, v in overrides.items() if v is not None}
-    return chosen.replace(**given) if given else chosen
 
 
 @dataclass(frozen=True)
@@ -87,8 +92,13 @@ class Session:
             30 Hz does.
         solve_budget: wall-time budget of each step's solve as a fraction of Ts (a real-time
             loop: ``SOLVE_BUDGET``); an overrun is the status ``time_limit`` and the safe stop
-            acts. None: no wall-time limit, so a run's answers do not depend on machine load
-            (every solve is still bounded by its solver's iteration limits).
+            acts (its hard-level LP within ``SAFE_STOP_BUDGET``·Ts more). None: no wall-time
+            limit, so a run's answers do not depend on machine load (every solve is still
+            bounded by its solver's iteration limits).
+        first_version: the :attr:`version` of the first stack in force.
+
+    ``version`` counts the stacks that came into force (an install, a timeline segment, a
+    reset back to the preset's stack): each step's record carries the version it ran.
     """
 
     def __init__(
@@ -101,6 +111,7 @@ class Session:
         follow_timeline: bool = True,
         measure_every_step: bool = True,
         solve_budget: float | None = None,
+        first_version: int = 1,
     ) -> None:
         if preset.model not in models.MODEL_NAMES:
             raise SessionError(
@@ -124,9 +135,13 @@ class Session:
         self._primed: tuple[Any, Any] | None = None
         self._last: tuple[StepRecord, np.ndarray, np.ndarray] | None = None
         self._segment_plans: dict[int, Plan] = {}
+        self._hard_lp: tuple[Plan, HardLevelLP] | None = None  # the safe stop's, per plan
+        self._conflict: tuple[Plan, str, tuple[dict[str, Any], ...]] | None = None  # this streak's
         self._follow_timeline = follow_timeline and bool(preset.timeline)
         self._timeline = self._follow_timeline
         self._settings: SolverSettings | None = None
+        self.version = first_version - 1
+        self._versioned: Plan | None = None  # the plan ``version`` counts last
         self.reset()
 
     @property
@@ -148,33 +163,16 @@ class Session:
         return compile_plan(doc, self.robot, self.preset.initial_state, self.plant.timestep)
 
     def check(self, plan: Plan) -> None:
-        """Can ``plan`` run from the current state? Its rows are finite and of a sane size,
-        and its hard level is feasible now — unless the stack in force is infeasible too
-        (then refusing would not help the robot).
+        """Can ``plan`` run from the current state (its progress variables fitted to
+        ``plan``)? See :func:`.plan.check_plan`.
 
         Raises:
-            StackRefused: naming the level, the hard rows in conflict (irreducible set), or
-                ``solver.method`` when DT would refuse the stack's folded LP.
+            StackRefused: naming the level, the hard rows in conflict, or ``solver.method``.
         """
-        with np.errstate(all="ignore"):  # huge numbers are reported, not warned about
-            try:
-                problem = plan.stack.problem(self.stack_state())
-            except Exception as err:
-                msg = f"cannot build the rows: {type(err).__name__}: {err}"
-                raise StackRefused([("levels", msg)]) from None
-        check_rows(problem)
-        settings = self._effective(plan.document)
-        if settings.method == Method.DT:  # its folded LP doubles per level: refused, not run
-            why = dt_refusal(problem, regularization=settings.regularization)
-            if why is not None:
-                raise StackRefused([("solver.method", why)])
-        conflict = hard_conflict(plan.stack, problem)
-        if conflict and not hard_conflict(
-            self._plan.stack, self._plan.stack.problem(self.stack_state())
-        ):
-            names = ", ".join(str(r) for r in conflict)
-            raise StackRefused([("levels.0", f"the hard level is infeasible now: {names}")],
-                               conflict)  # fmt: skip
+        now = self.stack_state()
+        s = fit_progress(self._s, plan, self.preset.initial_state.s)
+        fitted = StackState(now.q, now.qdot_prev, s, now.t)
+        check_plan(plan, fitted, self._effective(plan.document), self._plan, now)
 
     def install(self, plan: Plan) -> None:
         """Run ``plan`` from now on (call between two steps); leaves the timeline."""
@@ -198,10 +196,17 @@ class Session:
         self._make_solver()
         return self.solver_settings
 
+    def set_solve_budget(self, fraction: float | None) -> None:
+        """Each step's solve may take ``fraction`` × Ts of wall time (None: no limit)."""
+        self.solve_budget = fraction
+        self._make_solver()
+
     def _set_plan(self, plan: Plan) -> None:
+        if plan is not self._versioned:
+            self._versioned = plan
+            self.version += 1
         self._plan = plan
-        start = self.preset.initial_state.s
-        self._s = {k: self._s.get(k, float(start.get(k, 0.0))) for k in plan.stack.layout.extra}
+        self._s = fit_progress(self._s, plan, self.preset.initial_state.s)
         self._make_solver()
 
     def _effective(self, doc: StackDocument) -> SolverSettings:
@@ -214,7 +219,8 @@ class Session:
             self._settings = settings
         budget = self.solve_budget
         self.solver.time_limit_s = None if budget is None else budget * self._plan.stack.ts
-        if self._primed != (self._plan, self.solver):
+        primed = self._primed
+        if primed is None or primed[0] is not self._plan or primed[1] is not self.solver:
             self._prime()
 
     def _prime(self) -> None:
@@ -252,6 +258,7 @@ class Session:
         self._qdot_prev = np.zeros(self.robot.nv)
         self._s = {k: float(v) for k, v in state.s.items()}
         self._last = None
+        self.telemetry.clear()  # no record of before the reset (``total`` keeps counting)
         if keep_stack:
             self._primed = None
             self._set_plan(self._plan)
@@ -351,8 +358,38 @@ class Session:
 
     def safe_command(self, qdot_prev: np.ndarray) -> np.ndarray:
         """The previous command brought toward zero by at most ``q̈_max·Ts`` per joint [rad/s]."""
-        step = self._plan.rate_limit * self.ts
-        return np.sign(qdot_prev) * np.maximum(np.abs(qdot_prev) - step, 0.0)
+        return brake(qdot_prev, self._plan.rate_limit, self.ts)
+
+    def _safe_stop(
+        self, problem: Any, res: SolveResult | None
+    ) -> tuple[np.ndarray, HardLevelAnswer | None]:
+        """A failed step's x: its hard level closest to the brake, else the brake (and the
+        hard-level LP's answer; None when it was not run)."""
+        layout = self._plan.stack.layout
+        target = np.zeros(layout.n)
+        target[: layout.nv] = self.safe_command(self._qdot_prev)
+        if problem is None:  # the rows could not be built
+            return target, None
+        if res is not None and res.status == Status.INFEASIBLE_HARD and res.infeasible_rows:
+            # the solver proved it (a conflicting set): no LP can meet the hard level
+            return target, HardLevelAnswer(None, False, "the hard level is infeasible", 0.0)
+        kept = self._hard_lp
+        if kept is None or kept[0] is not self._plan:
+            kept = self._hard_lp = (self._plan, HardLevelLP())
+        budget = None if self.solve_budget is None else SAFE_STOP_BUDGET * self.ts
+        try:
+            answer = kept[1].solve(problem, target, time_limit_s=budget)
+        except Exception as err:  # never let the loop die
+            answer = HardLevelAnswer(None, None, f"{type(err).__name__}: {err}", 0.0)
+        return (target if answer.x is None else answer.x), answer
+
+    def _conflict_names(self, res: SolveResult) -> tuple[str, tuple[dict[str, Any], ...]]:
+        """The message and named members of an infeasible hard level, once per failure
+        streak of a plan (:func:`.safe_stop.name_conflict`)."""
+        kept = self._conflict
+        if kept is None or kept[0] is not self._plan:
+            kept = self._conflict = (self._plan, *name_conflict(self._plan, res))
+        return kept[1], kept[2]
 
     # ----------------------------------------------------------------- the control step
     def step(self) -> StepRecord:
@@ -371,15 +408,23 @@ class Session:
         except Exception as err:  # never let the loop die
             message = f"{type(err).__name__}: {err}"
         ok = res is not None and res.x is not None
+        conflict: tuple[dict[str, Any], ...] = ()
+        failure = ""
         if ok:
-            x = res.x
+            x, fallback, satisfiable = res.x, Fallback.NONE, True
+            self._conflict = None
         else:
-            x = np.zeros(layout.n)
-            x[: layout.nv] = self.safe_command(self._qdot_prev)
+            x, answer = self._safe_stop(problem, res)
+            fallback = Fallback.BRAKE if answer is None or answer.x is None else Fallback.HARD_LEVEL
+            satisfiable = None if answer is None else answer.feasible
             message = message or (res.message if res is not None else "")
+            if res is not None and res.status == Status.INFEASIBLE_HARD:
+                message, conflict = self._conflict_names(res)
             self.failures += 1
             status = res.status.value if res is not None else EXCEPTION_STATUS
-            self._event("solve_failed", f"{status}: {message}")
+            why = f": {answer.message}" if answer is not None and answer.x is None else ""
+            failure = f"{status}: {message} (safe stop: {fallback.value}{why})"
+            self._event("solve_failed", failure)
         events, self._step_events = self._step_events, []
         qdot = x[: layout.nv]
         self.plant.command(qdot)
@@ -392,7 +437,9 @@ class Session:
         else:
             hard = plan.stack.hard_violation(x) if problem is not None else 0.0
         self.plant.advance(plan.substeps)
-        rec = self._record(res, q, v, x, t_control, t0, events, hard, message, derived)
+        safe = {"fallback": fallback.value, "hard_satisfiable": satisfiable, "conflict": conflict,
+                "failure": failure, "stack_version": self.version}  # fmt: skip
+        rec = self._record(res, q, v, x, t_control, t0, events, hard, message, {**derived, **safe})
         if problem is not None:
             self._last = (rec, q, x)
         self.telemetry.append(rec)

@@ -12,8 +12,10 @@ from __future__ import annotations
 import threading
 from collections import deque
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from taskstack.tolerances import HARD_LEVEL_APPLIED
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -60,6 +62,18 @@ class StepRecord:
         measured: the derived figures (``distances``, ``frame_velocity_*``,
             ``hard_violation_by_task``, ``joint_limit_violation``) are filled in; a live loop
             computes them only for the records it publishes (``Session.measured``).
+        fallback: which command was applied: ``none`` (the solver's), ``hard_level`` (a
+            failed step's hard level solved alone, closest to the brake) or ``brake``
+            (:mod:`taskstack.server.sim.safe_stop`).
+        hard_satisfiable: the hard level could be met at this step's state (True when
+            solved or when the hard-level fallback found a command; False when infeasible;
+            None when unknown: the rows could not be built or the fallback's LP failed).
+        conflict: an infeasible hard level's members, ``{task, row, joint, message}``
+            (named by task and joint; the same for every step of a failure streak).
+        failure: why the solve failed — status, message, the safe stop that acted — as its
+            ``solve_failed`` event says it (``""`` when solved).
+        stack_version: the version of the stack this step ran (the session's count of the
+            stacks that came into force; the live loop's stack version).
     """
 
     step: int
@@ -89,6 +103,11 @@ class StepRecord:
     solves: int = 0  # LP/QP solves of the step (adaptive test solves included)
     verification: str | None = None  # adaptive WLP: verified / corrected / slp_fallback
     measured: bool = False
+    fallback: str = "none"
+    hard_satisfiable: bool | None = None
+    conflict: tuple[dict[str, Any], ...] = ()
+    failure: str = ""
+    stack_version: int = 0
 
     def __post_init__(self) -> None:
         for name in ("q", "qdot_meas", "qdot_cmd"):
@@ -135,7 +154,39 @@ class StepRecord:
             "solves": self.solves,
             "verification": self.verification,
             "measured": self.measured,
+            "fallback": self.fallback,
+            "hard_satisfiable": self.hard_satisfiable,
+            "conflict": [dict(c) for c in self.conflict],
+            "failure": self.failure,
+            "stack_version": self.stack_version,
         }
+
+
+@dataclass(frozen=True)
+class AppliedFigures:
+    """The commands applied with one fallback (``none``, ``hard_level``, ``brake``)."""
+
+    steps: int
+    hard_violation_max: float  # max hard violation at the applied command (StepRecord's)
+    misses: int  # off the hard level by > HARD_LEVEL_APPLIED, not known infeasible there
+
+
+class AppliedTally:
+    """Every applied command counted by fallback (what the soak holds to its target)."""
+
+    def __init__(self) -> None:
+        self._figures: dict[str, list[float]] = {}  # fallback → [steps, max violation, misses]
+
+    def add(self, rec: StepRecord) -> None:
+        f = self._figures.setdefault(rec.fallback, [0, 0.0, 0])
+        f[0] += 1
+        v = rec.hard_violation
+        f[1] = max(f[1], v) if v == v else f[1]  # (NaN: no x to measure)
+        f[2] += rec.hard_satisfiable is not False and not v <= HARD_LEVEL_APPLIED
+
+    def figures(self) -> dict[str, AppliedFigures]:
+        return {k: AppliedFigures(int(n), float(v), int(m))
+                for k, (n, v, m) in self._figures.items()}  # fmt: skip
 
 
 class TelemetryBuffer:

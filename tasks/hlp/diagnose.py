@@ -8,10 +8,12 @@ row, each variable's box, each variable's rate box — are the candidates. Two s
    that proof (a Farkas certificate): they alone are infeasible. A zero minimum means the hard
    level is feasible and the method failed numerically.
 2. *Deletion filter* over that subset: drop one constraint at a time (its bounds opened in a
-   kept HiGHS model) and keep it dropped if the rest stays infeasible. What remains is
+   kept HiGHS model) and keep it dropped if the rest stays infeasible; then each kept one is
+   dropped once more from the final set, which must turn feasible. What remains is
    irreducible — every constraint in it is needed for the contradiction — not merely the rows
-   one least-violation point happens to break. The filter is bounded (``IIS_MAX_SOLVES``);
-   past it the (still infeasible, maybe not minimal) subset is returned and says so.
+   one least-violation point happens to break. A candidate whose own bounds cross is that
+   conflict alone. The filter is bounded (``IIS_MAX_SOLVES``); past it the (still
+   infeasible, maybe not minimal) subset is returned and says so.
 """
 
 from __future__ import annotations
@@ -74,6 +76,9 @@ def conflicting_set(
     m, n = A.shape
     if m == 0:
         return Conflict((), True)
+    empty = np.flatnonzero(lb > ub)
+    if empty.size:  # a row or box with crossed bounds contradicts itself
+        return Conflict((refs[int(empty[0])],), True)
     # Stage 1: elastic filter. Columns [x | p | q].
     M = np.hstack([A, np.eye(m), -np.eye(m)])
     c = np.concatenate([np.zeros(n), np.ones(2 * m)])
@@ -86,25 +91,62 @@ def conflicting_set(
     if sol.objective <= 10 * LP_PRIMAL_FEASIBILITY:
         return Conflict((), True)
     support = list(np.flatnonzero(np.abs(elastic.row_duals()) > IIS_DUAL_TOL))
-    # Stage 2: deletion filter on the support, one kept model with rows opened/closed.
-    lp = HighsLP()
-    opened_lb, opened_ub = np.full(m, -np.inf), np.full(m, np.inf)
-    cur_lb, cur_ub = opened_lb.copy(), opened_ub.copy()
-    cur_lb[support], cur_ub[support] = lb[support], ub[support]
-    lp.load(LinearModel(np.zeros(n), A, cur_lb, cur_ub, np.full(n, -np.inf), np.full(n, np.inf)))
-    if lp.solve().status != BackendStatus.INFEASIBLE:  # the support alone must be infeasible
+    # Stage 2: deletion filter, one kept model with rows opened/closed; HiGHS decides every
+    # test (no kept-basis shortcut: a verdict here is a feasibility proof, not a hot start).
+    lp = _Feasibility(A, lb, ub, support)
+    if not lp.infeasible():  # the support alone must be infeasible
         support = list(range(m))
-        lp.set_row_bounds(np.arange(m), lb, ub)
-    kept: list[int] = []
-    solves = 0
-    for pos, j in enumerate(support):
-        if solves >= max_solves:
-            kept += support[pos:]
-            return Conflict(tuple(refs[i] for i in sorted(kept)), False)
-        lp.set_row_bounds([j], [-np.inf], [np.inf])
-        solves += 1
-        if lp.solve().status == BackendStatus.INFEASIBLE:
-            continue  # not needed: leave it open
-        lp.set_row_bounds([j], [lb[j]], [ub[j]])
-        kept.append(j)
+        lp.close(support)
+    kept = lp.delete(support, max_solves)
+    if kept is None:
+        return Conflict(tuple(refs[i] for i in sorted(lp.closed)), False)
     return Conflict(tuple(refs[i] for i in sorted(kept)), True)
+
+
+class _Feasibility:
+    """``lb ≤ A x ≤ ub`` over the *closed* rows (the others opened to ±∞), kept in HiGHS."""
+
+    def __init__(self, A: np.ndarray, lb: np.ndarray, ub: np.ndarray, closed: list[int]):
+        m, n = A.shape
+        self.lb, self.ub = lb, ub
+        self.closed = set(closed)
+        cur_lb, cur_ub = np.full(m, -np.inf), np.full(m, np.inf)
+        cur_lb[closed], cur_ub[closed] = lb[closed], ub[closed]
+        self.lp = HighsLP(check_basis=False)
+        self.lp.load(LinearModel(np.zeros(n), A, cur_lb, cur_ub, np.full(n, -np.inf),
+                                 np.full(n, np.inf)))  # fmt: skip
+        self.solves = 0
+
+    def infeasible(self) -> bool:
+        self.solves += 1
+        return self.lp.solve().status == BackendStatus.INFEASIBLE
+
+    def open(self, j: int) -> None:
+        self.lp.set_row_bounds([j], [-np.inf], [np.inf])
+        self.closed.discard(j)
+
+    def close(self, rows: list[int]) -> None:
+        self.lp.set_row_bounds(np.asarray(rows), self.lb[rows], self.ub[rows])
+        self.closed.update(rows)
+
+    def delete(self, members: list[int], max_solves: int) -> list[int] | None:
+        """The deletion filter over ``members`` (all closed, infeasible together), then every
+        kept member tested once more against the final set; None past ``max_solves``."""
+        for j in members:
+            if self.solves >= max_solves:
+                return None
+            self.open(j)
+            if not self.infeasible():
+                self.close([j])  # needed: the rest is feasible without it
+        changed = True
+        while changed:  # each member's removal must leave the *final* set feasible
+            changed = False
+            for j in sorted(self.closed):
+                if self.solves >= max_solves:
+                    return None
+                self.open(j)
+                if self.infeasible():
+                    changed = True  # not needed after all: leave it open
+                else:
+                    self.close([j])
+        return sorted(self.closed)

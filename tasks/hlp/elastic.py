@@ -67,8 +67,8 @@ class ElasticLP(ElasticStructure):
             # derived from it, is fixed with the plan.
             self.Q = np.eye(self.n) if l2_Q is None else np.array(l2_Q, dtype=float)
         self._Q_identity = self.Q is not None and l2_Q is None  # ½xᵀQx is ½‖x‖²: one dot
-        # ‖Q‖₂ (an SVD): the ℓ2 term's gradient bound per unit of x, fixed with the plan.
-        self.Q_norm = 0.0 if self.Q is None else float(np.linalg.norm(self.Q, 2))
+        # ‖Q‖₂: the ℓ2 term's gradient bound per unit of x, fixed with the plan.
+        self.Q_norm = 0.0 if self.Q is None else _spectral_norm(self.Q, self._Q_identity)
         self._compile(problem, grow_from)
         if not self.refresh(problem, rate_bounds):  # pragma: no cover - compiled from it
             raise AssertionError("a problem does not fit the structure compiled from it")
@@ -390,3 +390,14 @@ class ElasticLP(ElasticStructure):
         H[: self.n, : self.n] = l2_scale * self.Q
         m = self.model
         return LinearModel(c, m.A, m.row_lb, m.row_ub, m.col_lb, m.col_ub, H)
+
+
+def _spectral_norm(Q: np.ndarray, identity: bool) -> float:
+    """``‖Q‖₂`` of a symmetric ``Q``: 1 for the identity, the largest ``|Q_ii|`` for a diagonal
+    one, else the largest ``|λ|`` (``eigvalsh``; ``norm(Q, 2)``'s SVD took seconds at n = 2000)."""
+    if identity:
+        return 1.0
+    d = np.abs(np.diagonal(Q))
+    if np.count_nonzero(Q) == np.count_nonzero(d):
+        return float(d.max(initial=0.0))
+    return float(np.abs(np.linalg.eigvalsh(Q)).max(initial=0.0))

@@ -30,21 +30,33 @@ def zero_row_conflict(r: int) -> HardInfeasible:
 def crossing(
     problem: HierarchicalProblem, rate_bounds: RateBounds | None, lo: np.ndarray, hi: np.ndarray
 ) -> HardInfeasible:
-    """Name the bounds and singleton rows that cross for the first variable with ``lo > hi``."""
+    """An irreducible conflict for the first variable with ``lo > hi``.
+
+    On one variable every source is an interval ``[c_lo, c_hi]``, so the conflict is exact: a
+    source whose own interval is empty alone, else the source of the largest lower bound with
+    the source of the smallest upper bound. Dropping either leaves one interval, not empty.
+    """
     i = int(np.flatnonzero(lo > hi)[0])
     cands: list[tuple[RowRef, float, float]] = []
     if np.isfinite(problem.x_lb[i]) or np.isfinite(problem.x_ub[i]):
-        cands.append((RowRef(Block.BOUNDS, i), problem.x_lb[i], problem.x_ub[i]))
+        cands.append((RowRef(Block.BOUNDS, i), float(problem.x_lb[i]), float(problem.x_ub[i])))
     if rate_bounds is not None:
         rlo, rhi = rate_bounds.box()
-        cands.append((RowRef(Block.RATE_BOUNDS, i), rlo[i], rhi[i]))
+        cands.append((RowRef(Block.RATE_BOUNDS, i), float(rlo[i]), float(rhi[i])))
     A = problem.hard.A
     for r in np.flatnonzero((np.count_nonzero(A, axis=1) == 1) & (A[:, i] != 0.0)):
         a = A[r, i]
-        b = (problem.hard.lb[r] / a, problem.hard.ub[r] / a)
-        cands.append((RowRef(Block.HARD, int(r)), min(b), max(b)))
-    # Keep only the sources whose own bound takes part in the crossing.
-    tight = [ref for ref, c_lo, c_hi in cands if np.isclose(c_lo, lo[i]) or np.isclose(c_hi, hi[i])]
-    rows = tight or [ref for ref, _, _ in cands]
+        b_lo, b_hi = problem.hard.lb[r] / a, problem.hard.ub[r] / a
+        if a < 0:
+            b_lo, b_hi = b_hi, b_lo
+        cands.append((RowRef(Block.HARD, int(r)), float(b_lo), float(b_hi)))
+    empty = [ref for ref, c_lo, c_hi in cands if c_lo > c_hi]
+    if empty:
+        rows = empty[:1]
+        lo_i, hi_i = next((c_lo, c_hi) for ref, c_lo, c_hi in cands if ref == rows[0])
+    else:
+        ref_lo, lo_i, _ = max(cands, key=lambda c: c[1])
+        ref_hi, _, hi_i = min(cands, key=lambda c: c[2])
+        rows = [ref_lo, ref_hi]
     names = " and ".join(str(r) for r in rows)
-    return HardInfeasible(rows, f"x[{i}] must lie in [{lo[i]:.6g}, {hi[i]:.6g}]: {names} conflict")
+    return HardInfeasible(rows, f"x[{i}] must lie in [{lo_i:.6g}, {hi_i:.6g}]: {names} conflict")

@@ -147,3 +147,53 @@ def make_hierarchy(
     return HierarchicalProblem(
         n=n, levels=tuple(levels), hard=hard, x_lb=np.full(n, -box), x_ub=np.full(n, box)
     )
+
+
+def hard_lexls_problem(seed: int | np.random.Generator, *, max_n: int = 12) -> HierarchicalProblem:
+    """Hierarchies built to break lexicographic least squares, each case on purpose.
+
+    2–7 relaxable levels on ``n ≤ max_n`` variables, each level one of: a rank-deficient block
+    (dependent rows), equalities with a tiny entry (``±1e-19…1e-12`` relative to the row: a
+    column, never a zero), a copy of a higher level's rows with other targets (a pose split over
+    levels, the same frame twice), inequalities (one- and two-sided); every level scaled by
+    ``10^U(−6, 6)``. The hard level (a box, sometimes rows) holds at a random point.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, max_n + 1))
+    x0 = rng.uniform(-1.0, 1.0, n)
+    mh = int(rng.integers(0, 3))
+    Ah = rng.standard_normal((mh, n))
+    hard = Rows(Ah, Ah @ x0 - rng.uniform(0.0, 1.0, mh), Ah @ x0 + rng.uniform(0.0, 1.0, mh))
+    raw: list[np.ndarray] = []
+    levels = []
+    for k in range(int(rng.integers(2, 8))):
+        kind = int(rng.integers(0, 4)) if raw else int(rng.choice([0, 1, 3]))
+        m = int(rng.integers(1, 5))
+        if kind == 0:  # dependent rows: rank < m
+            r = int(rng.integers(1, max(1, min(m, n) - 1) + 1))
+            A = rng.standard_normal((m, r)) @ rng.standard_normal((r, n))
+        elif kind == 1:  # tiny entries: relative, not absolute
+            A = rng.standard_normal((m, n))
+            A[rng.random((m, n)) < 0.3] = 0.0
+            mask = rng.random((m, n)) < 0.2
+            A[mask] = rng.choice([-1.0, 1.0], mask.sum()) * 10.0 ** rng.uniform(
+                -19, -12, mask.sum()
+            )
+        elif kind == 2:  # the same rows as a higher level, other targets
+            src = raw[int(rng.integers(len(raw)))]
+            A = src[rng.permutation(src.shape[0])[: min(m, src.shape[0])]]
+            m = A.shape[0]
+        else:
+            A = rng.standard_normal((m, n))
+        raw.append(A)
+        ineq = rng.random(m) < (0.6 if kind == 3 else 0.25)
+        side = rng.integers(0, 2, m)
+        centre = A @ rng.uniform(-3.0, 3.0, n)
+        lb = np.where(ineq & (side == 0), -np.inf, np.where(ineq, centre - 0.3, centre))
+        ub = np.where(ineq, centre, centre)
+        s = 10.0 ** rng.uniform(-6.0, 6.0)
+        levels.append(Level(f"L{k + 1}", Rows(s * A, s * lb, s * ub)))
+    box = float(rng.uniform(1.5, 5.0))
+    return HierarchicalProblem(
+        n=n, levels=tuple(levels), hard=hard, x_lb=np.full(n, -box), x_ub=np.full(n, box)
+    )

@@ -42,6 +42,16 @@ class TaskRow(NamedTuple):
         return f"{self.task}[{self.row}]"
 
 
+class BoundSource(NamedTuple):
+    """Row ``row`` of bound task ``task`` on one column, and its ``[lo, hi]`` at the last
+    :meth:`CompiledStack.fill` [units of x]."""
+
+    task: Task
+    row: int
+    lo: float
+    hi: float
+
+
 @dataclass(frozen=True)
 class CompiledLevel:
     name: str
@@ -125,6 +135,14 @@ class CompiledStack:
         ]
         self._bound_owners = [name for name, _ in owning]
         self._bound_starts = np.array([start for _, start in owning], dtype=np.intp)
+        # Who wrote what, for conflict reports (built once): the filled problem's hard rows
+        # and, per column, the bound-buffer entries that bound it.
+        self._filled_rows = [(t, k) for t in self._hard_rows.tasks for k in range(t.m)]
+        self._column_entries: list[list[tuple[Task, int, int]]] = [[] for _ in range(n)]
+        for t, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
+            for k, pos in enumerate(range(sl.start, sl.stop)):
+                self._column_entries[int(self._bound_cols[pos])].append((t, k, pos))
+        self.last_state: StackState | None = None  # the state of the last problem built
         levels, start = [], 0
         for lvl in self.levels:
             sl = slice(start, start + lvl.m)
@@ -165,8 +183,27 @@ class CompiledStack:
             r -= task.m
         raise IndexError(f"the hard level has {self.hard.m} rows")
 
+    def filled_row_owner(self, r: int) -> tuple[Task, int]:
+        """The task and its row behind hard row ``r`` of :meth:`fill`'s problem."""
+        return self._filled_rows[r]
+
+    def bound_sources(self, col: int) -> list[BoundSource]:
+        """The bound tasks' entries on column ``col`` of :meth:`fill`'s box, as last filled."""
+        lo, hi = self._bound_lo, self._bound_hi
+        return [BoundSource(t, k, float(lo[p]), float(hi[p]))
+                for t, k, p in self._column_entries[col]]  # fmt: skip
+
+    def column_name(self, col: int) -> str:
+        """``q̇[joint]`` or ``ṡ[variable]`` for column ``col`` of x."""
+        nv = self.layout.nv
+        if col >= nv:
+            return f"ṡ[{self.layout.extra[col - nv]}]"
+        names = {self.robot.joint_velocity_index(j): j for j in self.robot.joint_names}
+        return f"q̇[{names.get(col, col)}]"
+
     def context(self, state: StackState, anchors: dict[str, Pose] | None = None) -> Context:
         """Update the robot at ``state.q`` (once) and return the step's context."""
+        self.last_state = state
         return Context.create(self.robot, self.layout, state, self.ts, anchors)
 
     def rows_at(self, ctx: Context) -> tuple[Rows, list[Rows]]:

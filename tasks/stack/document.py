@@ -21,7 +21,7 @@ from taskstack.robot.robot import Robot
 from taskstack.stack.task import TaskSpec
 
 _NOT_TASK_MODULES = {"document", "build", "normalize", "context", "task", "limit", "edits",
-                     "drawing"}  # fmt: skip
+                     "drawing", "conflict"}  # fmt: skip
 
 
 def _walk(cls: type) -> Iterator[type]:
@@ -78,7 +78,7 @@ class StackSolverSection(BaseModel):
     qp_backend: QPBackend = QPBackend.DAQP  # QP solver of hqp and the ℓ2 steps
     ts: Annotated[float, Field(gt=0.0, le=MAX_TS, allow_inf_nan=False)] = 0.005  # [s] period
     # [rad/s²] |q̇ − q̇_prev| ≤ rate_bound·ts on every joint, hard, when set
-    rate_bound: Annotated[float, Field(ge=0.0, le=MAX_MAGNITUDE, allow_inf_nan=False)] | None = None
+    rate_bound: Annotated[float, Field(gt=0.0, le=MAX_MAGNITUDE, allow_inf_nan=False)] | None = None
     gamma: Annotated[float, Field(gt=0.0, le=MAX_GAMMA, allow_inf_nan=False)] | None = None
 
 

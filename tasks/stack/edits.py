@@ -8,7 +8,8 @@ document (``levels.2.tasks.0.gain``) or as the edit's own arguments (``task``, `
 ``index``) — the API prefixes them with where they came from (``body.``, ``path.``).
 
 Levels are numbered as in the document: 0 is the hard level, 1… the relaxable ones, highest
-priority first. A relaxable level left empty by a move disappears; the hard level always stays.
+priority first. A relaxable level a move leaves empty disappears (only that one: other empty
+levels, e.g. one just added, stay); the hard level always stays.
 """
 
 from __future__ import annotations
@@ -95,7 +96,8 @@ def move_task(doc: StackDocument, task: str, level: int, index: int | None = Non
     if not 0 <= index <= len(target):
         raise invalid("index", f"must be between 0 and {len(target)}, got {index}")
     target.insert(index, spec)
-    data["levels"] = [lv for k, lv in enumerate(levels) if k == 0 or lv["tasks"]]
+    if li != 0 and not levels[li]["tasks"]:  # the level the task left, nothing else
+        del levels[li]
     return validated(data)
 
 

@@ -7,9 +7,10 @@ The letter's continuity constraint on the control action. Rows (one per joint, [
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field
 from taskstack.robot.robot import Robot
 from taskstack.stack.context import Context
 from taskstack.stack.limit import SymmetricJointLimitSpec, SymmetricJointLimitTask
@@ -28,10 +29,15 @@ class JointAccelerationLimitTask(SymmetricJointLimitTask):
         return self.iv, self.limit
 
 
+_Positive = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
+
+
 class JointAccelerationLimitSpec(SymmetricJointLimitSpec):
     """``type: joint_acceleration_limit``; ``limit`` [rad/s²] defaults to the robot's ``a_max``."""
 
     type: Literal["joint_acceleration_limit"]
+    # [rad/s²] > 0: a zero rate holds every joint at its last velocity for good
+    limit: _Positive | list[_Positive] | None = None
     task_class = JointAccelerationLimitTask
 
     def robot_default(self, robot: Robot) -> np.ndarray:

@@ -18,11 +18,12 @@ from collections.abc import Sequence
 from typing import Annotated, Literal
 
 import numpy as np
-from pydantic import Field
+from pydantic import Field, ValidationInfo, model_validator
+from taskstack.errors import FieldError
 from taskstack.hlp.problem import Rows
 from taskstack.robot.robot import Robot
 from taskstack.stack.context import Context, VariableLayout
-from taskstack.stack.limit import JointTask, JointTaskSpec, per_joint
+from taskstack.stack.limit import JointTask, JointTaskSpec, number, per_joint
 
 
 class JointPositionLimitTask(JointTask):
@@ -106,6 +107,24 @@ class JointPositionLimitSpec(JointTaskSpec):
     upper: float | list[float] | None = None  # [rad]
     brake_acceleration: _Positive | list[_Positive] | None = None  # [rad/s²] None: letter's rows
 
+    @model_validator(mode="after")
+    def _ordered(self, info: ValidationInfo) -> JointPositionLimitSpec:
+        """``lower ≤ upper`` on every joint (a side left out is the robot's, when known)."""
+        robot = (info.context or {}).get("robot")
+        joints = self.joints if self.joints is not None else (
+            list(robot.joint_names) if robot is not None else None)  # fmt: skip
+        count = next((len(v) for v in (self.lower, self.upper, joints) if isinstance(v, list)),
+                     1)  # fmt: skip
+        for k in range(count):
+            lo, lo_field = _side(self.lower, "lower", k, robot, joints, "q_min")
+            hi, hi_field = _side(self.upper, "upper", k, robot, joints, "q_max")
+            if lo is not None and hi is not None and lo > hi:
+                joint = joints[k] if joints is not None and k < len(joints) else str(k)
+                field = hi_field if isinstance(self.upper, list) else lo_field
+                why = f"{self.name}[{joint}]: lower {number(lo)} > upper {number(hi)}"
+                raise FieldError(field, why)
+        return self
+
     def make(self, robot: Robot, layout: VariableLayout) -> JointPositionLimitTask:
         joints = self.joint_list(robot)
         iv = np.array([robot.joint_velocity_index(j) for j in joints], dtype=int)
@@ -119,3 +138,15 @@ class JointPositionLimitSpec(JointTaskSpec):
             None if self.brake_acceleration is None
             else per_joint(self.brake_acceleration, robot.a_max, iv),
         )  # fmt: skip
+
+
+def _side(value: float | list[float] | None, field: str, k: int, robot: Robot | None,
+          joints: list[str] | None, default: str) -> tuple[float | None, str]:  # fmt: skip
+    """Joint ``k``'s bound on one side and the field it comes from (None: not known here)."""
+    if isinstance(value, list):
+        return (value[k] if k < len(value) else None), f"{field}.{k}"
+    if value is not None:
+        return float(value), field
+    if robot is None or joints is None or k >= len(joints) or joints[k] not in robot.joint_names:
+        return None, field
+    return float(getattr(robot, default)[robot.joint_velocity_index(joints[k])]), field

@@ -81,6 +81,12 @@ def per_joint(value: float | Sequence[float] | None, default: np.ndarray, iv: np
     return arr.copy()
 
 
+def number(v: float) -> str:
+    """``v`` in a message: six significant digits, ``1.0`` rather than ``1``."""
+    text = f"{v:.6g}"
+    return text if any(c in text for c in ".einf") else f"{text}.0"
+
+
 NonNegative = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
 
 

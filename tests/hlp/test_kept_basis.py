@@ -163,3 +163,38 @@ def test_a_model_highs_rejects_is_an_error_even_with_a_kept_basis() -> None:
     c[0] = 1e21  # HiGHS: an infinite cost
     lp.load(LinearModel(c, model.A, model.row_lb, model.row_ub, model.col_lb, model.col_ub))
     assert not lp.solve().kept_basis
+
+
+@pytest.mark.parametrize("where", ["row", "column"])
+def test_a_bound_gone_infinite_under_a_nonbasic_variable_is_rejected_silently(where: str) -> None:
+    """A nonbasic row or column whose bound became infinite since its basis was optimal (a
+    limit switched off between two steps) is not checked through its infinite value: the
+    basis is rejected without a numpy warning and HiGHS finds the optimum."""
+    rng = np.random.default_rng(2024)
+    changed = 0
+    for _ in range(40):
+        model = random_lp(rng)
+        lp = HighsLP()
+        lp.load(model)
+        assert lp.solve().status == BackendStatus.OPTIMAL
+        basis = lp.basis()
+        status = np.array(basis.row_status if where == "row" else basis.col_status, np.int8)
+        lower = np.flatnonzero(status == 0)  # nonbasic at its lower bound
+        if lower.size == 0:
+            continue
+        j = int(lower[0])
+        bounds = model.row_lb if where == "row" else model.col_lb
+        bounds = bounds.copy()
+        bounds[j] = -np.inf
+        new = LinearModel(model.c, model.A,
+                          bounds if where == "row" else model.row_lb, model.row_ub,
+                          bounds if where == "column" else model.col_lb,
+                          model.col_ub)  # fmt: skip
+        lp.load(new)
+        sol = lp.solve()  # a RuntimeWarning here fails the test (pyproject filterwarnings)
+        changed += 1
+        assert not sol.kept_basis
+        fresh = HighsLP(check_basis=False)
+        fresh.load(new)
+        assert sol.status == fresh.solve().status
+    assert changed >= 10

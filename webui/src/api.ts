@@ -26,6 +26,7 @@ export type LPPattern = Schemas["LPPattern"];
 export type ConflictRow = Schemas["ConflictRow"];
 export type ErrorResponse = Schemas["ErrorResponse"];
 export type TelemetryRecord = Schemas["TelemetryRecord"];
+export type FailureReport = Schemas["FailureReportModel"];
 export type Robot = "main" | "ghost";
 
 type Verb = "get" | "put" | "post" | "patch" | "delete";

@@ -2,7 +2,7 @@
  *  `TelemetryMessage` (server/api/ws_models.py; the server's tests hold live messages to it).
  *  It is written here by hand because its fields are *absent* until known (before the first
  *  step, while the ghost is off), which the generated types render as present-but-null. */
-import type { Method, QPBackend, Regularization, TelemetryRecord, Verification } from "./api";
+import type { FailureReport, Method, QPBackend, Regularization, TelemetryRecord, Verification } from "./api";
 
 type StepFields = Pick<
   TelemetryRecord,
@@ -23,6 +23,10 @@ type StepFields = Pick<
   | "qdot_cmd"
   | "qdot_meas"
   | "solves"
+  | "fallback"
+  | "hard_satisfiable"
+  | "conflict"
+  | "stack_version"
 >;
 
 export interface StepMessage extends Partial<StepFields> {
@@ -57,5 +61,11 @@ export interface TelemetryMessage extends StepMessage {
   joints_actuated_optimum?: number | null;
   /** the robot's joint names, in the order of q, qdot_cmd and qdot_meas */
   joints?: string[];
+  /** every command the loop applied, by fallback: steps, max hard violation, misses */
+  applied?: Record<string, { steps: number; hard_violation_max: number | null; misses: number }>;
+  /** increments at every reset and preset switch */
+  epoch?: number;
+  /** failed steps of robot A: last minute, since the session and the server started */
+  failure_counts?: FailureReport | null;
   ghost?: GhostMessage;
 }

@@ -51,7 +51,11 @@ describe("reading the stack", () => {
   });
 
   it("groups conflicting rows by task", () => {
-    const m = conflictByTask([{ task: "v", row: 8 }, { task: "a", row: 8 }, { task: "v", row: 3 }]);
+    const m = conflictByTask([
+      { task: "v", row: 8, joint: null, message: null },
+      { task: "a", row: 8, joint: null, message: null },
+      { task: "v", row: 3, joint: null, message: null },
+    ]);
     expect([...m]).toEqual([["v", [8, 3]], ["a", [8]]]);
   });
 

@@ -148,6 +148,11 @@ class KeptBasis:
         if bounds is None:
             bounds = np.concatenate([lb, ub, _ZERO])
         u = bounds.take(self._src)  # nonbasic values, basic 0
+        # A nonbasic variable on a bound HiGHS reads as infinite (≥ 1e20: a limit switched
+        # off since the basis was optimal) or NaN: not a vertex of this LP. Tested before the
+        # solve, so no infinity enters a product (0·inf would be NaN).
+        if not _finite(u):
+            return None
         z = u[:ncol]
         target = u.take(self._row_vars)  # the bounds the nonbasic rows sit on
         M = A.take(self._square).reshape(k, k)  # (A is C-contiguous: flat indices)
@@ -155,20 +160,22 @@ class KeptBasis:
         if info != 0:
             return None
         zb, _ = lapack.dgetrs(lu, piv, target - (A @ z).take(rows))
+        if not _finite(zb):  # a factor singular to rounding: huge or non-finite values
+            return None
         z[bc] = zb
         np.dot(A, z, out=u[ncol:])
-        # One test for every value HiGHS would read as infinite (≥ 1e20), NaN included: an
-        # infinite bound a nonbasic variable sits on reaches u through the solve.
-        if not u @ u < _HUGE**2:
+        if not _finite(u[ncol:]):  # a row activity HiGHS would read as infinite
             return None
         out = np.maximum(lb - u, u - ub)  # primal infeasibility of every variable
         res = np.abs(u.take(self._row_vars) - target)  # nonbasic rows off their bound
         if out[out.argmax()] > ptol or res[res.argmax()] > ptol:
             return None
-        if not c @ c < _HUGE**2:
+        if not _finite(c):
             return None  # HiGHS reads a cost ≥ 1e20 as infinite
         y = np.zeros(nrow)
         y[rows], _ = lapack.dgetrs(lu, piv, c.take(bc), trans=1)
+        if not _finite(y):
+            return None
         g = np.concatenate([c - A.T @ y, y])  # reduced costs of columns; a row's is its dual
         # A fixed variable (or an equality row) takes either sign.
         open_sign = np.where(lb == ub, 0.0, self.sign)
@@ -219,3 +226,9 @@ class KeptBasis:
 
 _ZERO = np.zeros(1)
 _HUGE = 1e20  # HiGHS's infinite bound and cost: larger numbers are not checked here
+
+
+def _finite(v: np.ndarray) -> bool:
+    """Every entry of ``v`` below HiGHS's infinity in magnitude (False for a NaN): two
+    reductions, no temporary and no floating-point warning."""
+    return bool(v.min(initial=0.0) > -_HUGE and v.max(initial=0.0) < _HUGE)

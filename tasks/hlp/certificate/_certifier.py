@@ -2,6 +2,7 @@
 
 One HiGHS LP per level that zero multipliers do not already prove (:mod:`._highs_lp`); the
 duals are projected onto the sign conditions so that :func:`verify` accepts them exactly.
+Least-squares answers (hqp) take :mod:`._qp_certifier`.
 """
 
 from __future__ import annotations
@@ -12,14 +13,17 @@ from typing import Any
 import numpy as np
 from taskstack.hlp.certificate._form import StackForm, certified_steps, stack_form
 from taskstack.hlp.certificate._highs_lp import CertificateLP
+from taskstack.hlp.certificate._qp_certifier import certify_least_squares
 from taskstack.hlp.certificate._schema import (
     L2_STEP,
+    LEAST_SQUARES,
+    LEXICOGRAPHIC_L1,
     LP_LEVEL,
     Certificate,
     CertifyError,
     LevelCertificate,
 )
-from taskstack.hlp.certificate._verifier import check_level
+from taskstack.hlp.certificate._verifier import check_level, hierarchy_of
 from taskstack.hlp.problem import HierarchicalProblem, Rows, row_violation
 from taskstack.hlp.result import SolveResult
 from taskstack.hlp.settings import RateBounds, Regularization
@@ -35,6 +39,7 @@ def certify(
     rate_bounds: RateBounds | None = None,
     regularization: Regularization | str = Regularization.NONE,
     l2_Q: np.ndarray | None = None,
+    hierarchy: str = LEXICOGRAPHIC_L1,
 ) -> Certificate:
     """Multipliers proving each level of ``x`` optimal, computed with HiGHS post hoc.
 
@@ -46,6 +51,10 @@ def certify(
     x was found: for an x that is not optimal the certificate's gap says by how much a level
     could improve, and :func:`verify` fails it.
 
+    ``hierarchy="least_squares"`` certifies hqp's claim instead: each level's ``½‖r_k‖²`` in
+    turn (its last non-zero level damped by ``HQP_DAMPING·½xᵀQx`` with regularisation), one
+    HiGHS LP per level for the multipliers of its linearisation (:mod:`._qp_certifier`).
+
     Raises:
         CertifyError: a level LP did not solve (e.g. the hard set is empty).
         ValueError: x has the wrong length or is not finite, or a row has lb > ub.
@@ -54,11 +63,18 @@ def certify(
     if x.size != problem.n or not np.all(np.isfinite(x)):
         raise ValueError(f"x must be {problem.n} finite numbers")
     reg = Regularization(regularization)
-    st = stack_form(problem, rate_bounds, reg, l2_Q)
+    st = stack_form(problem, rate_bounds, reg, l2_Q, hierarchy)
     for rows in (st.hard, *st.levels):
         if np.any(rows.lb > rows.ub):
             raise ValueError("a row has lb > ub")
     viol = np.array([row_violation(r, x).sum() for r in st.levels])
+    if hierarchy == LEAST_SQUARES:
+        out = []
+        for (_, obj, nblocks, _), lc in zip(certified_steps(st), certify_least_squares(st, x),
+                                            strict=True):  # fmt: skip
+            check = check_level(st, x, viol, obj, nblocks, lc)
+            out.append(_with_values(lc, check.value, check.lower_bound))
+        return Certificate(st.n, reg.value, tuple(out), hierarchy, st.damping)
     lp: CertificateLP | None = None
     out = []
     for name, obj, nblocks, nkeep in certified_steps(st):
@@ -94,7 +110,8 @@ def certify_result(
     if result.ok and result.x is not None:
         try:
             cert = certify(problem, result.x, rate_bounds=rate_bounds,
-                           regularization=result.regularization, l2_Q=l2_Q).to_json()  # fmt: skip
+                           regularization=result.regularization, l2_Q=l2_Q,
+                           hierarchy=hierarchy_of(result.method)).to_json()  # fmt: skip
         except (CertifyError, ValueError) as e:
             err = str(e)
     out["certificate"] = cert

@@ -1,7 +1,8 @@
 """Certificates of lexicographic optimality as data: the types and their JSON form.
 
-A :class:`Certificate` holds, per level, the multipliers of that level's elastic LP; this module
-parses and writes them (``FORMAT``) and names each bad field. It imports numpy only.
+A :class:`Certificate` holds, per level, the multipliers of that level's elastic LP (or, for
+lexicographic least squares, of its QP); this module parses and writes them (``FORMAT``) and
+names each bad field. It imports numpy only.
 """
 
 from __future__ import annotations
@@ -18,6 +19,11 @@ FORMAT = "taskstack-lexicographic-dual/1"
 REGULARIZATION_LEVEL = "regularization"  # the name SolveResult gives the appended level
 LP_LEVEL = "l1"  # objective of an LP level: its ℓ1 violation
 L2_STEP = "l2"  # objective of the ℓ2 step: ½ xᵀQx (certified through c = Qx*)
+LS_LEVEL = "ls"  # objective of a least-squares level: ½‖r_k(x)‖² (+ ½δ xᵀQx when damped)
+LEXICOGRAPHIC_L1 = "l1"  # hierarchy of the LP methods: each level's ℓ1 violation in turn
+LEAST_SQUARES = "least_squares"  # hierarchy of hqp: each level's ½‖r_k‖² in turn
+HIERARCHIES = (LEXICOGRAPHIC_L1, LEAST_SQUARES)
+OBJECTIVES = (LP_LEVEL, L2_STEP, LS_LEVEL)
 
 
 class CertificateError(ValueError):
@@ -38,13 +44,16 @@ class LevelCertificate:
 
     Attributes:
         name: the level's name (``"regularization"`` for the appended level).
-        objective: ``"l1"`` (an LP level) or ``"l2"`` (the ℓ2 step).
+        objective: ``"l1"`` (an LP level), ``"l2"`` (the ℓ2 step) or ``"ls"`` (a
+            least-squares level).
         hard: ``y_0``, one per hard row.
         box: ``z``, one per variable (the box intersected with the rate box).
-        rows: ``y_i`` for the LP levels ``i ≤ k`` (ℓ2 step: every LP level), one per row.
-        keep: ``π_i ≥ 0`` for ``i < k`` (ℓ2 step: every LP level).
-        value: what certify saw at ``x``: ``v_k(x)`` or ``½ xᵀQx`` (informational; verify
-            recomputes it).
+        rows: ``y_i`` for the levels ``i ≤ k`` (ℓ2 step: every level), one per row; a
+            least-squares level's ``y_i`` (``i < k``) act on the kept rows of level ``i``.
+        keep: ``π_i ≥ 0`` for ``i < k`` (ℓ2 step: every LP level); empty for least squares,
+            whose kept levels are rows.
+        value: what certify saw at ``x``: ``v_k(x)``, ``½ xᵀQx`` or ``½‖r_k(x)‖²``
+            (informational; verify recomputes it).
         lower_bound: the proved bound ``D_k`` (informational; verify recomputes it).
     """
 
@@ -107,18 +116,49 @@ class Certificate:
     ℓ2 regularisation ``½ xᵀQx`` (Q ⪰ 0) is certified the same way with every LP level kept:
     convexity gives ``½ xᵀQx ≥ ½ x*ᵀQx* + c·(x − x*)`` with ``c = Qx*``, so a dual of
     ``min c·x`` over the kept set with bound ``D`` proves ``½ xᵀQx ≥ ½ x*ᵀQx* − (c·x* − D)``:
-    the first-order (KKT) condition of the QP over the lexicographic optimum set.
+    this is the Wolfe dual of the QP over the lexicographic optimum set at the dual point
+    ``x*``, whose value ``−½ x*ᵀQx* + D`` is ≤ ½ xᵀQx for *every* x of that set (a bound, not
+    only a first-order check).
+
+    **Least squares** (``hierarchy = "least_squares"``, hqp): level k is the QP
+
+        P_k:  min ½‖v‖² (+ ½δ xᵀQx on the damped level)   over (x, v)
+              s.t. lb_k ≤ A_k x − v ≤ ub_k,   x ∈ F_k,
+        F_k = {hard rows, box, lb_i + v_i* ≤ A_i x ≤ ub_i + v_i* for i < k},
+
+    ``v_i* = A_i x* − clip(A_i x*, lb_i, ub_i)`` the residuals of the answer (unique by strict
+    convexity in v, so F_k is exactly level i's optimal set). For x ∈ F_k the best v is the
+    residual r_k(x), so P_k's value at x is ``½‖r_k(x)‖²``. With the same signed multipliers
+    (y over every row of F_k and level k's own rows, z the box) and ``c = δQx*`` (0 when not
+    damped), the Lagrangian ``½‖v‖² + ½δxᵀQx − Σ y·(row) + Σ (lb·y⁺ − ub·y⁻)`` is a lower
+    bound on the objective over the feasible set; minimising it over v gives ``v = −y_k`` (so
+    ``y_k = −r_k(x*)`` at the optimum) and over x (convexity of ½δxᵀQx at x*) requires
+
+        A_0ᵀ y_0 + Σ_{i≤k} A_iᵀ y_i + z = c,
+
+    leaving the dual bound, valid for *every* x ∈ F_k,
+
+        ½‖r_k(x)‖² (+ ½δxᵀQx) ≥ D_k = Σ (lb·y⁺ − ub·y⁻) − ½‖y_k‖² − ½ x*·c,
+
+    the sums over hard rows, box, kept rows (bounds shifted by v_i*) and level k's rows. No
+    cap on |y| (a quadratic objective has none) and no π (kept levels are rows). hqp's
+    Tikhonov damping (regularisation l1 or l2) sits on its last level with a non-zero row:
+    ``damping = δ``; with no such level the ℓ2 step ``min ½xᵀQx`` over F is certified instead.
     """
 
     n: int
     regularization: str
     levels: tuple[LevelCertificate, ...]
+    hierarchy: str = LEXICOGRAPHIC_L1
+    damping: float = 0.0  # δ of a least-squares certificate's damped level
 
     def to_json(self) -> dict[str, Any]:
         return {
             "format": FORMAT,
             "n": self.n,
             "regularization": self.regularization,
+            "hierarchy": self.hierarchy,
+            "damping": float(self.damping),
             "levels": [lc.to_json() for lc in self.levels],
         }
 
@@ -140,6 +180,13 @@ class Certificate:
         reg = data.get("regularization")
         if reg not in {r.value for r in Regularization}:
             errors.append(f"{where}.regularization: expected none, l1 or l2, got {reg!r}")
+        hierarchy = data.get("hierarchy", LEXICOGRAPHIC_L1)  # absent: an LP certificate
+        if hierarchy not in HIERARCHIES:
+            errors.append(f"{where}.hierarchy: expected one of {HIERARCHIES}, got {hierarchy!r}")
+        damping = data.get("damping", 0.0)
+        if (isinstance(damping, bool) or not isinstance(damping, (int, float))
+                or not math.isfinite(damping) or damping < 0.0):  # fmt: skip
+            errors.append(f"{where}.damping: expected a number ≥ 0, got {damping!r}")
         raw = data.get("levels")
         if not isinstance(raw, list):
             errors.append(f"{where}.levels: expected a list, got {kind(raw)}")
@@ -151,7 +198,8 @@ class Certificate:
                 levels.append(parsed)
         if errors:
             raise CertificateError(errors)
-        return Certificate(int(n), str(reg), tuple(levels))  # type: ignore[arg-type]
+        return Certificate(int(n), str(reg), tuple(levels), str(hierarchy),  # type: ignore[arg-type]
+                           float(damping))  # type: ignore[arg-type]  # fmt: skip
 
 
 def json_floats(a: np.ndarray) -> list[float]:
@@ -186,8 +234,8 @@ def level_from_json(lv: object, where: str, errors: list[str]) -> LevelCertifica
     if not isinstance(name, str):
         errors.append(f"{where}.name: expected a string, got {kind(name)}")
     obj = lv.get("objective")
-    if obj not in (LP_LEVEL, L2_STEP):
-        errors.append(f"{where}.objective: expected 'l1' or 'l2', got {obj!r}")
+    if obj not in OBJECTIVES:
+        errors.append(f"{where}.objective: expected one of {OBJECTIVES}, got {obj!r}")
     vecs = {k: parse_vector(lv.get(k), f"{where}.{k}", errors) for k in ("hard", "box", "keep")}
     raw_rows = lv.get("rows")
     rows: list[np.ndarray] = []

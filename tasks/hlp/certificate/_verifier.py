@@ -11,10 +11,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from taskstack.hlp.certificate._form import StackForm, certified_steps, stack_form
+from taskstack.hlp.certificate._form import StackForm, certified_steps, damping_of, stack_form
+from taskstack.hlp.certificate._least_squares import check_least_squares
 from taskstack.hlp.certificate._schema import (
     L2_STEP,
+    LEAST_SQUARES,
+    LEXICOGRAPHIC_L1,
     LP_LEVEL,
+    LS_LEVEL,
     REGULARIZATION_LEVEL,
     Certificate,
     CertificateError,
@@ -24,7 +28,7 @@ from taskstack.hlp.certificate._schema import (
 )
 from taskstack.hlp.problem import HierarchicalProblem, row_norms, row_violation
 from taskstack.hlp.result import SolveResult
-from taskstack.hlp.settings import RateBounds, Regularization
+from taskstack.hlp.settings import Method, RateBounds, Regularization
 from taskstack.tolerances import (
     CERT_GAP_ABS,
     CERT_GAP_DISTANCE,
@@ -35,6 +39,8 @@ from taskstack.tolerances import (
     CERT_STATIONARITY,
 )
 
+_OBJECTIVE_LABELS = {LP_LEVEL: "ℓ1", L2_STEP: "½xᵀQx", LS_LEVEL: "½‖r‖²"}  # what `value` is
+
 
 @dataclass(frozen=True)
 class LevelCheck:
@@ -42,7 +48,7 @@ class LevelCheck:
 
     name: str
     objective: str
-    value: float  # v_k(x), or ½ xᵀQx for the ℓ2 step
+    value: float  # v_k(x), ½‖r_k(x)‖² (+ ½δxᵀQx damped) for least squares, ½ xᵀQx (ℓ2 step)
     lower_bound: float  # proved: no point of the kept set does better
     gap: float  # value − lower_bound
     gap_tol: float  # CERT_GAP_ABS + CERT_GAP_REL · S_k
@@ -93,8 +99,10 @@ class VerifyReport:
         ]
         for lc in self.levels:
             mark = "ok  " if lc.ok else "FAIL"
+            what = _OBJECTIVE_LABELS.get(lc.objective, lc.objective)
             lines.append(
-                f"  {mark} {lc.name:<16} value {lc.value:<13.6g} bound {lc.lower_bound:<13.6g} "
+                f"  {mark} {lc.name:<16} {what:<6} value {lc.value:<13.6g} "
+                f"bound {lc.lower_bound:<13.6g} "
                 f"gap {lc.gap:9.2e} ≤ {lc.gap_tol:.1e}  stationarity {lc.stationarity:.1e}  "
                 f"signs {'ok' if lc.sign_violation <= CERT_SIGN else f'{lc.sign_violation:.1e}'}"
             )
@@ -111,6 +119,12 @@ def check_level(
     lc: LevelCertificate,
 ) -> LevelCheck:
     """Check one level's multipliers at x (``viol``: every LP level's v_i(x))."""
+    if st.hierarchy == LEAST_SQUARES:
+        value, D, gap, gap_tol, stat, worst, _, msgs = check_least_squares(
+            st, x, objective, nblocks, lc
+        )
+        return LevelCheck(lc.name, objective, value, D, gap, gap_tol, stat, worst, not msgs,
+                          tuple(msgs))  # fmt: skip
     own = nblocks - 1 if objective == LP_LEVEL else -1
     nkeep = len(lc.keep)
     c = st.Q @ x if objective == L2_STEP else np.zeros(st.n)  # type: ignore[operator]
@@ -261,6 +275,7 @@ def verify(
     rate_bounds: RateBounds | None = None,
     regularization: Regularization | str | None = None,
     l2_Q: np.ndarray | None = None,
+    hierarchy: str | None = None,
 ) -> VerifyReport:
     """Check that ``certificate`` proves ``x`` lexicographically optimal for ``problem``.
 
@@ -282,6 +297,8 @@ def verify(
         rate_bounds: the rate bounds of the solve, if any.
         regularization: of the solve; None takes the certificate's (which fixes the levels).
         l2_Q: ``Q`` of the ℓ2 term (identity when None).
+        hierarchy: ``"l1"`` (the LP methods) or ``"least_squares"`` (hqp; its damping δ is
+            ``HQP_DAMPING`` with regularisation); None takes the certificate's.
 
     Returns:
         A report; ``ok`` iff everything holds. Its messages name each level and check failed.
@@ -298,12 +315,20 @@ def verify(
         raise CertificateError(
             [f"certificate.regularization: {cert.regularization!r}, the solve used {reg!r}"]
         )
+    kind = cert.hierarchy if hierarchy is None else hierarchy
+    if kind != cert.hierarchy:
+        raise CertificateError(
+            [f"certificate.hierarchy: {cert.hierarchy!r}, the solve's is {kind!r}"]
+        )
+    if cert.damping != damping_of(kind, reg):
+        raise CertificateError([f"certificate.damping: {cert.damping!r}, the {kind} solve with "
+                                f"regularization {reg} damps by {damping_of(kind, reg)!r}"])  # fmt: skip
     x = np.asarray(x, dtype=float).reshape(-1)
     if x.size != problem.n:
         raise CertificateError([f"x: {x.size} entries, n = {problem.n}"])
     if not np.all(np.isfinite(x)):
         raise CertificateError(["x: not all finite"])
-    st = stack_form(problem, rate_bounds, reg, l2_Q)
+    st = stack_form(problem, rate_bounds, reg, l2_Q, kind)
     check_shapes(st, cert)
     hard, box, msgs = primal_violations(st, x)
     viol = np.array([row_violation(r, x).sum() for r in st.levels])
@@ -341,12 +366,14 @@ def verify_result(
     """
     if isinstance(result, SolveResult):
         status, x, reg = result.status.value, result.x, result.regularization
+        method = result.method
         if certificate is None:
             raise CertificateError(["certificate: none given (a SolveResult carries none)"])
     else:
         if not isinstance(result, Mapping):
             raise CertificateError([f"result: expected an object, got {kind(result)}"])
         status, x, reg = result.get("status"), result.get("x"), result.get("regularization")
+        method = result.get("method")
         if reg not in {r.value for r in Regularization}:
             raise CertificateError([f"result.regularization: expected none, l1 or l2, "
                                     f"got {reg!r}"])  # fmt: skip
@@ -364,4 +391,9 @@ def verify_result(
         raise CertificateError(["result.x: expected a list of numbers"])
     assert certificate is not None
     return verify(problem, np.asarray(x, float), certificate, rate_bounds=rate_bounds,
-                  regularization=reg, l2_Q=l2_Q)  # fmt: skip
+                  regularization=reg, l2_Q=l2_Q, hierarchy=hierarchy_of(method))  # fmt: skip
+
+
+def hierarchy_of(method: object) -> str:
+    """What a method's answer claims: lexicographic least squares (hqp) or ℓ1 (the others)."""
+    return LEAST_SQUARES if method == Method.HQP.value else LEXICOGRAPHIC_L1

@@ -22,6 +22,7 @@ from taskstack.hlp.backends.proxsuite import ProxQP
 from taskstack.hlp.backends.qp import QP_BACKENDS
 from taskstack.hlp.elastic import ElasticLP
 from taskstack.hlp.methods.common import Outcome, Tally, failed
+from taskstack.hlp.methods.hqp_check import check_or_repair
 from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel
 from taskstack.hlp.problem import Rows, row_norms
 from taskstack.hlp.settings import Regularization
@@ -114,8 +115,14 @@ class LexLeastSquares:
         if tally.deadline is not None:
             deadline = min(deadline, tally.deadline)
         if self.qp_backend == "daqp":
-            return self._solve_daqp(el, tally, deadline)
-        return self._solve_cascade(el, tally, deadline)
+            out = self._solve_daqp(el, tally, deadline)
+        else:
+            out = self._solve_cascade(el, tally, deadline)
+        if out.status == BackendStatus.OPTIMAL:
+            return check_or_repair(el, out)
+        if time.perf_counter() < deadline:  # (an infeasible hard level fails the cascade too)
+            return check_or_repair(el, out, from_scratch=True)
+        return out
 
     # ------------------------------------------------------------------ DAQP
     def _solve_daqp(self, el: ElasticLP, tally: Tally, deadline: float) -> Outcome:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import asyncio
+import json
+import time
 
 import pytest
 from taskstack.hlp.certificate import verify_result
@@ -10,7 +12,8 @@ from taskstack.hlp.document import parse_documents, problem_to_document
 from taskstack.hlp.problem import HierarchicalProblem
 from taskstack.hlp.random_family import random_problem
 from taskstack.hlp.settings import Method, Regularization, SolverSettings
-from taskstack.server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolvePool
+from taskstack.server.api.solve_cost import LARGE_BODY_BYTES, RefusedRequest, prepare
+from taskstack.server.api.solve_pool import PoolBusy, PoolTimeout, SolveJob, SolveLanes, SolvePool
 
 DOC = {
     "n": 2,
@@ -74,18 +77,60 @@ def test_over_the_time_limit_the_worker_is_replaced():
         pool.close()
 
 
-def test_api_certificate_and_a_batch_past_its_time_limit(client):
+def test_a_batch_past_its_time_limit_reports_the_rest_as_time_limit():
+    """Documents the budget did not reach say time_limit and carry no x; none is a guess."""
+    pool = SolvePool(workers=1, queue=0, time_limit=0.3)
+    try:
+        docs = [big_document(seed) for seed in range(100)]
+        out = asyncio.run(pool.run(job(docs, method=Method.SLP, time_limit=0.3)))
+    finally:
+        pool.close()
+    statuses = [res["status"] for res in out]
+    assert statuses[-1] == "time_limit"
+    assert all(res["x"] is None for res in out if res["status"] != "optimal")
+
+
+def test_the_cost_model_refuses_a_batch_priced_past_three_times_what_is_left():
+    """A batch whose estimate passes 3× the time left is refused before any solve."""
+    body = json.dumps([big_document(seed) for seed in range(60)]).encode()
+    slp = SolverSettings(Method.SLP, Regularization.L1)
+    with pytest.raises(RefusedRequest, match=r"estimated .* s left"):
+        prepare(body, slp, 0.05)
+    docs, batch = prepare(body, slp, 10.0)  # the same batch within the API's limit
+    assert batch and len(docs) == 60
+
+
+def test_api_certificate_and_a_document_the_cost_model_refuses(client):
+    """A certificate comes back with the result; 20 dense levels priced past 30 s for SLP: 422."""
     r = client.post("/api/solve", params={"certificate": "true"}, json=DOC)
     assert r.status_code == 200 and r.json()["certificate"]["levels"]
-    client.app.state.solve_pool = SolvePool(workers=1, queue=0, time_limit=0.05)
+    rows = ",".join(["[" + ",".join(["1"] * 500) + "]"] * 20)
+    level = f'{{"A": [{rows}], "lb": [{",".join(["0"] * 20)}]}}'
+    body = '{"n": 500, "levels": [' + ",".join([level] * 20) + "]}"  # ~0.4 MB, 200 000 entries
+    r = client.post("/api/solve", params={"method": "slp"}, content=body.encode(),
+                    headers={"content-type": "application/json"})  # fmt: skip
+    assert r.status_code == 422
+    assert "estimated" in r.json()["message"] and "s left" in r.json()["message"]
+
+
+def test_a_small_request_does_not_wait_behind_a_large_one():
+    """With the large lane busy past a second, a small body's request still answers at once."""
+    lanes = SolveLanes()
+    large, small = lanes.pick(LARGE_BODY_BYTES), lanes.pick(len(json.dumps(DOC)))
+    assert large is not small
+
+    async def both() -> tuple[float, float, list]:
+        t0 = time.perf_counter()
+        slow = asyncio.create_task(large.run(job([DOC], stall_s=3.0)))
+        quick = await small.run(job([DOC]))
+        t_small = time.perf_counter() - t0
+        await slow
+        return t_small, time.perf_counter() - t0, quick
+
     try:
-        docs = [big_document(seed) for seed in range(60)]
-        r = client.post("/api/solve", params={"method": "slp"}, json=docs)
-        assert r.status_code == 200
-        statuses = [res["status"] for res in r.json()]
-        # the documents the budget did not reach say so; none is a guess
-        assert statuses[-1] == "time_limit" and all(
-            res["x"] is None for res in r.json() if res["status"] != "optimal"
-        )
+        lanes.small.warm()
+        t_small, t_large, quick = asyncio.run(both())
     finally:
-        client.app.state.solve_pool.close()
+        lanes.close()
+    assert quick[0]["status"] == "optimal"
+    assert t_small < t_large - 1.0  # answered while the large lane was still stalled

@@ -85,8 +85,9 @@ export interface paths {
         };
         /**
          * Health
-         * @description Liveness: the preset, whether the simulation runs (and is on time), its time and the
-         *     stack version. Answered from the last telemetry: never waits for the simulation.
+         * @description Liveness: the preset, whether the simulation runs (and is on time), its time, the
+         *     stack version and the failed steps (last minute, since the server and the session
+         *     started). Answered from the last telemetry: never waits for the simulation.
          */
         get: operations["health_api_health_get"];
         put?: never;
@@ -266,13 +267,15 @@ export interface paths {
          * Solve
          * @description Stateless solve of a problem document or a JSON array of them (CLI flags as query).
          *
-         *     Limits (tasks/limits.py): n ≤ MAX_VARIABLES, rows ≤ MAX_ROWS per document, every number
-         *     finite and ≤ MAX_MAGNITUDE, at most MAX_BATCH documents, body ≤ 4 MiB (413). Solves run in
-         *     a worker process, at most one request at a time and four waiting (429 with Retry-After
-         *     beyond); a request has 10 s for all its documents (504 past it). ``certificate=true``
-         *     adds to each optimal result the multipliers that prove it lexicographically optimal
-         *     (``taskstack verify`` checks them). ``method=dt`` refuses (422) a document whose folded
-         *     LP would pass DT_MAX_ROWS rows or DT_MAX_NNZ non-zeros (it doubles per level).
+         *     Limits (``taskstack.limits``): n ≤ MAX_VARIABLES, rows ≤ MAX_ROWS per document, every
+         *     number finite and ≤ MAX_MAGNITUDE, at most MAX_BATCH documents, body ≤ 4 MiB (413), read
+         *     within 5 s (408). The body is parsed, checked and solved in a worker process, in one of two
+         *     lanes by size (small bodies never wait behind a large one); each lane runs one request at a
+         *     time with a few waiting (429 with Retry-After beyond). A request has 10 s from its
+         *     admission for all its documents (504 past it); one whose estimated cost passes 3 × that is
+         *     refused before solving (422), as is ``method=dt`` on a document whose folded LP would pass
+         *     DT_MAX_ROWS rows or DT_MAX_NNZ non-zeros. ``certificate=true`` adds to each optimal result
+         *     the multipliers that prove it lexicographically optimal (``taskstack verify`` checks them).
          */
         post: operations["solve_api_solve_post"];
         delete?: never;
@@ -537,6 +540,24 @@ export interface paths {
 export type webhooks = Record<string, never>;
 export interface components {
     schemas: {
+        /**
+         * AppliedFiguresModel
+         * @description The commands the loop applied with one fallback, since it started (both robots).
+         */
+        AppliedFiguresModel: {
+            /**
+             * Hard Violation Max
+             * @description max hard-level violation at those commands
+             */
+            hard_violation_max: number | null;
+            /**
+             * Misses
+             * @description commands off the hard level although it was not known infeasible at that state
+             */
+            misses: number;
+            /** Steps */
+            steps: number;
+        };
         /** BoundsDoc */
         BoundsDoc: {
             /**
@@ -594,9 +615,22 @@ export interface components {
         };
         /**
          * ConflictRow
-         * @description One hard row of an irreducible conflict: row ``row`` (0-based) of task ``task``.
+         * @description One task of an irreducible conflict: row ``row`` (0-based) of task ``task`` — for a
+         *     joint task the joint's position in it, named in ``joint`` — and why (``message``).
          */
         ConflictRow: {
+            /**
+             * Joint
+             * @description the joint, for a joint task
+             * @default null
+             */
+            joint: string | null;
+            /**
+             * Message
+             * @description the contradiction in the task's terms, e.g. 'position_limits[left_joint4]: lower 1.5 > upper 1.0'
+             * @default null
+             */
+            message: string | null;
             /** Row */
             row: number;
             /** Task */
@@ -636,6 +670,99 @@ export interface components {
             detail: components["schemas"]["ErrorItem"][];
             /** Message */
             message: string;
+        };
+        /**
+         * FailureCountsModel
+         * @description The main robot's steps over one span, and the failed ones among them
+         *     (:class:`taskstack.server.sim.failures.FailureCounts`).
+         */
+        FailureCountsModel: {
+            /**
+             * By Fallback
+             * @description every step per command applied: none (solved), hard_level, brake
+             */
+            by_fallback: {
+                [key: string]: number;
+            };
+            /**
+             * By Status
+             * @description failed steps per solve status (time_limit, infeasible_hard, solver_error, …)
+             */
+            by_status: {
+                [key: string]: number;
+            };
+            /**
+             * Failed
+             * @description steps whose solve gave no answer (the safe stop acted)
+             */
+            failed: number;
+            /**
+             * Steps
+             * @description every step of the span, solved or failed
+             */
+            steps: number;
+        };
+        /**
+         * FailureNoteModel
+         * @description One failed step of the main robot.
+         */
+        FailureNoteModel: {
+            /**
+             * Fallback
+             * @enum {string}
+             */
+            fallback: "none" | "hard_level" | "brake";
+            /**
+             * Message
+             * @description status, the solver's message and the safe stop that acted
+             */
+            message: string;
+            /** Status */
+            status: string;
+            /** Step */
+            step: number;
+            /**
+             * T
+             * @description simulated time at the start of the step [s]
+             */
+            t: number;
+            /**
+             * Wall Time
+             * @description Unix time of the step [s]
+             */
+            wall_time: number;
+        };
+        /**
+         * FailureReportModel
+         * @description Failure accounting of the main robot (:mod:`taskstack.server.sim.failures`).
+         */
+        FailureReportModel: {
+            /** @description steps of the last window_s seconds */
+            last_minute: components["schemas"]["FailureCountsModel"];
+            /**
+             * Recent
+             * @description the session's last failures (at most 8), oldest first
+             */
+            recent: components["schemas"]["FailureNoteModel"][];
+            /**
+             * Server Started
+             * @description Unix time the server's loop started [s]
+             */
+            server_started: number;
+            /**
+             * Session Started
+             * @description Unix time the session was loaded [s]
+             */
+            session_started: number;
+            /** @description since the server started: every preset, experiment and reset */
+            since_server_start: components["schemas"]["FailureCountsModel"];
+            /** @description since the preset (or experiment) in force was loaded, resets included */
+            since_session_start: components["schemas"]["FailureCountsModel"];
+            /**
+             * Window S
+             * @description the span of last_minute [s] (wall time)
+             */
+            window_s: number;
         };
         /**
          * FrameAngularVelocitySpec
@@ -826,14 +953,23 @@ export interface components {
          * @description The ghost robot's step, with the solver it runs.
          */
         GhostStepMessage: {
+            /** Conflict */
+            conflict: components["schemas"]["ConflictRow"][];
             /** Control Time S */
             control_time_s: number | null;
             /** Distances */
             distances: {
                 [key: string]: number | null;
             };
+            /**
+             * Fallback
+             * @enum {string}
+             */
+            fallback: "none" | "hard_level" | "brake";
             /** Gamma */
             gamma: number | null;
+            /** Hard Satisfiable */
+            hard_satisfiable: boolean | null;
             /** Hard Violation */
             hard_violation: number | null;
             /** Joint Limit Violation */
@@ -869,6 +1005,8 @@ export interface components {
             solver_time_s: number | null;
             /** Solves */
             solves: number;
+            /** Stack Version */
+            stack_version: number;
             /** Status */
             status: string;
             /** Step */
@@ -883,6 +1021,8 @@ export interface components {
         };
         /** Health */
         Health: {
+            /** @description failed steps of the main robot (null before the loop reports) */
+            failure_counts?: components["schemas"]["FailureReportModel"] | null;
             /**
              * Loop Late S
              * @description seconds since the loop last reported (0: on time)
@@ -1359,6 +1499,19 @@ export interface components {
         };
         /** SimStatusModel */
         SimStatusModel: {
+            /**
+             * Applied
+             * @description every applied command by fallback
+             */
+            applied?: {
+                [key: string]: components["schemas"]["AppliedFiguresModel"];
+            };
+            /**
+             * Epoch
+             * @description increments at every reset and preset switch
+             * @default 0
+             */
+            epoch: number;
             /** Failures */
             failures: number;
             /**
@@ -1630,12 +1783,21 @@ export interface components {
          * @description One robot's latest control step in a telemetry message.
          */
         StepMessage: {
+            /** Conflict */
+            conflict: components["schemas"]["ConflictRow"][];
             /** Control Time S */
             control_time_s: number | null;
             /** Distances */
             distances: {
                 [key: string]: number | null;
             };
+            /**
+             * Fallback
+             * @enum {string}
+             */
+            fallback: "none" | "hard_level" | "brake";
+            /** Hard Satisfiable */
+            hard_satisfiable: boolean | null;
             /** Hard Violation */
             hard_violation: number | null;
             /** Joint Limit Violation */
@@ -1668,6 +1830,8 @@ export interface components {
             solver_time_s: number | null;
             /** Solves */
             solves: number;
+            /** Stack Version */
+            stack_version: number;
             /** Status */
             status: string;
             /** Step */
@@ -1680,6 +1844,29 @@ export interface components {
             /** Violations */
             violations: (number | null)[];
             $defs: {
+                /**
+                 * ConflictRow
+                 * @description One task of an irreducible conflict: row ``row`` (0-based) of task ``task`` — for a
+                 *     joint task the joint's position in it, named in ``joint`` — and why (``message``).
+                 */
+                ConflictRow: {
+                    /**
+                     * Joint
+                     * @description the joint, for a joint task
+                     * @default null
+                     */
+                    joint: string | null;
+                    /**
+                     * Message
+                     * @description the contradiction in the task's terms, e.g. 'position_limits[left_joint4]: lower 1.5 > upper 1.0'
+                     * @default null
+                     */
+                    message: string | null;
+                    /** Row */
+                    row: number;
+                    /** Task */
+                    task: string;
+                };
                 /**
                  * Verification
                  * @description How an answer's lexicographic optimality was established (None: by the method itself).
@@ -1742,6 +1929,19 @@ export interface components {
          */
         TelemetryMessage: {
             /**
+             * Applied
+             * @description every applied command by fallback
+             * @default null
+             */
+            applied: {
+                [key: string]: components["schemas"]["AppliedFiguresModel"];
+            } | null;
+            /**
+             * Conflict
+             * @default null
+             */
+            conflict: components["schemas"]["ConflictRow"][] | null;
+            /**
              * Control Time S
              * @default null
              */
@@ -1754,15 +1954,31 @@ export interface components {
                 [key: string]: number | null;
             } | null;
             /**
+             * Epoch
+             * @description increments at every reset and preset switch
+             * @default null
+             */
+            epoch: number | null;
+            /**
              * Events
              * @description events since the previous message
              */
             events: string[];
             /**
+             * @description failed steps of the main robot: last minute, since start
+             * @default null
+             */
+            failure_counts: components["schemas"]["FailureReportModel"] | null;
+            /**
              * Failures
              * @default null
              */
             failures: number | null;
+            /**
+             * Fallback
+             * @default null
+             */
+            fallback: ("none" | "hard_level" | "brake") | null;
             /**
              * Generation
              * @description increments on a preset switch
@@ -1771,6 +1987,11 @@ export interface components {
             generation: number | null;
             /** @default null */
             ghost: components["schemas"]["GhostStepMessage"] | null;
+            /**
+             * Hard Satisfiable
+             * @default null
+             */
+            hard_satisfiable: boolean | null;
             /**
              * Hard Violation
              * @default null
@@ -1886,6 +2107,11 @@ export interface components {
              */
             speed: number | null;
             /**
+             * Stack Version
+             * @default null
+             */
+            stack_version: number | null;
+            /**
              * Status
              * @default null
              */
@@ -1940,6 +2166,11 @@ export interface components {
          * @description One control step (:class:`taskstack.server.sim.telemetry.StepRecord`; newer fields pass).
          */
         TelemetryRecord: {
+            /**
+             * Conflict
+             * @description an infeasible hard level's members, by task/joint
+             */
+            conflict?: components["schemas"]["ConflictRow"][];
             /** Control Time S */
             control_time_s: number | null;
             /** Distances */
@@ -1948,6 +2179,19 @@ export interface components {
             };
             /** Event */
             event: string;
+            /**
+             * Failure
+             * @description why the solve failed ('' when solved)
+             * @default
+             */
+            failure: string;
+            /**
+             * Fallback
+             * @description the command applied: the solver's (none), a failed step's hard level solved alone (hard_level) or the brake
+             * @default none
+             * @enum {string}
+             */
+            fallback: "none" | "hard_level" | "brake";
             /** Frame Velocity Cmd */
             frame_velocity_cmd: {
                 [key: string]: (number | null)[];
@@ -1956,6 +2200,11 @@ export interface components {
             frame_velocity_meas: {
                 [key: string]: (number | null)[];
             };
+            /**
+             * Hard Satisfiable
+             * @description the hard level could be met at the step's state (null: unknown)
+             */
+            hard_satisfiable?: boolean | null;
             /** Hard Violation */
             hard_violation: number | null;
             /** Hard Violation By Task */
@@ -2002,6 +2251,12 @@ export interface components {
              * @default 0
              */
             solves: number;
+            /**
+             * Stack Version
+             * @description the stack version this step ran
+             * @default 0
+             */
+            stack_version: number;
             /** Status */
             status: string;
             /** Step */
@@ -2021,6 +2276,8 @@ export interface components {
         TelemetryResponse: {
             /** Capacity */
             capacity: number;
+            /** @description failed steps of the main robot (null before the loop reports) */
+            failure_counts?: components["schemas"]["FailureReportModel"] | null;
             /** Records */
             records: components["schemas"]["TelemetryRecord"][];
             /**

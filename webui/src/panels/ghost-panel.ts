@@ -3,6 +3,7 @@
 import { api, type GhostRequest, type Method, type QPBackend, type Regularization } from "../api";
 import { $, setOptions } from "../dom";
 import type { Store } from "../store";
+import { stepBadge } from "../step-status";
 
 export class GhostPanel {
   constructor(
@@ -25,10 +26,11 @@ export class GhostPanel {
       const on = s.last?.ghost !== undefined;
       if (s.ghost && s.ghost.on !== on && !this.busy && Date.now() - this.reloaded > 1000) void this.reload();
       const st = s.last?.ghost;
-      const text = !st ? "–" : `${st.status ?? "–"}${st.ok === false ? " (safe stop)" : ""}`;
+      const badge = st ? stepBadge("B", st) : null;
+      const text = badge ? badge.text.slice(2) : "–";
       if ($("ghost-status").textContent !== text) {
         $("ghost-status").textContent = text;
-        $("ghost-status").title = `B's last step: ${text}`;
+        $("ghost-status").title = badge ? badge.title : "B: off";
       }
     });
     $("ghost-toggle").addEventListener("change", () => void this.apply(($("ghost-toggle") as HTMLInputElement).checked));

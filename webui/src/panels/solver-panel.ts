@@ -5,6 +5,7 @@ import { $, setOptions } from "../dom";
 import type { Editor } from "../edits";
 import type { Store } from "../store";
 import { VERIFICATION_TITLE, verificationText } from "../verification";
+import { stepBadge } from "../step-status";
 
 export class SolverPanel {
   /** the field whose edit the server just answered: it is overwritten even with the focus */
@@ -80,12 +81,10 @@ export class SolverPanel {
     const m = this.store.state.last;
     if (!m) return;
     const status = $("solver-status");
-    const text = m.status === undefined ? "A –" : `A ${m.status}${m.ok === false ? " ⚠" : ""}`;
-    if (status.textContent !== text) {
-      status.textContent = text;
-      status.title = m.ok === false ? `robot A's last step failed (${m.status}): it brakes safely` : `robot A's last step: ${m.status}`;
-    }
-    status.className = m.status === undefined ? "pill" : m.status === "optimal" && m.ok !== false ? "pill ok" : "pill bad";
+    const badge = stepBadge("A", m);
+    if (status.textContent !== badge.text) status.textContent = badge.text;
+    if (status.title !== badge.title) status.title = badge.title;
+    status.className = badge.cls;
     const ver = verificationText(m.verification);
     if ($("verification").textContent !== ver) $("verification").textContent = ver;
     $("verification").className = "pill";

@@ -1,0 +1,191 @@
+"""hqp's level check: is every level's residual norm the minimum given the higher levels' optima?
+
+The candidate x (DAQP's hierarchy, or the ProxSuite cascade) starts the exact cascade of
+:mod:`taskstack.hlp.lexls_reference` (SVD elimination of the kept equalities, scale-aware rank;
+a primal active-set least-squares solve per level). Where x is optimal no level moves it and the
+check ends at each level's multiplier signs (its KKT conditions on the reduced problem): the
+answer is VERIFIED. Where a level can do better (a dependent block DAQP left high, a column a
+tiny entry locked, a row repeated at two levels) the cascade's point is the answer, CORRECTED.
+A cascade that does not converge leaves the answer unverified: a failure, never an optimum.
+With damping (regularisation ``l1``/``l2``) the last level carries ``½δxᵀQx`` by design, so it
+is not judged unless an earlier level was corrected.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.lexls_reference import lexls_reference, residuals
+from taskstack.hlp.methods.common import Outcome
+from taskstack.hlp.model import BackendStatus
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.hlp.result import Verification
+from taskstack.hlp.settings import Regularization
+from taskstack.tolerances import (
+    HQP_CHECK_FLOOR,
+    HQP_CHECK_STATIONARITY,
+    HQP_MATCH_ABS,
+    HQP_MATCH_REL,
+    HQP_REF_ACTIVE,
+)
+
+
+def level_norms(problem: HierarchicalProblem, x: np.ndarray) -> np.ndarray:
+    """``‖v_k(x)‖₂`` of every relaxable level (document units)."""
+    return np.array([np.linalg.norm(residuals(lv.rows, x)) for lv in problem.levels])
+
+
+def first_mismatch(
+    problem: HierarchicalProblem, x: np.ndarray, got: np.ndarray, best: tuple[float, ...]
+) -> int | None:
+    """The first level whose norm ``got`` differs from ``best`` beyond ``HQP_MATCH_*``."""
+    sx = 1.0 + float(np.abs(x).max(initial=0.0))
+    for k, (g, b) in enumerate(zip(got.tolist(), best, strict=True)):
+        A = problem.levels[k].rows.A
+        nu = float(np.linalg.norm(A, axis=1).max(initial=0.0))
+        if abs(g - b) > HQP_MATCH_REL * max(g, b) + HQP_MATCH_ABS * nu * sx:
+            return k
+    return None
+
+
+def kkt_holds(el: ElasticLP, x: np.ndarray, levels: int) -> bool:
+    """The cheap check: each of the first ``levels`` levels is stationary at ``x``.
+
+    Level k's gradient ``g_k = A_kᵀ v_k`` must be ``−Σ λ_c c`` over the constraints active at
+    x above it (folded box, hard rows, higher levels' rows: free λ where a row is kept at a
+    residual or is an equality, signed where a met inequality is at a bound). A level whose
+    gradient is within the floor (met, or met to rounding: the usual case in a control loop)
+    passes without a solve; the others take one least-squares solve each, on a prefix of one
+    stacked active matrix (the rows are in priority order). False means only "not shown here"
+    (the exact cascade then decides).
+
+    Args:
+        el: the compiled problem (its stacked soft rows, unit hard rows, folded box).
+        x: the candidate point.
+        levels: how many levels, from the first, are judged.
+    """
+    plan = _level_sums(el.level_sizes, levels)
+    if plan is None:
+        return True
+    m, L, starts = plan
+    A, lb, ub = el.soft_rows_shared()
+    norms = el.soft_norms
+    if A.shape[0] != m:
+        A, lb, ub, norms = A[:m], lb[:m], ub[:m], norms[:m]
+    # (a few whole-array operations: this runs after every control step)
+    ax = A @ x
+    v = ax - np.minimum(np.maximum(ax, lb), ub)  # signed distance to [lb, ub]
+    G = (L * v) @ A  # row k: level k's gradient A_kᵀ v_k
+    g2 = np.add.reduce(G * G, axis=1)
+    sx = 1.0 + float(np.maximum.reduce(np.abs(x)))
+    # floor: the gradient a residual error of HQP_CHECK_FLOOR (x units) would leave
+    floor = (HQP_CHECK_FLOOR * sx) * (L @ (norms * norms))
+    if (g2 <= floor * floor).all():
+        return True
+    need = np.flatnonzero(g2 > floor * floor)
+    return _active_stationary(el, x, ax, v, norms, starts, G, np.sqrt(g2), floor, need, sx)
+
+
+@lru_cache(maxsize=64)
+def _level_sums(
+    sizes: tuple[int, ...], levels: int
+) -> tuple[int, np.ndarray, np.ndarray] | None:
+    """For the first ``levels`` levels of ``sizes``: their row count, the 0/1 matrix summing
+    rows per level, each level's first row; None without rows (shared: do not write)."""
+    sizes = sizes[:levels]
+    m = int(sum(sizes))
+    if not m:
+        return None
+    starts = np.cumsum([0, *sizes[:-1]])
+    L = np.zeros((len(sizes), m))
+    for k, (s0, mk) in enumerate(zip(starts.tolist(), sizes, strict=True)):
+        L[k, s0 : s0 + mk] = 1.0
+    return m, L, starts
+
+
+def _active_stationary(
+    el: ElasticLP, x: np.ndarray, ax: np.ndarray, v: np.ndarray, norms: np.ndarray,
+    starts: np.ndarray, G: np.ndarray, gn: np.ndarray, floor: np.ndarray, need: np.ndarray,
+    sx: float,
+) -> bool:  # fmt: skip
+    """:func:`kkt_holds` for the levels ``need`` (gradients above the floor)."""
+    n, m = el.n, ax.size
+    A, lb, ub = (a[:m] for a in el.soft_rows_shared())
+    tol = HQP_REF_ACTIVE * sx
+    # the active constraints in priority order: box, hard rows, then soft rows by level
+    b_lo, b_hi = np.abs(x - el.x_lb) <= tol, np.abs(x - el.x_ub) <= tol
+    b_fr = el.x_lb == el.x_ub
+    Ah, lbh, ubh = el.hard_rows_shared()  # unit rows
+    hx = Ah @ x
+    h_lo, h_hi, h_fr = np.abs(hx - lbh) <= tol, np.abs(hx - ubh) <= tol, lbh == ubh
+    ok = norms > 0.0
+    inv = np.where(ok, 1.0 / np.where(ok, norms, 1.0), 0.0)
+    ux, ul, uu = ax * inv, lb * inv, ub * inv
+    kept = np.abs(v) * inv > tol
+    s_fr = ok & (kept | (lb == ub))
+    s_lo = ok & ~kept & (np.abs(ux - ul) <= tol)
+    s_hi = ok & ~kept & (np.abs(ux - uu) <= tol)
+    lo = np.concatenate([b_lo, h_lo, s_lo])
+    hi = np.concatenate([b_hi, h_hi, s_hi])
+    fr = np.concatenate([b_fr, h_fr, s_fr])
+    act = np.flatnonzero(lo | hi | fr)
+    nb, nh = n, Ah.shape[0]
+    rows = np.concatenate([np.eye(n), Ah, A * inv[:, None]])[act]
+    lo, hi, fr = lo[act], hi[act], fr[act]
+    prefix = np.searchsorted(act, nb + nh + starts[need])  # active rows above each level
+    for k, c in zip(need.tolist(), prefix.tolist(), strict=True):
+        g = G[k]
+        if not c:
+            return False  # a gradient above the floor and nothing active to balance it
+        M = rows[:c]
+        lam = np.linalg.lstsq(M.T, -g, rcond=None)[0]
+        slack = HQP_CHECK_STATIONARITY * gn[k] + floor[k]
+        if np.linalg.norm(g + M.T @ lam) > slack:
+            return False
+        # a ≤ ub active: λ ≥ 0 (g = −λ a pushes up); a ≥ lb active: λ ≤ 0
+        if not np.all(fr[:c] | (hi[:c] & (lam >= -slack)) | (lo[:c] & (lam <= slack))):
+            return False
+    return True
+
+
+def folded_problem(el: ElasticLP) -> HierarchicalProblem:
+    """``el``'s problem with the folded column bounds (box ∩ rate box ∩ singleton hard rows)."""
+    p = el.problem
+    return HierarchicalProblem(p.n, p.levels, p.hard, el.x_lb.copy(), el.x_ub.copy())
+
+
+def check_or_repair(el: ElasticLP, out: Outcome, *, from_scratch: bool = False) -> Outcome:
+    """``out`` verified level by level (module docstring), corrected, or a failure.
+
+    Args:
+        el: the compiled problem.
+        out: the backend's answer (OPTIMAL with x), or a failed one to repair.
+        from_scratch: ``out`` carries no x: solve by the cascade alone (CORRECTED when it does).
+    """
+    n_levels = len(el.level_sizes)
+    if not n_levels:
+        return out._replace(verification=Verification.VERIFIED)
+    damped = el.regularization is not Regularization.NONE
+    judged = n_levels - (1 if damped else 0)
+    if not from_scratch and out.x is not None and kkt_holds(el, out.x, judged):
+        return out._replace(verification=Verification.VERIFIED)
+    problem = folded_problem(el)
+    start = None if from_scratch else out.x
+    ref = lexls_reference(problem, start=start)
+    if not ref.ok or ref.x is None:
+        if from_scratch:
+            return out
+        return Outcome(BackendStatus.ERROR, None, f"HQP: the answer could not be verified "
+                       f"({ref.message})")  # fmt: skip
+    if from_scratch:
+        return Outcome(BackendStatus.OPTIMAL, ref.x, verification=Verification.CORRECTED,
+                       message=f"{out.message}; solved by the exact cascade")  # fmt: skip
+    assert out.x is not None
+    got = level_norms(problem, out.x)
+    bad = first_mismatch(problem, out.x, got[:judged], ref.norms[:judged])
+    if bad is None:
+        return out._replace(verification=Verification.VERIFIED)
+    msg = f"level {problem.levels[bad].name!r} corrected ({got[bad]:.6g} → {ref.norms[bad]:.6g})"
+    return Outcome(BackendStatus.OPTIMAL, ref.x, msg, verification=Verification.CORRECTED)
