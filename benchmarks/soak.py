@@ -7,9 +7,8 @@ levels, γ, solver, rate bound, ts, targets), ``POST /api/solve`` clients (small
 large ones within the limits, one past them) and a raw-socket client (slow, short, malformed
 and oversized bodies); beside them, each in a process of its own, a health prober at 10 Hz
 and one WebSocket listener (:mod:`.soak_probes`). Every reply and message is checked
-(:mod:`.soak_checks`); then Ctrl-C (SIGINT). Prints the
-targets as a met/missed table, writes it to ``soak.csv`` and the details to ``soak.json`` in
-``--out``; exit 1 on a miss.
+(:mod:`.soak_checks`); then Ctrl-C (SIGINT). Prints the targets as a met/missed table,
+writes it to ``soak.csv`` and the details to ``soak.json`` in ``--out``; exit 1 on a miss.
 """
 
 from __future__ import annotations

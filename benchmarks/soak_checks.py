@@ -208,9 +208,11 @@ def record_levels(msg: dict[str, Any]) -> tuple[str, ...]:
 
 
 class LevelsWatch:
-    """A step runs the stack of the version it reports: a message's levels are the
-    relaxable levels of its version's document (as the ledger saw it). A message of a version
-    the ledger does not know yet waits for :meth:`settle`."""
+    """A step runs the stack of the version it reports: a message's levels (its step record's)
+    are the relaxable levels of the record's ``stack_version`` (the stack that step ran; the
+    message's ``version`` is the stack in force now, which an install may have moved on), as the
+    ledger saw it. A message of a version the ledger does not know yet waits for
+    :meth:`settle`."""
 
     def __init__(self, ledger: StackLedger, out: Violations) -> None:
         self.ledger, self.out = ledger, out
@@ -218,11 +220,12 @@ class LevelsWatch:
         self._pending: list[dict[str, Any]] = []
 
     def see(self, msg: dict[str, Any]) -> None:
-        version = msg.get("version")
+        version = msg.get("stack_version", msg.get("version"))
         if version is None or "levels" not in msg:
             return
+        msg = {**msg, "version": version}
         if self.ledger.document(version) is None:
-            self._pending.append({k: msg.get(k) for k in ("version", "step", "levels")})
+            self._pending.append({k: msg.get(k) for k in ("version", "step", "levels", "paused")})
             return
         self._judge(msg)
 
@@ -246,7 +249,8 @@ class LevelsWatch:
             lag = prev is not None and relaxable_names(prev) == ran
             self.out.add("steps run their version's stack",
                          f"step {msg.get('step')} v{version}: ran {list(ran)}, stack "
-                         f"{list(shown)}{' (the previous version)' if lag else ''}")  # fmt: skip
+                         f"{list(shown)}{' (the previous version)' if lag else ''}"
+                         f"{' (paused)' if msg.get('paused') else ''}")  # fmt: skip
 
 
 def check_applied(msg: dict[str, Any], out: Violations) -> None:

@@ -72,8 +72,12 @@ with `Retry-After`.
 `step_time_s`, `step_gap_s` (longest wall time between two steps since the previous message),
 `speed`, `progress`, `progress_rate`, `distances` [m], `hard_violation`, `joint_limit_violation`
 [rad], `q` [rad], `qdot_cmd`, `qdot_meas` [rad/s] (robot joint order: `joints`, the joint names),
-and `ghost` (the same fields plus its solver) when the ghost robot runs. Non-finite numbers are
-`null`.
+`fallback` (the safe stop that acted: none, hard_level, brake), `conflict` (an infeasible hard
+level by task and joint), `stack_version` (the stack the step ran), `epoch` (grows at every
+reset and preset switch), `failure_counts` (failed steps per status and fallback: last minute,
+since the server, since the session; the last failures), `applied` (every applied command's
+hard-row figure per fallback), and `ghost` (the same fields plus its solver) when the ghost
+robot runs. Non-finite numbers are `null`.
 """
 
 

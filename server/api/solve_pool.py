@@ -137,15 +137,24 @@ class _Worker:
         child.close()
         self.served = 0
         self.ready = False
+        self.started = time.perf_counter()
 
-    def wait_ready(self) -> None:
-        """Block until the worker has imported the solvers (its first message)."""
+    def wait_ready(self, within: float = WORKER_START_LIMIT) -> bool:
+        """Wait up to ``within`` [s] for the worker's imports (its first message): ready?
+
+        Raises:
+            RuntimeError: it did not start within ``WORKER_START_LIMIT`` of its start.
+        """
         if self.ready:
-            return
-        if not self.conn.poll(WORKER_START_LIMIT):
-            raise RuntimeError("the solve worker did not start")
+            return True
+        limit = min(within, WORKER_START_LIMIT - (time.perf_counter() - self.started))
+        if not self.conn.poll(max(limit, 0.0)):
+            if time.perf_counter() - self.started >= WORKER_START_LIMIT:
+                raise RuntimeError("the solve worker did not start")
+            return False
         self.conn.recv()
         self.ready = True
+        return True
 
     def stop(self) -> None:
         with contextlib.suppress(OSError):
@@ -228,25 +237,29 @@ class SolvePool:
             except TimeoutError:
                 raise PoolTimeout from None
             try:
-                left = job.time_limit - (time.perf_counter() - admitted)
-                if left <= 0.0:
+                deadline = admitted + job.time_limit
+                if deadline <= time.perf_counter():
                     raise PoolTimeout
-                return await asyncio.to_thread(self._run_blocking, replace(job, time_limit=left))
+                return await asyncio.to_thread(self._run_blocking, job, deadline)
             finally:
                 self._free.release()
         finally:
             self._release()
 
-    def _run_blocking(self, job: SolveJob) -> Any:
+    def _run_blocking(self, job: SolveJob, deadline: float) -> Any:
+        """``job`` on a worker, answered or abandoned by ``deadline`` (+ ``KILL_GRACE``)."""
         w = self._take()
         try:
-            w.wait_ready()
-            w.conn.send(job)
-            if not w.conn.poll(job.time_limit + KILL_GRACE):  # solvers stop before that
+            if not w.wait_ready(deadline - time.perf_counter()):
+                self._give_back(w)  # still starting: the next request gets it
                 raise PoolTimeout
+            w.conn.send(replace(job, time_limit=max(deadline - time.perf_counter(), 0.0)))
+            if not w.conn.poll(max(deadline - time.perf_counter(), 0.0) + KILL_GRACE):
+                raise PoolTimeout  # solvers stop themselves before that: this one did not
             kind, value = w.conn.recv()
         except PoolTimeout:
-            self._kill(w)
+            if w.ready:
+                self._kill(w)
             raise
         except (EOFError, OSError, RuntimeError) as err:
             self._kill(w)
@@ -260,10 +273,21 @@ class SolvePool:
         return value
 
     def _kill(self, w: _Worker) -> None:
-        w.stop()
+        """Replace ``w``: it is stopped in the background (up to ~2 s: terminate, then kill),
+        so the request's 504 goes out now, and a fresh worker starts importing."""
         self.killed += 1
         with self._lock:
             self._count -= 1
+        threading.Thread(target=w.stop, name="taskstack-solve-stop", daemon=True).start()
+        self.warm()
+
+    def start(self) -> None:
+        """Start one worker and wait for its imports (a request's clock then starts warm)."""
+        w = self._take()
+        try:
+            w.wait_ready()
+        finally:
+            self._give_back(w)
 
     def warm(self) -> None:
         """Start one worker now (its imports take ~1 s), in the background."""

@@ -66,10 +66,16 @@ class Plan:
 
 
 def compile_plan(
-    doc: StackDocument | dict[str, Any], robot: Robot, start: InitialState, timestep: float
+    doc: StackDocument | dict[str, Any],
+    robot: Robot,
+    start: InitialState,
+    timestep: float,
+    *,
+    model: str | None = None,
 ) -> Plan:
     """Compile ``doc`` for ``robot`` (from ``start`` when it names no start state), its
-    period a multiple of the MuJoCo ``timestep`` [s].
+    period a multiple of the MuJoCo ``timestep`` [s]; a document written for a scene other
+    than ``model`` (its ``robot``) is refused.
 
     Raises:
         StackRefused: unknown frames or joints, a period that is not a multiple of the
@@ -78,11 +84,21 @@ def compile_plan(
     try:
         if isinstance(doc, dict):
             doc = StackDocument.model_validate(doc)
+        if model is not None and doc.robot not in (None, model):
+            raise StackRefused([("robot", f"the stack was written for {doc.robot!r}; this "
+                                 f"session's robot is {model!r}")])  # fmt: skip
         if doc.start is None:  # the document says where it starts from
             doc = doc.model_copy(update={"start": start})
+        unknown = [j for j in doc.start.q if j not in robot.joint_names]
+        if unknown:  # e.g. another robot's document written back after a preset switch
+            joints = ", ".join(robot.joint_names)
+            raise StackRefused([(f"start.q.{j}", f"unknown joint {j!r}; joints: {joints}")
+                                for j in unknown[:3]])  # fmt: skip
         stack = compile_stack(doc, robot)
     except ValidationError as err:
         raise StackRefused(validation_errors(err)) from None
+    except StackRefused:
+        raise
     except (KeyError, ValueError) as err:
         raise StackRefused([("levels", f"cannot build the stack: {err}")]) from None
     ts = stack.ts

@@ -160,7 +160,8 @@ class Session:
             StackRefused: unknown frames or joints, a period that is not a multiple of the
                 MuJoCo timestep (or over ``MAX_TS``), a task that cannot be built.
         """
-        return compile_plan(doc, self.robot, self.preset.initial_state, self.plant.timestep)
+        return compile_plan(doc, self.robot, self.preset.initial_state, self.plant.timestep,
+                            model=self.preset.model)  # fmt: skip
 
     def check(self, plan: Plan) -> None:
         """Can ``plan`` run from the current state (its progress variables fitted to

@@ -120,7 +120,7 @@ def _polish(st: StackForm, x: np.ndarray, k: int, kept: Rows) -> np.ndarray | No
     Av = lv.A[viol]
     x0, N = x, eye
     if E.shape[0]:
-        U, sv, Vt = np.linalg.svd(E)
+        _, sv, Vt = np.linalg.svd(E)
         rank = int(np.count_nonzero(sv > _RANK * sv[0]))
         x0 = x + np.linalg.pinv(E, rcond=_RANK) @ (e - E @ x)
         N = Vt[rank:].T

@@ -320,9 +320,9 @@ def verify(
         raise CertificateError(
             [f"certificate.hierarchy: {cert.hierarchy!r}, the solve's is {kind!r}"]
         )
-    if cert.damping != damping_of(kind, reg):
+    if cert.damping != (delta := damping_of(kind, reg)):
         raise CertificateError([f"certificate.damping: {cert.damping!r}, the {kind} solve with "
-                                f"regularization {reg} damps by {damping_of(kind, reg)!r}"])  # fmt: skip
+                                f"regularization {reg} damps by {delta!r}"])  # fmt: skip
     x = np.asarray(x, dtype=float).reshape(-1)
     if x.size != problem.n:
         raise CertificateError([f"x: {x.size} entries, n = {problem.n}"])

@@ -67,10 +67,12 @@ def test_too_many_at_once_is_refused_not_queued_forever():
 def test_over_the_time_limit_the_worker_is_replaced():
     pool = SolvePool(time_limit=0.5)
     try:
+        pool.start()  # the limit counts from admission: a worker still importing would use it
         with pytest.raises(PoolTimeout):
             # a worker busy past the limit (the hook stands for a build that ignores it)
             asyncio.run(pool.run(job([DOC], time_limit=0.5, stall_s=5.0)))
         assert pool.killed == 1
+        pool.start()
         out = asyncio.run(pool.run(job([DOC])))  # a fresh worker answers
         assert out[0]["status"] == "optimal"
     finally:
@@ -81,6 +83,7 @@ def test_a_batch_past_its_time_limit_reports_the_rest_as_time_limit():
     """Documents the budget did not reach say time_limit and carry no x; none is a guess."""
     pool = SolvePool(workers=1, queue=0, time_limit=0.3)
     try:
+        pool.start()
         docs = [big_document(seed) for seed in range(100)]
         out = asyncio.run(pool.run(job(docs, method=Method.SLP, time_limit=0.3)))
     finally:
@@ -134,3 +137,16 @@ def test_a_small_request_does_not_wait_behind_a_large_one():
         lanes.close()
     assert quick[0]["status"] == "optimal"
     assert t_small < t_large - 1.0  # answered while the large lane was still stalled
+
+
+def test_a_request_waiting_for_a_starting_worker_is_answered_by_its_deadline():
+    """The limit counts from admission: a worker still importing past it means a 504 in time."""
+    pool = SolvePool(time_limit=0.05)
+    try:
+        t0 = time.perf_counter()
+        with pytest.raises(PoolTimeout):
+            asyncio.run(pool.run(job([DOC], time_limit=0.05)))
+        assert time.perf_counter() - t0 < 0.05 + 1.0
+        assert pool.killed == 0  # the starting worker is kept for the next request
+    finally:
+        pool.close()
