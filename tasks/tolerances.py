@@ -162,12 +162,15 @@ HQP_REF_MAX_ITER = 2000  # active-set iterations of one reference level
 HQP_MATCH_REL = 1e-6
 HQP_MATCH_ABS = 1e-8
 # hqp's cheap level check: the part of a level's gradient outside the active constraints'
-# span, relative to the gradient (DAQP's answers hold their active sets to ~1e-11)
-HQP_CHECK_STATIONARITY = 1e-7
+# span, relative to the gradient (DAQP's answers hold their active sets to ~1e-11; 1e-7 let a
+# ProxSuite answer 1.7e-6 (relative) above a level's optimum pass on a mink stack)
+HQP_CHECK_STATIONARITY = 1e-9
 # ... plus the gradient a residual error of this distance [x units] leaves (levels met to
 # rounding have no relative gradient to speak of); 1e-8 let two wrong answers pass
 HQP_CHECK_FLOOR = 1e-11
-# The second route (tasks/hlp/lexls_judge.py): HiGHS QP keeps a solved level's scaled residuals
-# within KEEP; a competitor point dominates an answer only if it meets the hard level to HARD.
-HQP_JUDGE_KEEP = 1e-9
+# The second judge (tasks/hlp/lexls_judge.py): a candidate point dominates an answer only if it
+# meets the hard level to this (unit rows; box in x units)
 HQP_JUDGE_HARD = 1e-7
+# ... keeps each higher level's norm to this (relative, plus a distance [x units] × its row norm)
+HQP_JUDGE_KEEP_REL = 1e-9
+HQP_JUDGE_KEEP_ABS = 1e-11

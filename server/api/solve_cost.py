@@ -10,9 +10,8 @@ the request's limit: per document ``C_method · nnz · rows`` seconds (``rows`` 
 rows, ``nnz`` their non-zeros; an ``hqp`` or ℓ2 document counts its ``n`` regularisation rows
 too), summed over a batch. The constants are fitted as an upper envelope of dense random
 documents (the worst case for the simplex: ``taskstack bench solve-cost`` prints estimate
-against measured time); a request is refused only when the estimate passes
-``REFUSE_FACTOR`` × its limit, so a misjudged one still ends by its deadline (504), never by a
-refusal it did not deserve. The route also uses the body's size to pick the worker lane.
+against measured time); a request is refused only past ``REFUSE_FACTOR`` × its limit, so a
+misjudged one ends by its deadline (504), never by a refusal it did not deserve.
 """
 
 from __future__ import annotations

@@ -1,23 +1,17 @@
 """The API process's handle on the live loop: :class:`LiveClient`.
 
-It starts the loop process (:func:`taskstack.server.live.loop.run_loop`), sends it commands one at a
-time and waits for each reply no longer than a timeout, and reads its telemetry batches on a
-thread of its own: the latest status, the last records of each robot (a long history kept
-here, not in the loop), the robots' poses for the scene. A publisher thread sends one
+It starts the loop process (:func:`taskstack.server.live.loop.run_loop`), sends it commands
+one at a time (each reply awaited no longer than a timeout) and reads its telemetry batches on
+a thread of its own: the latest status, each robot's long history, the poses for the scene. A publisher thread sends one
 WebSocket message every 1/30 s from that state whatever the loop does — when no batch arrived
 for ``LATE_AFTER`` it says so (``loop_late``, ``late_s``) — so a stuck loop cannot silence the
 telemetry, the REST reads or the scene.
 
-Every status and batch carries the loop's ``epoch`` (it grows at every reset and session
-switch): the history is emptied when a newer epoch shows up, by a reply or a batch, and a
-batch of an older epoch is dropped, so no record of before a reset is ever served after its
-reply. Of two statuses the one the loop made last is kept (``serial``), so the version and
-the step a reader sees never go back.
-
-Stack edits are pure document transforms (:mod:`taskstack.stack.edits`) applied here to the stack
-in force; the result goes to the loop as one ``Install`` with the version it was made from.
-If the loop changed the stack meanwhile (a timeline segment), the edit is made again on the
-new stack.
+Every status and batch carries the loop's ``epoch`` (grown at every reset and session
+switch): a newer epoch empties the history, a batch of an older one is dropped, and of two
+statuses the one the loop made last is kept (``serial``): what a reader sees never goes back.
+Edits (:mod:`taskstack.stack.edits`) are applied here to the stack in force and sent as one
+``Install`` with their base version (made again on a newer stack: :meth:`LiveClient.edit`).
 """
 
 from __future__ import annotations

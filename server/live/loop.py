@@ -6,14 +6,11 @@ answers one command at a time *between* two steps, and sends a telemetry batch a
 a second. Nothing else runs in this process, so a slow solve delays only the loop itself; and
 nothing the API process does (requests, WebSocket clients, the 3D scene) can delay a step.
 
-A stack is installed whole or not at all: the loop compiles the document once for each robot,
-checks it at the current state (names, period, finite rows, a feasible hard level), solves it
-once to prime the hot start, and only then puts it in force and increments the version. A
-refused install leaves the stack in force untouched and says why, field by field. The version
-is the main session's (every stack that comes into force, a timeline segment and a reset to
-the preset's stack too), so a step's record carries the version it ran; a new session starts
-above the last one, so versions only grow. ``epoch`` grows at every reset and session switch:
-no record of an earlier epoch is sent after it.
+A stack is installed whole or not at all: compiled once per robot, checked at the current
+state, solved once to prime the hot start, then put in force under a new version (a refusal
+says why, field by field). Versions are the main session's count of stacks in force (segments
+and resets included) and only grow; ``epoch`` grows at every reset and session switch, and no
+record of an earlier epoch is sent after it.
 """
 
 from __future__ import annotations

@@ -54,7 +54,7 @@ class FailureReport:
     since_session_start: FailureCounts
     server_started: float  # [s] Unix time the loop started
     session_started: float  # [s] Unix time the session (preset, experiment) was loaded
-    recent: tuple[FailureNote, ...] = ()  # this session's last failures, oldest first
+    recent: tuple[FailureNote, ...] = ()  # the session's last failures, oldest first
 
 
 class _Counts:

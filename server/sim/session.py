@@ -5,14 +5,11 @@ Each control step (period ``ts`` from the stack's solver settings)::
     read q, q̇ from MuJoCo → kinematics + rows (compiled stack) → solve (persistent Solver)
     → command q̇ to the velocity actuators → mj_step × (ts / timestep)
 
-A session belongs to one thread. A new stack is compiled once (:meth:`Session.compile`),
-may be checked against the current state (:meth:`Session.check`) and is installed between
-two steps (:meth:`Session.install`), solved once at the current state so the first step that
-counts starts hot. A failed solve never stops the loop: the step applies the command of
-its hard level closest to the brake, or the brake itself when the hard level is infeasible
-(:mod:`.safe_stop`); progress is frozen, the event is recorded and counted, and the next step
-tries again. Parts: :mod:`.plant` (MuJoCo), :mod:`.plan` (compile and check a stack),
-:mod:`.records` (telemetry glue).
+A session belongs to one thread. A stack is compiled once (:meth:`Session.compile`), checked
+(:meth:`Session.check`) and installed between two steps, primed by one solve. A failed solve
+never stops the loop: the step applies its hard level's command nearest to braking, or brakes
+when the hard level is infeasible (:mod:`.safe_stop`), and the next step tries again. Parts:
+:mod:`.plant` (MuJoCo), :mod:`.plan` (compile and check), :mod:`.records` (telemetry glue).
 """
 
 from __future__ import annotations

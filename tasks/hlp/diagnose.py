@@ -8,12 +8,10 @@ row, each variable's box, each variable's rate box — are the candidates. Two s
    that proof (a Farkas certificate): they alone are infeasible. A zero minimum means the hard
    level is feasible and the method failed numerically.
 2. *Deletion filter* over that subset: drop one constraint at a time (its bounds opened in a
-   kept HiGHS model) and keep it dropped if the rest stays infeasible; then each kept one is
-   dropped once more from the final set, which must turn feasible. What remains is
-   irreducible — every constraint in it is needed for the contradiction — not merely the rows
-   one least-violation point happens to break. A candidate whose own bounds cross is that
-   conflict alone. The filter is bounded (``IIS_MAX_SOLVES``); past it the (still
-   infeasible, maybe not minimal) subset is returned and says so.
+   kept HiGHS model) and keep it dropped if the rest stays infeasible; each kept one is then
+   dropped once more, which must make the rest feasible: every member is needed. A candidate
+   whose own bounds cross is the conflict alone. Bounded by ``IIS_MAX_SOLVES`` (past it the
+   still infeasible, maybe not minimal, subset is returned and says so).
 """
 
 from __future__ import annotations

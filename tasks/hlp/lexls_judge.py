@@ -1,90 +1,98 @@
-"""A second lexicographic least-squares route (HiGHS QP) and the dominating-point judge.
+"""A second judge of lexicographic least squares: descent LPs and explicit dominating points.
 
-:func:`highs_cascade` solves each level as one HiGHS QP (its own QP solver: neither DAQP, nor
-ProxSuite, nor the SVD/active-set code of :mod:`taskstack.hlp.lexls_reference`), every higher
-level's residual vector kept within a thin slab. :func:`judge` compares an answer with such
-competitor points by plain residual evaluation: an answer is *wrong* only when a competitor
-that meets the hard level keeps every higher level's norm and improves a level (an explicit
-dominating point); it is *correct* when no competitor dominates it. So an answer a cascade
-corrected is still judged against a route that did not produce it.
+Level k's objective ``½‖v_k(x)‖²`` is convex and differentiable (a squared distance to the
+rows' intervals), with gradient ``g = A_kᵀ v_k``. Given every higher level's residual vector
+at x, x is optimal for level k exactly when no direction ``d`` that keeps the hard level and
+those residuals (the tangent cone of a polyhedron: equalities for rows kept at a residual, one
+sign for met rows at a bound) has ``g·d < 0``: :func:`descent_direction` is that LP (HiGHS
+simplex: neither DAQP, ProxSuite, the lstsq KKT check nor the SVD/active-set reference). A
+descent it finds becomes an explicit point ``x + t·d`` by halving ``t``; :func:`judge` calls an
+answer *wrong* only with such a point, or another candidate (e.g. the reference's), that meets
+the hard level, keeps every higher level's norm and improves a level; else *correct*. So an
+answer a cascade corrected is judged by a route that did not produce it.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 
-import highspy
 import numpy as np
-from scipy.sparse import csc_matrix
-from taskstack.hlp.lexls_reference import LexReference, residuals
-from taskstack.hlp.problem import HierarchicalProblem, Rows
-from taskstack.tolerances import HQP_JUDGE_HARD, HQP_JUDGE_KEEP, HQP_MATCH_ABS, HQP_MATCH_REL
+from scipy.optimize import linprog
+from taskstack.hlp.lexls_reference import residuals
+from taskstack.hlp.problem import HierarchicalProblem
+from taskstack.tolerances import (
+    HQP_CHECK_FLOOR,
+    HQP_CHECK_STATIONARITY,
+    HQP_JUDGE_HARD,
+    HQP_JUDGE_KEEP_ABS,
+    HQP_JUDGE_KEEP_REL,
+    HQP_MATCH_ABS,
+    HQP_MATCH_REL,
+    HQP_REF_ACTIVE,
+    HQP_REF_RANK,
+)
+
+_HALVINGS = 60  # step lengths tried along a descent direction: 1, 1/2, ..., 2⁻⁵⁹ (x units)
 
 
-def highs_cascade(problem: HierarchicalProblem) -> LexReference:
-    """Level by level ``min ½‖v_k‖²`` on HiGHS's QP solver (module docstring).
-
-    Each level is divided by its largest row norm; a solved level's rows are kept as
-    ``lb + v* − τ ≤ a·x ≤ ub + v* + τ`` (``τ = HQP_JUDGE_KEEP`` per scaled row).
-    """
+def descent_direction(problem: HierarchicalProblem, x: np.ndarray, k: int) -> np.ndarray | None:
+    """A direction ``d`` (``‖d‖∞ ≤ 1``) keeping the hard level and levels ``< k`` to first
+    order along which level ``k`` decreases beyond the check's tolerance, or None."""
     n = problem.n
-    Ah, lbh, ubh = problem.hard
-    kept_A, kept_lb, kept_ub = [Ah], [lbh], [ubh]
-    x = None
-    for k, lv in enumerate(problem.levels):
-        A, lb, ub = lv.rows
-        nu = float(np.linalg.norm(A, axis=1).max(initial=0.0))
-        if A.shape[0] == 0 or nu == 0.0:
-            continue
-        A, lb, ub = A / nu, lb / nu, ub / nu
-        z = _level_qp(n, np.vstack(kept_A), np.concatenate(kept_lb), np.concatenate(kept_ub),
-                      A, lb, ub, problem.x_lb, problem.x_ub)  # fmt: skip
-        if z is None:
-            return LexReference(False, x, (), f"level {k}: HiGHS QP failed")
-        x = z
-        v = residuals(Rows(A, lb, ub), x)
-        kept_A.append(A)
-        kept_lb.append(np.where(v < 0, lb + v, lb) - HQP_JUDGE_KEEP)
-        kept_ub.append(np.where(v > 0, ub + v, ub) + HQP_JUDGE_KEEP)
-    if x is None:
-        return LexReference(True, None, tuple(0.0 for _ in problem.levels))
-    norms = tuple(float(np.linalg.norm(residuals(lv.rows, x))) for lv in problem.levels)
-    return LexReference(True, x, norms)
-
-
-def _level_qp(
-    n: int, F: np.ndarray, flo: np.ndarray, fhi: np.ndarray, A: np.ndarray, lb: np.ndarray,
-    ub: np.ndarray, x_lb: np.ndarray, x_ub: np.ndarray,
-) -> np.ndarray | None:  # fmt: skip
-    """``min ½‖v‖²`` over ``(x, v)``: ``flo ≤ F x ≤ fhi``, ``lb ≤ A x − v ≤ ub``, the box."""
-    m = A.shape[0]
-    inf = highspy.kHighsInf
-    M = csc_matrix(np.block([[F, np.zeros((F.shape[0], m))], [A, -np.eye(m)]]))
-    lp = highspy.HighsLp()
-    lp.num_col_, lp.num_row_ = n + m, M.shape[0]
-    lp.col_cost_ = np.zeros(n + m)
-    lp.col_lower_ = np.concatenate([np.maximum(x_lb, -inf), np.full(m, -inf)])
-    lp.col_upper_ = np.concatenate([np.minimum(x_ub, inf), np.full(m, inf)])
-    lp.row_lower_ = np.maximum(np.concatenate([flo, lb]), -inf)
-    lp.row_upper_ = np.minimum(np.concatenate([fhi, ub]), inf)
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_, lp.a_matrix_.index_ = M.indptr, M.indices
-    lp.a_matrix_.value_ = M.data
-    hess = highspy.HighsHessian()
-    hess.dim_, hess.format_ = n + m, highspy.HessianFormat.kTriangular
-    hess.start_ = np.concatenate([np.zeros(n, int), np.arange(m + 1)])
-    hess.index_, hess.value_ = n + np.arange(m), np.ones(m)
-    model = highspy.HighsModel()
-    model.lp_, model.hessian_ = lp, hess
-    h = highspy.Highs()
-    h.setOptionValue("output_flag", False)
-    for opt in ("primal_feasibility_tolerance", "dual_feasibility_tolerance"):
-        h.setOptionValue(opt, 1e-10)
-    h.passModel(model)
-    h.run()
-    if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
+    lv = problem.levels[k].rows
+    v = residuals(lv, x)
+    g = lv.A.T @ v
+    sx = 1.0 + float(np.abs(x).max(initial=0.0))
+    floor = HQP_CHECK_FLOOR * float(np.sum(lv.A * lv.A)) * sx
+    gn = float(np.linalg.norm(g))
+    if gn <= floor:
         return None
-    return np.asarray(h.getSolution().col_value[:n], dtype=float)
+    tol = HQP_REF_ACTIVE * sx
+    lo = np.where(x - problem.x_lb <= tol, 0.0, -1.0)
+    hi = np.where(problem.x_ub - x <= tol, 0.0, 1.0)
+    eq_rows, ge_rows = [], []  # a·d = 0, a·d ≥ 0 (a ≤-side rows enter negated)
+    for j, rows in enumerate([problem.hard, *(lv_.rows for lv_ in problem.levels[:k])]):
+        nr = np.linalg.norm(rows.A, axis=1)
+        # (a level's rows numerically zero at its scale bind nothing: as the reference)
+        ok = nr > (HQP_REF_RANK * nr.max(initial=0.0) if j else 0.0)
+        A = rows.A[ok] / nr[ok, None]
+        ax, lb, ub = A @ x, rows.lb[ok] / nr[ok], rows.ub[ok] / nr[ok]
+        at_lo, at_hi = np.abs(ax - lb) <= tol, np.abs(ax - ub) <= tol
+        kept = (ax > ub + tol) | (ax < lb - tol) if j else np.zeros(ax.size, bool)
+        both = kept | (at_lo & at_hi)
+        eq_rows.append(A[both])
+        ge_rows += [A[at_lo & ~both], -A[at_hi & ~both]]
+    E, Gr = np.vstack([np.zeros((0, n)), *eq_rows]), np.vstack([np.zeros((0, n)), *ge_rows])
+    res = linprog(
+        g, A_ub=-Gr if Gr.shape[0] else None, b_ub=np.zeros(Gr.shape[0]) if Gr.shape[0] else None,
+        A_eq=E if E.shape[0] else None, b_eq=np.zeros(E.shape[0]) if E.shape[0] else None,
+        bounds=list(zip(lo, hi, strict=True)), method="highs",
+        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+    )  # fmt: skip
+    if res.status != 0:
+        return None
+    d = np.asarray(res.x)
+    if E.shape[0]:  # the kept rows exactly (the LP holds them to its tolerance only)
+        d = d - np.linalg.lstsq(E, E @ d, rcond=None)[0]
+    threshold = (HQP_CHECK_STATIONARITY * gn + floor) * np.sqrt(n)
+    return d if float(g @ d) < -threshold else None
+
+
+def dominating_point(problem: HierarchicalProblem, x: np.ndarray) -> np.ndarray | None:
+    """An explicit point that dominates ``x`` (:func:`dominated_at`), found along a descent
+    direction of the first level that has one; None when no level has one."""
+    for k in range(len(problem.levels)):
+        d = descent_direction(problem, x, k)
+        if d is None:
+            continue
+        t = 1.0
+        for _ in range(_HALVINGS):
+            y = x + t * d
+            if dominated_at(problem, x, y) == k:  # (levels < k are kept exactly by d)
+                return y
+            t *= 0.5
+        return None  # a descent too small to show: x stands, within the tolerances
+    return None
 
 
 def hard_violation(problem: HierarchicalProblem, x: np.ndarray) -> float:
@@ -101,8 +109,11 @@ def hard_violation(problem: HierarchicalProblem, x: np.ndarray) -> float:
 def dominated_at(problem: HierarchicalProblem, x: np.ndarray, other: np.ndarray) -> int | None:
     """The level ``other`` improves while keeping every higher level, or None.
 
-    ``other`` must meet the hard level to ``HQP_JUDGE_HARD``; norms are equal within
-    ``HQP_MATCH_*`` (relative, plus a distance in x units times the level's row norm).
+    ``other`` must meet the hard level to ``HQP_JUDGE_HARD``, keep each higher level's norm to
+    ``HQP_JUDGE_KEEP_*`` and its residual vector to ``HQP_MATCH_*`` (a level's optimal residual
+    vector is unique: one of equal norm that moved is worse at second order, which a
+    near-singular stack trades 1e-10 of one level for 1e-6 of the next), and improve the level
+    beyond ``HQP_MATCH_*`` (relative, plus a distance in x units times its largest row norm).
     """
     if hard_violation(problem, other) > HQP_JUDGE_HARD:
         return None
@@ -111,18 +122,21 @@ def dominated_at(problem: HierarchicalProblem, x: np.ndarray, other: np.ndarray)
         g = float(np.linalg.norm(residuals(lv.rows, x)))
         b = float(np.linalg.norm(residuals(lv.rows, other)))
         nu = float(np.linalg.norm(lv.rows.A, axis=1).max(initial=0.0))
-        tol = HQP_MATCH_REL * max(g, b) + HQP_MATCH_ABS * nu * sx
-        if b < g - tol:
+        if b < g - (HQP_MATCH_REL * g + HQP_MATCH_ABS * nu * sx):
             return k
-        if g < b - tol:
-            return None  # x is the better one here: other does not dominate it
+        if b > g + HQP_JUDGE_KEEP_REL * g + HQP_JUDGE_KEEP_ABS * nu * sx:
+            return None  # other gives up some of this level: it does not dominate x
+        dv = float(np.linalg.norm(residuals(lv.rows, other) - residuals(lv.rows, x)))
+        if dv > HQP_MATCH_REL * g + HQP_MATCH_ABS * nu * sx:
+            return None  # another residual vector of equal norm: worse at second order
     return None
 
 
-def judge(problem: HierarchicalProblem, x: np.ndarray, others: Sequence[np.ndarray | None]) -> str:
-    """``"wrong"`` when a competitor in ``others`` dominates ``x``, else ``"correct"``;
-    ``"unjudged"`` when no competitor is given (all None)."""
-    pts = [o for o in others if o is not None]
-    if not pts:
-        return "unjudged"
-    return "wrong" if any(dominated_at(problem, x, o) is not None for o in pts) else "correct"
+def judge(
+    problem: HierarchicalProblem, x: np.ndarray, others: Sequence[np.ndarray | None] = ()
+) -> str:
+    """``"wrong"`` when a candidate in ``others`` or a descent point dominates ``x``, else
+    ``"correct"``."""
+    if any(o is not None and dominated_at(problem, x, o) is not None for o in others):
+        return "wrong"
+    return "wrong" if dominating_point(problem, x) is not None else "correct"

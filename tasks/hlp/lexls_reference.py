@@ -67,9 +67,10 @@ def lexls_reference(problem: HierarchicalProblem, start: np.ndarray | None = Non
         return LexReference(False, None, (), "the hard level is infeasible")
     norms: list[float] = []
     for k, lv in enumerate(problem.levels):
-        A, lb, ub = _unit(*lv.rows)
+        rows = _significant(lv.rows)
+        A, lb, ub = _unit(*rows)
         if A.shape[0]:
-            scale = np.linalg.norm(lv.rows.A, axis=1)
+            scale = np.linalg.norm(rows.A, axis=1)
             w = scale[scale > 0.0] / scale.max()  # document units, level by its largest row
             x = _solve_level(A * w[:, None], lb * w, ub * w, C, clo, chi, xp, Z, x)
             if x is None:
@@ -87,6 +88,16 @@ def lexls_reference(problem: HierarchicalProblem, start: np.ndarray | None = Non
         xp, Z, gap = _affine(E, e, n)
         x = xp + Z @ (Z.T @ (x - xp))  # the same point, on the new affine set
     return LexReference(True, x, tuple(norms))
+
+
+def _significant(rows: Rows) -> Rows:
+    """The level's rows without those numerically zero at its scale (norm ≤ ``HQP_REF_RANK`` ×
+    the largest): their residual is below the level's rounding, so they neither move its
+    optimum nor bind the levels below (kept as equalities they pinned x along their direction,
+    e.g. a row of norm 2e-9 beside rows of 1e5)."""
+    nr = np.linalg.norm(rows.A, axis=1)
+    keep = nr > HQP_REF_RANK * nr.max(initial=0.0)
+    return rows if keep.all() else Rows(rows.A[keep], rows.lb[keep], rows.ub[keep])
 
 
 def _unit(A: np.ndarray, lb: np.ndarray, ub: np.ndarray) -> tuple[np.ndarray, ...]:

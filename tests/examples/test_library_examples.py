@@ -66,7 +66,9 @@ def test_certificates_pass_and_fail_naming_the_level(tmp_path: Path) -> None:
     reports = re.split(r"^\n?\d\. ", text, flags=re.M)[1:]
     assert [r.splitlines()[0].split(": ")[-1] for r in reports] == [
         "VERIFIED", "NOT VERIFIED", "NOT VERIFIED"]  # fmt: skip
-    marks = [re.findall(r"^\s+(ok|FAIL)\s+(\S+)\s+value", r, flags=re.M) for r in reports]
+    marks = [
+        re.findall(r"^\s+(ok|FAIL)\s+(\S+)\s+(?:\S+\s+)?value", r, flags=re.M) for r in reports
+    ]
     assert all(mark == "ok" for mark, _ in marks[0]) and len(marks[0]) == 6
     assert marks[1][0] == ("FAIL", "L1")
     assert [name for mark, name in marks[2] if mark == "FAIL"] == ["L2"]

@@ -1,15 +1,17 @@
-"""hqp against the independent lexicographic least-squares reference, level by level.
+"""hqp judged level by level by routes that did not produce it.
 
 Fresh seeds of the hard families (dependent rows, tiny entries, rows repeated at two levels,
 inequalities, levels scaled 10^±6) and of the feasible-hierarchy family; on both QP backends
-an answer reported optimal must match the reference at every level (a failure status is
-counted, never accepted as a match).
+an answer reported optimal must match the reference at every level and have no explicit
+dominating point (the descent-LP judge of ``lexls_judge``: an answer the cascade corrected is
+judged by it too). A failure status is counted, never accepted as a match.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from taskstack.hlp.lexls_judge import dominated_at, dominating_point, judge
 from taskstack.hlp.lexls_reference import lexls_reference
 from taskstack.hlp.methods import hqp_check
 from taskstack.hlp.methods.hqp_check import first_mismatch, level_norms
@@ -31,6 +33,7 @@ def _judge(p: HierarchicalProblem, backend: str) -> str:
     assert r.verification in (Verification.VERIFIED, Verification.CORRECTED)
     bad = first_mismatch(p, r.x, level_norms(p, r.x), ref.norms)
     assert bad is None, (bad, level_norms(p, r.x).tolist(), ref.norms)
+    assert judge(p, r.x, [ref.x]) == "correct"
     return "correct"
 
 
@@ -73,12 +76,13 @@ def test_a_tiny_entry_is_a_column_not_a_zero() -> None:
 
 
 def test_an_unverifiable_answer_is_a_failure(monkeypatch: pytest.MonkeyPatch) -> None:
-    """When the check's cascade cannot finish, the answer is a failure, never optimal."""
+    """When the cheap check fails and the cascade cannot finish, the answer is a failure."""
     from taskstack.hlp.lexls_reference import LexReference
 
     monkeypatch.setattr(
         hqp_check, "lexls_reference", lambda p, start=None: LexReference(False, None, (), "stalled")
     )
+    monkeypatch.setattr(hqp_check, "kkt_holds", lambda el, x, levels: False)
     r = solve(hard_lexls_problem(3), method="hqp")
     assert not r.ok and r.x is None and "could not be verified" in r.message
 
@@ -98,3 +102,40 @@ def test_a_wrong_answer_is_corrected(monkeypatch: pytest.MonkeyPatch) -> None:
     r = solve(p, method="hqp")
     assert r.ok and r.verification == Verification.CORRECTED
     np.testing.assert_allclose(r.x, [1.0, 2.0], atol=1e-9)
+
+
+def test_a_row_numerically_zero_at_its_level_binds_nothing() -> None:
+    """A row of norm 1e-9 beside rows of 1e5 (hard seed 14's case) does not pin x for the level
+    below: the reference reaches the point hqp finds (417.09, not 561.26, at level 2)."""
+    p = hard_lexls_problem(14)
+    ref = lexls_reference(p)
+    r = solve(p, settings=SolverSettings("hqp", "none"))
+    assert ref.ok and r.ok
+    assert ref.norms[1] == pytest.approx(level_norms(p, r.x)[1], rel=1e-8)
+    assert dominating_point(p, ref.x) is None
+
+
+def test_the_judge_shows_a_wrong_answer_by_a_dominating_point() -> None:
+    """x = 0 on ``x₀ = 1`` then ``x₁ = 2``: a descent point keeps nothing worse and improves."""
+    p = HierarchicalProblem.build(
+        2, [("a", Rows(np.array([[1.0, 0.0]]), [1.0], [1.0])),
+            ("b", Rows(np.array([[0.0, 1.0]]), [2.0], [2.0]))]
+    )  # fmt: skip
+    y = dominating_point(p, np.zeros(2))
+    assert y is not None and dominated_at(p, np.zeros(2), y) == 0
+    assert judge(p, np.zeros(2)) == "wrong"
+    assert judge(p, np.array([1.0, 2.0])) == "correct"
+
+
+def test_an_equal_norm_with_another_residual_is_not_domination() -> None:
+    """Level a (x₀ = 1 and x₀ = −1) is optimal only at x₀ = 0; moving x₀ by δ = 1e-5 keeps
+    its norm to 5e-11 (second order) and gains δ at level b (x₀ = 1): not a dominating point."""
+    a = Rows(np.array([[1.0, 0.0], [1.0, 0.0]]), [1.0, -1.0], [1.0, -1.0])
+    b = Rows(np.array([[1.0, 0.0]]), [1.0], [1.0])
+    p = HierarchicalProblem.build(2, [("a", a), ("b", b)])
+    x, y = np.zeros(2), np.array([1e-5, 0.0])
+    assert level_norms(p, y)[0] == pytest.approx(level_norms(p, x)[0], rel=1e-10)
+    assert level_norms(p, y)[1] < level_norms(p, x)[1] - 5e-6
+    assert dominated_at(p, x, y) is None
+    assert judge(p, x, [y]) == "correct"
+    assert dominated_at(p, y, x) is None  # nor the other way: y is worse only at second order

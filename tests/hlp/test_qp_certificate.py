@@ -148,12 +148,18 @@ def test_genuine_answers_verify_and_round_trip(answers) -> None:
         assert len(rep.levels) == len(p.levels)
 
 
+def unit(E: np.ndarray) -> np.ndarray:
+    """Rows scaled to norm 1 (a row of norm 1e-14 is a direction all the same)."""
+    nr = np.linalg.norm(E, axis=1)
+    return E[nr > 0] / nr[nr > 0, None]
+
+
 def face_direction(p: HierarchicalProblem, x: np.ndarray, k: int, rng) -> np.ndarray | None:
     """A direction that keeps the hard rows, the active box and every row of levels < k, and
     moves level k (None if there is none)."""
     n = p.n
     active = (np.abs(x - p.x_lb) <= 1e-7) | (np.abs(x - p.x_ub) <= 1e-7)
-    E = np.vstack([p.hard.A, np.eye(n)[active], *[lv.rows.A for lv in p.levels[:k]]])
+    E = unit(np.vstack([p.hard.A, np.eye(n)[active], *[lv.rows.A for lv in p.levels[:k]]]))
     if E.shape[0]:
         _, s, Vt = np.linalg.svd(E)
         N = Vt[int(np.count_nonzero(s > 1e-9 * s[0])) :].T
@@ -162,10 +168,18 @@ def face_direction(p: HierarchicalProblem, x: np.ndarray, k: int, rng) -> np.nda
     if not N.shape[1]:
         return None
     d = N @ rng.standard_normal(N.shape[1])
+    d[np.abs(d) < 1e-12 * np.abs(d).max()] = 0.0  # rounding on the active box: no move there
     A = p.levels[k].rows.A
     if np.linalg.norm(A @ d) <= 1e-6 * np.linalg.norm(A) * np.linalg.norm(d):
         return None
     return d / np.linalg.norm(d)
+
+
+def step_room(p: HierarchicalProblem, x: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """How far x may move along d per variable before leaving the box (≥ 0)."""
+    with np.errstate(divide="ignore"):
+        room = np.where(d > 0, p.x_ub - x, np.where(d < 0, x - p.x_lb, np.inf)) / np.abs(d)
+    return np.maximum(room, 0.0)
 
 
 def test_a_worse_x_fails_at_its_level_and_the_bound_holds(answers) -> None:
@@ -178,7 +192,7 @@ def test_a_worse_x_fails_at_its_level_and_the_bound_holds(answers) -> None:
             d = face_direction(p, x, int(k), rng)
             if d is None:
                 continue
-            room = np.where(d > 0, p.x_ub - x, np.where(d < 0, x - p.x_lb, np.inf)) / np.abs(d)
+            room = step_room(p, x, d)
             t = min(0.5 * float(room.min()), 1.0)
             f0 = values(p, x)[k]
             x2 = x + t * d
@@ -224,15 +238,18 @@ def _replace(lc: LevelCertificate, **kw: object) -> LevelCertificate:
 def perturbed(lc: LevelCertificate, p: HierarchicalProblem, k: int, how: str, rng
               ) -> LevelCertificate | None:  # fmt: skip
     """``lc`` with one kind of damage, or None when the level has nothing to damage (its
-    multipliers below 1e-3: a level met to rounding, whose bound ~0 any damage keeps)."""
+    multipliers below 1e-3: a level met to rounding, whose bound ~0 any damage keeps). One
+    entry is damaged only on a row of norm ≥ 1e-3 of the level's largest (a 1e-14 row's
+    multiplier moves stationarity by 1e-14 of it)."""
     top = max(float(np.abs(y).max(initial=0.0)) for y in lc.rows)
+    norms = [np.linalg.norm(p.levels[i].rows.A, axis=1) for i in range(len(lc.rows))]
     blocks = [(i, j) for i, y in enumerate(lc.rows) for j in range(y.size)
-              if abs(y[j]) >= 1e-2 * top and np.any(p.levels[i].rows.A[j])]  # fmt: skip
+              if abs(y[j]) >= 1e-2 * top and norms[i][j] >= 1e-3 * norms[i].max()]  # fmt: skip
     if top < 1e-3:
         return None
-    if not blocks:
-        return None
     rows = [y.copy() for y in lc.rows]
+    if how != "scale" and not blocks:
+        return None
     if how == "flip":
         i, j = blocks[int(rng.integers(len(blocks)))]
         rows[i][j] = -rows[i][j]
@@ -272,12 +289,13 @@ def test_perturbed_multipliers_fail(answers, how: str) -> None:
 def optimal_face_direction(p: HierarchicalProblem, x: np.ndarray, rng) -> np.ndarray | None:
     """A direction keeping every row (hard and relaxable) and the active box, or None."""
     active = (np.abs(x - p.x_lb) <= 1e-7) | (np.abs(x - p.x_ub) <= 1e-7)
-    E = np.vstack([p.hard.A, np.eye(p.n)[active], *[lv.rows.A for lv in p.levels]])
+    E = unit(np.vstack([p.hard.A, np.eye(p.n)[active], *[lv.rows.A for lv in p.levels]]))
     _, sv, Vt = np.linalg.svd(E)
     N = Vt[int(np.count_nonzero(sv > 1e-9 * sv[0])) :].T
     if not N.shape[1]:
         return None
     d = N @ rng.standard_normal(N.shape[1])
+    d[np.abs(d) < 1e-12 * np.abs(d).max()] = 0.0
     return d / np.linalg.norm(d)
 
 
@@ -300,7 +318,7 @@ def test_l2_steps_verify_and_their_wolfe_bound_holds_on_the_face(method: str) ->
         d = optimal_face_direction(p, r.x, rng)
         if d is None:
             continue
-        room = np.where(d > 0, p.x_ub - r.x, np.where(d < 0, r.x - p.x_lb, np.inf)) / np.abs(d)
+        room = step_room(p, r.x, d)
         x2 = r.x + min(0.5 * float(room.min()), 1.0) * d
         bad = verify(p, x2, c)
         assert bad.levels[-1].lower_bound <= 0.5 * float(x2 @ x2) + 1e-12

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from taskstack.hlp.certificate._form import StackForm
 from taskstack.hlp.certificate._schema import L2_STEP, LevelCertificate
-from taskstack.hlp.problem import Rows, row_norms
+from taskstack.hlp.problem import Rows
 from taskstack.tolerances import (
     CERT_GAP_ABS,
     CERT_GAP_DISTANCE,
@@ -92,8 +92,8 @@ def check_least_squares(
     D = float(terms.sum()) - quad - xc
     S = abs(value) + float(np.abs(terms).sum()) + quad + abs(xc)
     # A margin δ on every row and the box, and x itself δ from the optimum (see the LP side).
-    W = float(np.abs(lc.hard) @ row_norms(st.hard.A) + np.abs(lc.box).sum()
-              + np.abs(y) @ row_norms(rows.A) + np.linalg.norm(c))  # fmt: skip
+    W = float(np.abs(lc.hard) @ np.linalg.norm(st.hard.A, axis=1) + np.abs(lc.box).sum()
+              + np.abs(y) @ np.linalg.norm(rows.A, axis=1) + np.linalg.norm(c))  # fmt: skip
     gap = value - D
     gap_tol = CERT_GAP_ABS + CERT_GAP_REL * S + CERT_GAP_DISTANCE * W
     if not gap <= gap_tol:

@@ -20,7 +20,7 @@ from taskstack.hlp.certificate._least_squares import (
     residual,
 )
 from taskstack.hlp.certificate._schema import L2_STEP, CertifyError, LevelCertificate
-from taskstack.hlp.problem import Rows, row_norms
+from taskstack.hlp.problem import Rows
 from taskstack.tolerances import (
     CERT_QP_ACTIVE,
     CERT_QP_TRUST,
@@ -97,12 +97,12 @@ def _level(
 def _polish(st: StackForm, x: np.ndarray, k: int, kept: Rows) -> np.ndarray | None:
     """The minimiser of level k's objective with x's active set held exactly, or None.
 
-    Active: hard and kept rows and box sides within ``CERT_QP_ACTIVE`` (a distance) of x, and
-    the level's rows x violates by more; those are fitted to their violated bound in least
-    squares (+ ½δxᵀQx when damped) on ``E x = e``, by a null-space step from x.
+    Active: hard and kept rows and box sides within ``CERT_QP_ACTIVE`` (a distance) of x, held
+    as ``E x = e``; the level's rows x violates or meets within that distance of a bound are
+    fitted to it in least squares (+ ½δxᵀQx when damped), by a null-space step from x.
     """
     rows = Rows.stack([st.hard, kept], st.n)
-    nr = row_norms(rows.A)
+    nr = _norms(rows.A)
     safe = np.where(nr > 0.0, nr, 1.0)
     ax = rows.A @ x
     tol = CERT_QP_ACTIVE * (1.0 + np.abs(x).max(initial=0.0))
@@ -114,10 +114,13 @@ def _polish(st: StackForm, x: np.ndarray, k: int, kept: Rows) -> np.ndarray | No
     E = np.vstack([rows.A[at_lb], rows.A[at_ub], eye[box_lo], eye[box_hi]])
     e = np.concatenate([rows.lb[at_lb], rows.ub[at_ub], st.lo[box_lo], st.hi[box_hi]])
     lv = st.levels[k]
-    r = residual(lv, x)
-    viol = np.abs(r) > tol * row_norms(lv.A)
-    target = np.where(r > 0.0, lv.ub, lv.lb)[viol]
-    Av = lv.A[viol]
+    ax = lv.A @ x
+    to_lb, to_ub = np.abs(ax - lv.lb), np.abs(ax - lv.ub)  # inf on a missing side
+    # Fitted: every row x violates or holds within tol of a bound (a damped level's residuals
+    # are tiny, and exactly what its multipliers are made of), to its nearer bound.
+    fit = (residual(lv, x) != 0.0) | (np.fmin(to_lb, to_ub) <= tol * _norms(lv.A))
+    target = np.where(to_ub <= to_lb, lv.ub, lv.lb)[fit]
+    Av = lv.A[fit]
     x0, N = x, eye
     if E.shape[0]:
         _, sv, Vt = np.linalg.svd(E)
@@ -134,6 +137,11 @@ def _polish(st: StackForm, x: np.ndarray, k: int, kept: Rows) -> np.ndarray | No
     w = np.linalg.lstsq(M, rhs, rcond=_RANK)[0]
     out = x0 + N @ w
     return out if np.all(np.isfinite(out)) else None
+
+
+def _norms(A: np.ndarray) -> np.ndarray:
+    """Exact row norms: a row of norm 3e-14 is a direction (``row_norms`` calls it zero)."""
+    return np.linalg.norm(A, axis=1) if A.size else np.zeros(A.shape[0])
 
 
 def _sides(y: np.ndarray, rows: Rows) -> np.ndarray:
@@ -157,7 +165,7 @@ def _lp_duals(
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """Row duals (hard, kept; document units) of ``min g·x'`` over hard ∩ kept ∩ box, or None."""
     rows = Rows.stack([st.hard, kept], st.n)
-    norms = row_norms(rows.A)
+    norms = _norms(rows.A)
     live = norms > 0.0  # an all-zero row constrains nothing (or nothing can satisfy it)
     A = rows.A[live] / norms[live, None]
     lb, ub = rows.lb[live] / norms[live], rows.ub[live] / norms[live]

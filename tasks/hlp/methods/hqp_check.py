@@ -16,6 +16,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+from scipy.optimize import lsq_linear
 from taskstack.hlp.elastic import ElasticLP
 from taskstack.hlp.lexls_reference import lexls_reference, residuals
 from taskstack.hlp.methods.common import Outcome
@@ -26,9 +27,12 @@ from taskstack.hlp.settings import Regularization
 from taskstack.tolerances import (
     HQP_CHECK_FLOOR,
     HQP_CHECK_STATIONARITY,
+    HQP_JUDGE_KEEP_ABS,
+    HQP_JUDGE_KEEP_REL,
     HQP_MATCH_ABS,
     HQP_MATCH_REL,
     HQP_REF_ACTIVE,
+    HQP_REF_RANK,
 )
 
 
@@ -48,6 +52,31 @@ def first_mismatch(
         if abs(g - b) > HQP_MATCH_REL * max(g, b) + HQP_MATCH_ABS * nu * sx:
             return k
     return None
+
+
+def _above(
+    problem: HierarchicalProblem, x: np.ndarray, got: np.ndarray, best: tuple[float, ...]
+) -> bool:
+    """Some level's norm ``got`` is above ``best`` beyond ``HQP_JUDGE_KEEP_*``."""
+    sx = 1.0 + float(np.abs(x).max(initial=0.0))
+    for k, (g, b) in enumerate(zip(got.tolist(), best, strict=True)):
+        nu = float(np.linalg.norm(problem.levels[k].rows.A, axis=1).max(initial=0.0))
+        if g > b + HQP_JUDGE_KEEP_REL * b + HQP_JUDGE_KEEP_ABS * nu * sx:
+            return True
+    return False
+
+
+def _lex_less(
+    problem: HierarchicalProblem, x: np.ndarray, a: tuple[float, ...], b: tuple[float, ...]
+) -> bool:
+    """Norms ``a`` lexicographically below ``b`` (equal within ``HQP_JUDGE_KEEP_*``)."""
+    sx = 1.0 + float(np.abs(x).max(initial=0.0))
+    for k, (u, w) in enumerate(zip(a, b, strict=True)):
+        nu = float(np.linalg.norm(problem.levels[k].rows.A, axis=1).max(initial=0.0))
+        tol = HQP_JUDGE_KEEP_REL * max(u, w) + HQP_JUDGE_KEEP_ABS * nu * sx
+        if abs(u - w) > tol:
+            return u < w
+    return True
 
 
 def kkt_holds(el: ElasticLP, x: np.ndarray, levels: int) -> bool:
@@ -120,8 +149,11 @@ def _active_stationary(
     Ah, lbh, ubh = el.hard_rows_shared()  # unit rows
     hx = Ah @ x
     h_lo, h_hi, h_fr = np.abs(hx - lbh) <= tol, np.abs(hx - ubh) <= tol, lbh == ubh
-    ok = norms > 0.0
-    inv = np.where(ok, 1.0 / np.where(ok, norms, 1.0), 0.0)
+    sizes = np.diff([*starts.tolist(), m])
+    filled = sizes > 0
+    level_max = np.repeat(np.maximum.reduceat(norms, starts[filled]), sizes[filled])
+    ok = norms > HQP_REF_RANK * level_max  # rows numerically zero at their level bind nothing
+    inv = 1.0 / np.where(ok, norms, 1.0)  # (rows not ok are masked out below)
     ux, ul, uu = ax * inv, lb * inv, ub * inv
     kept = np.abs(v) * inv > tol
     s_fr = ok & (kept | (lb == ub))
@@ -145,7 +177,14 @@ def _active_stationary(
         if np.linalg.norm(g + M.T @ lam) > slack:
             return False
         # a ≤ ub active: λ ≥ 0 (g = −λ a pushes up); a ≥ lb active: λ ≤ 0
-        if not np.all(fr[:c] | (hi[:c] & (lam >= -slack)) | (lo[:c] & (lam <= slack))):
+        f, u, d = fr[:c] | (lo[:c] & hi[:c]), hi[:c], lo[:c]
+        if np.all(f | (u & (lam >= -slack)) | (d & (lam <= slack))):
+            continue
+        # dependent active rows (more than n, or a rank-deficient set): the minimum-norm λ
+        # need not have the signs some other λ has; bounded least squares decides
+        lower, upper = np.where(u & ~f, 0.0, -np.inf), np.where(d & ~f, 0.0, np.inf)
+        bounded = lsq_linear(M.T, -g, bounds=(lower, upper), method="bvls")
+        if np.linalg.norm(g + M.T @ bounded.x) > slack:
             return False
     return True
 
@@ -172,8 +211,12 @@ def check_or_repair(el: ElasticLP, out: Outcome, *, from_scratch: bool = False) 
     if not from_scratch and out.x is not None and kkt_holds(el, out.x, judged):
         return out._replace(verification=Verification.VERIFIED)
     problem = folded_problem(el)
-    start = None if from_scratch else out.x
-    ref = lexls_reference(problem, start=start)
+    ref = lexls_reference(problem)
+    if not from_scratch:  # started at x too (an active set started at a near-optimal point
+        # can stop a hair above the optimum; one started apart need not): the better one
+        warm = lexls_reference(problem, start=out.x)
+        if not ref.ok or (warm.ok and _lex_less(problem, out.x, warm.norms, ref.norms)):
+            ref = warm
     if not ref.ok or ref.x is None:
         if from_scratch:
             return out
@@ -186,6 +229,10 @@ def check_or_repair(el: ElasticLP, out: Outcome, *, from_scratch: bool = False) 
     got = level_norms(problem, out.x)
     bad = first_mismatch(problem, out.x, got[:judged], ref.norms[:judged])
     if bad is None:
+        # within the match tolerance; a point measurably above the cascade's at some level
+        # (ProxSuite's, ~1e-7) takes the cascade's instead, the backend's min-norm point else
+        if _above(problem, out.x, got[:judged], ref.norms[:judged]):
+            return out._replace(x=ref.x, verification=Verification.VERIFIED)
         return out._replace(verification=Verification.VERIFIED)
     msg = f"level {problem.levels[bad].name!r} corrected ({got[bad]:.6g} → {ref.norms[bad]:.6g})"
     return Outcome(BackendStatus.OPTIMAL, ref.x, msg, verification=Verification.CORRECTED)
