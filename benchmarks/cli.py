@@ -42,6 +42,9 @@ BENCHMARKS: dict[str, Benchmark] = {
     "hqp-accuracy": Benchmark(
         "hqp_accuracy", "hqp vs an exact lexicographic least-squares reference, per level"
     ),
+    "hqp-check-cost": Benchmark(
+        "hqp_check_cost", "hqp's level check in the control loop: Solver.solve with and without"
+    ),
     "soak": Benchmark(
         "soak",
         "a soak of taskstack serve: concurrent clients, limits held (exit 1: a miss)",

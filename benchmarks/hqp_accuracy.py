@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Callable
+from importlib.util import find_spec
 
 from taskstack.benchmarks import common
 from taskstack.hlp.lexls_judge import judge
@@ -58,14 +59,18 @@ def _families(args: argparse.Namespace) -> dict[str, Callable[[int, str], Verdic
         name: (lambda s, b, make=make: raw_verdict(make(s), b))
         for name, make in RAW_FAMILIES.items()
     }
-    if not args.no_mink:
-        from taskstack.benchmarks.hqp_mink_family import judge_case, mink_case
+    if args.no_mink:
+        return fams
+    if find_spec("mink") is None:
+        common.emit("mink is not installed (the test extra): the mink family is left out")
+        return fams
+    from taskstack.benchmarks.hqp_mink_family import judge_case, mink_case
 
-        def mink(seed: int, backend: str) -> Verdict:
-            v = judge_case(mink_case(seed), backend)
-            return v.verdict, v.verification, v.seconds
+    def mink(seed: int, backend: str) -> Verdict:
+        v = judge_case(mink_case(seed), backend)
+        return v.verdict, v.verification, v.seconds
 
-        fams["mink"] = mink
+    fams["mink"] = mink
     return fams
 
 

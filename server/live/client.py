@@ -2,10 +2,10 @@
 
 It starts the loop process (:func:`taskstack.server.live.loop.run_loop`), sends it commands
 one at a time (each reply awaited no longer than a timeout) and reads its telemetry batches on
-a thread of its own: the latest status, each robot's long history, the poses for the scene. A publisher thread sends one
-WebSocket message every 1/30 s from that state whatever the loop does — when no batch arrived
-for ``LATE_AFTER`` it says so (``loop_late``, ``late_s``) — so a stuck loop cannot silence the
-telemetry, the REST reads or the scene.
+a thread of its own: the latest status, each robot's long history, the poses for the scene.
+A publisher thread sends one WebSocket message every 1/30 s from that state whatever the loop
+does (``loop_late``, ``late_s`` when no batch came for ``LATE_AFTER``): a stuck loop cannot
+silence the telemetry, the REST reads or the scene.
 
 Every status and batch carries the loop's ``epoch`` (grown at every reset and session
 switch): a newer epoch empties the history, a batch of an older one is dropped, and of two

@@ -63,24 +63,31 @@ def descent_direction(problem: HierarchicalProblem, x: np.ndarray, k: int) -> np
         eq_rows.append(A[both])
         ge_rows += [A[at_lo & ~both], -A[at_hi & ~both]]
     E, Gr = np.vstack([np.zeros((0, n)), *eq_rows]), np.vstack([np.zeros((0, n)), *ge_rows])
+    # d = Z y on the kept rows' null space (exact; equality rows, often repeated, made HiGHS's
+    # presolve crash), the box as rows: min (g/‖g‖)·Z y, lo ≤ Z y ≤ hi, Gr Z y ≥ 0
+    Z = np.eye(n)
+    if E.shape[0]:
+        _, sv, Vt = np.linalg.svd(E)
+        Z = Vt[int(np.count_nonzero(sv > HQP_REF_RANK * sv[0])) :].T
+    if not Z.shape[1]:
+        return None
+    rows = np.vstack([Z, -Z, -Gr @ Z])
+    rhs = np.concatenate([hi, -lo, np.zeros(Gr.shape[0])])
     res = linprog(
-        g, A_ub=-Gr if Gr.shape[0] else None, b_ub=np.zeros(Gr.shape[0]) if Gr.shape[0] else None,
-        A_eq=E if E.shape[0] else None, b_eq=np.zeros(E.shape[0]) if E.shape[0] else None,
-        bounds=list(zip(lo, hi, strict=True)), method="highs",
-        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+        (Z.T @ g) / gn, A_ub=rows, b_ub=rhs, bounds=[(None, None)] * Z.shape[1], method="highs",
+        options={"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10,
+                 "presolve": False},
     )  # fmt: skip
     if res.status != 0:
         return None
-    d = np.asarray(res.x)
-    if E.shape[0]:  # the kept rows exactly (the LP holds them to its tolerance only)
-        d = d - np.linalg.lstsq(E, E @ d, rcond=None)[0]
+    d = Z @ np.asarray(res.x)
     threshold = (HQP_CHECK_STATIONARITY * gn + floor) * np.sqrt(n)
     return d if float(g @ d) < -threshold else None
 
 
 def dominating_point(problem: HierarchicalProblem, x: np.ndarray) -> np.ndarray | None:
     """An explicit point that dominates ``x`` (:func:`dominated_at`), found along a descent
-    direction of the first level that has one; None when no level has one."""
+    direction of some level (kept at x's own higher residuals); None when none shows one."""
     for k in range(len(problem.levels)):
         d = descent_direction(problem, x, k)
         if d is None:
@@ -91,7 +98,7 @@ def dominating_point(problem: HierarchicalProblem, x: np.ndarray) -> np.ndarray 
             if dominated_at(problem, x, y) == k:  # (levels < k are kept exactly by d)
                 return y
             t *= 0.5
-        return None  # a descent too small to show: x stands, within the tolerances
+        # a descent too small to show: x stands at this level, within the tolerances
     return None
 
 

@@ -324,3 +324,22 @@ def test_weighted_qp_keeps_the_l2_term_above_solver_tolerance() -> None:
     grad_at_box = float(m.H[: el.n, : el.n].diagonal().max()) * el.x_box_radius()
     assert old_grad < 1e-9 < 0.999 * L2_WQP_GRADIENT <= grad_at_box
     np.testing.assert_allclose(m.c[el.n :] / m.H[0, 0], el.weighted_costs(eps)[el.n :])
+
+
+# Feasible n ≤ 8 hierarchies where ProxSuite's ℓ2 step said PROXQP_PRIMAL_INFEASIBLE (19: n = 5,
+# 39) or answered 3.6 % above the minimum of ½‖x‖² (381) while DAQP answered: found by a seed
+# search of wlp-adaptive + ℓ2 over 600 of them; DAQP now decides where ProxSuite does not.
+@pytest.mark.parametrize("seed", [19, 39, 381])
+def test_proxsuite_answers_where_it_said_infeasible(seed: int) -> None:
+    """wlp-adaptive + ℓ2 on ProxSuite: the minimum-norm point, as DAQP gives it."""
+    from taskstack.hlp.random_family import feasible_hierarchy
+    from taskstack.hlp.settings import SolverSettings
+    from taskstack.hlp.solver import Solver
+
+    p = feasible_hierarchy(seed, max_n=8, max_levels=5)
+    got = Solver(settings=SolverSettings("wlp-adaptive", "l2", qp_backend="proxsuite")).solve(p)
+    want = Solver(settings=SolverSettings("wlp-adaptive", "l2", qp_backend="daqp")).solve(p)
+    assert got.ok and want.ok, got.message
+    assert got.x is not None and want.x is not None
+    assert float(np.abs(got.x - want.x).max()) <= X_TOL
+    assert _check(p, "proxsuite") is not None

@@ -254,7 +254,12 @@ def perturbed(lc: LevelCertificate, p: HierarchicalProblem, k: int, how: str, rn
         i, j = blocks[int(rng.integers(len(blocks)))]
         rows[i][j] = -rows[i][j]
     elif how == "scale":
-        s = float(rng.choice([0.99, 1.01, 2.0, 0.5]))
+        # The QP bound D(s·y) moves only to second order in s − 1 (D is concave, stationary at
+        # the optimum): a scale of 0.99 may stay within the gap tolerance and still be a proof.
+        # So the factors are far from 1 and the level's own multipliers large enough to show it.
+        if float(np.dot(lc.rows[k], lc.rows[k])) < 1e-6:
+            return None
+        s = float(rng.choice([2.0, 0.5]))
         return _replace(lc, rows=tuple(s * y for y in rows), hard=s * lc.hard, box=s * lc.box)
     else:
         i, j = blocks[int(rng.integers(len(blocks)))]

@@ -1,14 +1,17 @@
 """hqp's level check: is every level's residual norm the minimum given the higher levels' optima?
 
-The candidate x (DAQP's hierarchy, or the ProxSuite cascade) starts the exact cascade of
-:mod:`taskstack.hlp.lexls_reference` (SVD elimination of the kept equalities, scale-aware rank;
-a primal active-set least-squares solve per level). Where x is optimal no level moves it and the
-check ends at each level's multiplier signs (its KKT conditions on the reduced problem): the
-answer is VERIFIED. Where a level can do better (a dependent block DAQP left high, a column a
-tiny entry locked, a row repeated at two levels) the cascade's point is the answer, CORRECTED.
-A cascade that does not converge leaves the answer unverified: a failure, never an optimum.
-With damping (regularisation ``l1``/``l2``) the last level carries ``½δxᵀQx`` by design, so it
-is not judged unless an earlier level was corrected.
+First the cheap test (:func:`kkt_holds`): each level's gradient ``A_kᵀv_k`` against the
+constraints active at x above it. A level met to rounding passes on its gradient alone (the
+usual control-loop step: a few whole-array operations); the others take one least-squares
+solve for multipliers with the right signs, bounded least squares where the active rows are
+dependent. Passing, the answer is VERIFIED. Otherwise the exact cascade of
+:mod:`taskstack.hlp.lexls_reference` (SVD elimination, scale-aware rank, a primal active-set
+solve per level) runs from scratch and from x, the lexicographically better kept: norms that
+match make the answer VERIFIED (the cascade's point when the backend's is measurably above
+it), a level that can do better (a dependent block DAQP left high, a column a tiny entry
+locked, a row repeated at two levels) makes the cascade's point the answer, CORRECTED. A
+cascade that does not finish leaves the answer unverified: a failure, never an optimum. With
+damping (``l1``/``l2``) the last level carries ``½δxᵀQx`` by design and is not judged.
 """
 
 from __future__ import annotations
@@ -118,9 +121,7 @@ def kkt_holds(el: ElasticLP, x: np.ndarray, levels: int) -> bool:
 
 
 @lru_cache(maxsize=64)
-def _level_sums(
-    sizes: tuple[int, ...], levels: int
-) -> tuple[int, np.ndarray, np.ndarray] | None:
+def _level_sums(sizes: tuple[int, ...], levels: int) -> tuple[int, np.ndarray, np.ndarray] | None:
     """For the first ``levels`` levels of ``sizes``: their row count, the 0/1 matrix summing
     rows per level, each level's first row; None without rows (shared: do not write)."""
     sizes = sizes[:levels]
@@ -172,10 +173,12 @@ def _active_stationary(
         if not c:
             return False  # a gradient above the floor and nothing active to balance it
         M = rows[:c]
-        lam = np.linalg.lstsq(M.T, -g, rcond=None)[0]
         slack = HQP_CHECK_STATIONARITY * gn[k] + floor[k]
-        if np.linalg.norm(g + M.T @ lam) > slack:
-            return False
+        lam = _multipliers(M, g)
+        if lam is None or np.linalg.norm(g + M.T @ lam) > slack:
+            lam = np.linalg.lstsq(M.T, -g, rcond=None)[0]  # (M's rows dependent or ill-posed)
+            if np.linalg.norm(g + M.T @ lam) > slack:
+                return False
         # a ≤ ub active: λ ≥ 0 (g = −λ a pushes up); a ≥ lb active: λ ≤ 0
         f, u, d = fr[:c] | (lo[:c] & hi[:c]), hi[:c], lo[:c]
         if np.all(f | (u & (lam >= -slack)) | (d & (lam <= slack))):
@@ -187,6 +190,17 @@ def _active_stationary(
         if np.linalg.norm(g + M.T @ bounded.x) > slack:
             return False
     return True
+
+
+def _multipliers(M: np.ndarray, g: np.ndarray) -> np.ndarray | None:
+    """``λ`` with ``Mᵀλ ≈ −g`` from the normal equations (a third of lstsq's cost; any λ the
+    caller accepts is checked on ``g + Mᵀλ`` itself), None when ``MMᵀ`` is singular."""
+    if M.shape[0] > M.shape[1]:
+        return None
+    try:
+        return np.linalg.solve(M @ M.T, -(M @ g))
+    except np.linalg.LinAlgError:
+        return None
 
 
 def folded_problem(el: ElasticLP) -> HierarchicalProblem:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from taskstack.hlp.backends.daqp import DaqpQP
 from taskstack.hlp.backends.qp import QPSolver
 from taskstack.hlp.elastic import ElasticLP
 from taskstack.hlp.methods.common import Outcome, Tally, failed, kept_bound
@@ -71,6 +72,9 @@ class _Pieces:
         c, lb, ub = self.c[sl], self.lb[sl], self.ub[sl]
         h = c[below] @ lb[below] - c[above] @ ub[above]
         return g, float(h)
+
+
+_DAQP = DaqpQP()  # the fallback of a ProxSuite ℓ2 step that did not answer (settings only)
 
 
 def _unit_rows(
@@ -147,8 +151,8 @@ def l2_step(
 
     **ProxSuite** answers are not exact on their active set (they sat up to ~1e-6 off it): each
     one is *polished* (:func:`_polish`) — the exact minimiser on its apparent active set, kept
-    only when its KKT conditions certify it. DAQP's answers need none
-    (``exact_active_set = True``).
+    only when its KKT conditions certify it; an uncertified or failed ProxSuite solve is
+    solved again by DAQP. DAQP's answers need none (``exact_active_set = True``).
 
     Args:
         el: the elastic LP (``el.Q`` set: ℓ2 regularisation).
@@ -265,6 +269,14 @@ def l2_step(
             A = base_A
         model = LinearModel(np.zeros(n), A, row_lb, row_ub, col_lb, col_ub, H)
         sol = tally.add(qp.solve(model, time_limit_s=left))
+        exact = getattr(qp, "exact_active_set", False)
+        if not exact and sol.status in (BackendStatus.INFEASIBLE, BackendStatus.ERROR):
+            # ProxSuite can call these thin feasible sets infeasible, or fail its own
+            # confirmation of that: DAQP's active set (H is positive definite here) decides;
+            # its x passes the same acceptance test.
+            alt = tally.add(_DAQP.solve(model, time_limit_s=max(left, 1e-3)))
+            if alt.status in (BackendStatus.OPTIMAL, BackendStatus.INFEASIBLE):
+                sol, exact = alt, True
         if sol.status == BackendStatus.INFEASIBLE and widen < SLP_MAX_WIDEN:
             # Optima kept exactly can leave S empty by rounding: widen as SLP does.
             widen = 1.0 if widen == 0.0 else 10.0 * widen
@@ -272,8 +284,13 @@ def l2_step(
         if sol.status != BackendStatus.OPTIMAL:
             return failed(sol, "ℓ2 step")
         x = np.asarray(sol.z, dtype=float)[:n]
-        if not getattr(qp, "exact_active_set", False):
+        if not exact:
             polished = _polish(model, x)
+            if polished is None:  # not certified on its active set (it may sit well above
+                # the QP's minimum though reported solved): DAQP's exact answer when it has one
+                alt = tally.add(_DAQP.solve(model, time_limit_s=max(left, 1e-3)))
+                if alt.status == BackendStatus.OPTIMAL:
+                    polished = np.asarray(alt.z, dtype=float)[:n]
             x = x if polished is None else polished
         if pieces is not None and add_cuts(x, bounds):
             continue
