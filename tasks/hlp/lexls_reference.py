@@ -13,12 +13,15 @@ not unique; its residuals are).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linprog
 from taskstack.hlp.problem import HierarchicalProblem, Rows
 from taskstack.tolerances import HQP_REF_ACTIVE, HQP_REF_MAX_ITER, HQP_REF_MET, HQP_REF_RANK
+
+TIME_LIMIT_MESSAGE = "time limit"  # a cascade stopped by its deadline
 
 
 @dataclass(frozen=True)
@@ -38,13 +41,17 @@ def residuals(rows: Rows, x: np.ndarray) -> np.ndarray:
         return np.where(ax > rows.ub, ax - rows.ub, np.where(ax < rows.lb, ax - rows.lb, 0.0))
 
 
-def lexls_reference(problem: HierarchicalProblem, start: np.ndarray | None = None) -> LexReference:
+def lexls_reference(
+    problem: HierarchicalProblem, start: np.ndarray | None = None, deadline: float | None = None
+) -> LexReference:
     """Level-by-level exact lexicographic least squares of ``problem`` (module docstring).
 
     Args:
         problem: the hierarchy (its box and hard rows are the hard level).
         start: a point of the hard level to start every level's active set from (a candidate
             answer: where it is optimal, no level moves it); None: a point found here.
+        deadline: ``time.perf_counter()`` past which it stops (``ok`` False, message
+            ``TIME_LIMIT_MESSAGE``), checked at every level and active-set iteration.
     """
     n = problem.n
     Ah, lbh, ubh = _unit(*problem.hard)
@@ -60,9 +67,11 @@ def lexls_reference(problem: HierarchicalProblem, start: np.ndarray | None = Non
         x = xp + Z @ (Z.T @ (np.asarray(start, dtype=float) - xp))
         cx = C @ x
         if np.any(cx < clo - HQP_REF_ACTIVE) or np.any(cx > chi + HQP_REF_ACTIVE):
-            x = _hard_point(C, clo, chi, xp, Z)
+            x = _hard_point(C, clo, chi, xp, Z, deadline)
     else:
-        x = _hard_point(C, clo, chi, xp, Z)
+        x = _hard_point(C, clo, chi, xp, Z, deadline)
+    if deadline is not None and time.perf_counter() > deadline:
+        return LexReference(False, None, (), TIME_LIMIT_MESSAGE)
     if x is None or gap > 1e-6 * (1.0 + np.abs(e).max(initial=0.0)):
         return LexReference(False, None, (), "the hard level is infeasible")
     norms: list[float] = []
@@ -72,9 +81,13 @@ def lexls_reference(problem: HierarchicalProblem, start: np.ndarray | None = Non
         if A.shape[0]:
             scale = np.linalg.norm(rows.A, axis=1)
             w = scale[scale > 0.0] / scale.max()  # document units, level by its largest row
-            x = _solve_level(A * w[:, None], lb * w, ub * w, C, clo, chi, xp, Z, x)
+            if deadline is not None and time.perf_counter() > deadline:
+                return LexReference(False, None, tuple(norms), TIME_LIMIT_MESSAGE)
+            x = _solve_level(A * w[:, None], lb * w, ub * w, C, clo, chi, xp, Z, x, deadline)
             if x is None:
-                return LexReference(False, None, tuple(norms), f"level {k}: no convergence")
+                late = deadline is not None and time.perf_counter() > deadline
+                why = TIME_LIMIT_MESSAGE if late else f"level {k}: no convergence"
+                return LexReference(False, None, tuple(norms), why)
         norms.append(float(np.linalg.norm(residuals(lv.rows, x))))
         # keep this level: rows at a residual become equalities, the others inequalities
         vu = residuals(Rows(A, lb, ub), x)
@@ -134,7 +147,12 @@ def _one_sided(M: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarra
 
 
 def _active_set_ls(
-    G: np.ndarray, h: np.ndarray, z: np.ndarray, ny: int, target: np.ndarray | None = None
+    G: np.ndarray,
+    h: np.ndarray,
+    z: np.ndarray,
+    ny: int,
+    target: np.ndarray | None = None,
+    deadline: float | None = None,
 ) -> np.ndarray | None:
     """``min ½‖z[ny:] − target‖²`` subject to ``G z ≥ h``, from a feasible ``z`` (target 0).
 
@@ -148,10 +166,14 @@ def _active_set_ls(
     tol = HQP_REF_ACTIVE * (1.0 + np.abs(h).max(initial=0.0))
     W: list[int] = []
     for i in np.flatnonzero(G @ z - h <= tol):
+        if deadline is not None and time.perf_counter() > deadline:
+            return None
         trial = G[[*W, int(i)]]
         if np.linalg.matrix_rank(trial, tol=HQP_REF_RANK * np.linalg.norm(trial, 2)) > len(W):
             W.append(int(i))
     for _ in range(HQP_REF_MAX_ITER):
+        if deadline is not None and time.perf_counter() > deadline:
+            return None
         N = _null(G[W], dim)
         r = z[ny:] - t
         q = np.linalg.lstsq(N[ny:], -r, rcond=None)[0] if N.shape[1] else np.zeros(0)
@@ -182,7 +204,12 @@ def _active_set_ls(
 
 
 def _hard_point(
-    C: np.ndarray, clo: np.ndarray, chi: np.ndarray, xp: np.ndarray, Z: np.ndarray
+    C: np.ndarray,
+    clo: np.ndarray,
+    chi: np.ndarray,
+    xp: np.ndarray,
+    Z: np.ndarray,
+    deadline: float | None = None,
 ) -> np.ndarray | None:
     """A point of the hard level (HiGHS LP), then the nearest to ``x_p`` (active set)."""
     ny = Z.shape[1]
@@ -197,13 +224,15 @@ def _hard_point(
     eye = np.eye(ny)
     Gy = np.vstack([np.hstack([G, np.zeros_like(G)]), np.hstack([eye, -eye]),
                     np.hstack([-eye, eye])])  # fmt: skip
-    z = _active_set_ls(Gy, np.concatenate([h, np.zeros(2 * ny)]), np.concatenate([y0, y0]), ny)
+    z = _active_set_ls(Gy, np.concatenate([h, np.zeros(2 * ny)]), np.concatenate([y0, y0]), ny,
+                       deadline=deadline)  # fmt: skip
     return None if z is None else xp + Z @ z[:ny]
 
 
 def _solve_level(
     A: np.ndarray, lb: np.ndarray, ub: np.ndarray, C: np.ndarray, clo: np.ndarray,
     chi: np.ndarray, xp: np.ndarray, Z: np.ndarray, x: np.ndarray,
+    deadline: float | None = None,
 ) -> np.ndarray | None:  # fmt: skip
     """One level on ``x = x_p + Z y`` from the feasible ``x``: ``min ½‖v‖²`` subject to
     ``lb ≤ A x − v ≤ ub`` and ``clo ≤ C x ≤ chi``."""
@@ -212,5 +241,6 @@ def _solve_level(
     Ga, ha = _one_sided(np.hstack([A @ Z, -np.eye(m)]), lb - A @ xp, ub - A @ xp)
     y = Z.T @ (x - xp)
     v = residuals(Rows(A, lb, ub), xp + Z @ y)
-    z = _active_set_ls(np.vstack([Gc, Ga]), np.concatenate([hc, ha]), np.concatenate([y, v]), ny)
+    z = _active_set_ls(np.vstack([Gc, Ga]), np.concatenate([hc, ha]), np.concatenate([y, v]), ny,
+                       deadline=deadline)  # fmt: skip
     return None if z is None else xp + Z @ z[:ny]

@@ -80,11 +80,32 @@ def test_an_unverifiable_answer_is_a_failure(monkeypatch: pytest.MonkeyPatch) ->
     from taskstack.hlp.lexls_reference import LexReference
 
     monkeypatch.setattr(
-        hqp_check, "lexls_reference", lambda p, start=None: LexReference(False, None, (), "stalled")
+        hqp_check,
+        "lexls_reference",
+        lambda p, start=None, deadline=None: LexReference(False, None, (), "stalled"),
     )
     monkeypatch.setattr(hqp_check, "kkt_holds", lambda el, x, levels: False)
     r = solve(hard_lexls_problem(3), method="hqp")
     assert not r.ok and r.x is None and "could not be verified" in r.message
+
+
+def test_a_repair_past_the_calls_deadline_is_a_time_limit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The cascade stops at its deadline; a repair that did not finish is time_limit, no x."""
+    import time
+
+    from taskstack.hlp.lexls_reference import TIME_LIMIT_MESSAGE
+
+    late = lexls_reference(hard_lexls_problem(3), deadline=time.perf_counter() - 1.0)
+    assert not late.ok and late.message == TIME_LIMIT_MESSAGE
+    real = hqp_check.lexls_reference
+    monkeypatch.setattr(hqp_check, "kkt_holds", lambda el, x, levels: False)
+    monkeypatch.setattr(
+        hqp_check,
+        "lexls_reference",
+        lambda p, start=None, deadline=None: real(p, start, time.perf_counter() - 1),
+    )
+    r = solve(hard_lexls_problem(3), method="hqp")
+    assert r.status.value == "time_limit" and r.x is None
 
 
 def test_a_wrong_answer_is_corrected(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -119,9 +119,9 @@ class LexLeastSquares:
         else:
             out = self._solve_cascade(el, tally, deadline)
         if out.status == BackendStatus.OPTIMAL:
-            return check_or_repair(el, out)
+            return check_or_repair(el, out, deadline=deadline)
         if time.perf_counter() < deadline:  # (an infeasible hard level fails the cascade too)
-            return check_or_repair(el, out, from_scratch=True)
+            return check_or_repair(el, out, from_scratch=True, deadline=deadline)
         return out
 
     # ------------------------------------------------------------------ DAQP

@@ -21,7 +21,7 @@ from functools import lru_cache
 import numpy as np
 from scipy.optimize import lsq_linear
 from taskstack.hlp.elastic import ElasticLP
-from taskstack.hlp.lexls_reference import lexls_reference, residuals
+from taskstack.hlp.lexls_reference import TIME_LIMIT_MESSAGE, lexls_reference, residuals
 from taskstack.hlp.methods.common import Outcome
 from taskstack.hlp.model import BackendStatus
 from taskstack.hlp.problem import HierarchicalProblem
@@ -209,13 +209,17 @@ def folded_problem(el: ElasticLP) -> HierarchicalProblem:
     return HierarchicalProblem(p.n, p.levels, p.hard, el.x_lb.copy(), el.x_ub.copy())
 
 
-def check_or_repair(el: ElasticLP, out: Outcome, *, from_scratch: bool = False) -> Outcome:
+def check_or_repair(
+    el: ElasticLP, out: Outcome, *, from_scratch: bool = False, deadline: float | None = None
+) -> Outcome:
     """``out`` verified level by level (module docstring), corrected, or a failure.
 
     Args:
         el: the compiled problem.
         out: the backend's answer (OPTIMAL with x), or a failed one to repair.
         from_scratch: ``out`` carries no x: solve by the cascade alone (CORRECTED when it does).
+        deadline: ``time.perf_counter()`` of the call's end: a repair still running then is a
+            ``TIME_LIMIT`` failure (no x), never an unverified answer.
     """
     n_levels = len(el.level_sizes)
     if not n_levels:
@@ -225,10 +229,13 @@ def check_or_repair(el: ElasticLP, out: Outcome, *, from_scratch: bool = False) 
     if not from_scratch and out.x is not None and kkt_holds(el, out.x, judged):
         return out._replace(verification=Verification.VERIFIED)
     problem = folded_problem(el)
-    ref = lexls_reference(problem)
+    ref = lexls_reference(problem, deadline=deadline)
+    if ref.message == TIME_LIMIT_MESSAGE:
+        return Outcome(BackendStatus.TIME_LIMIT, None, "HQP: the level check's repair ran out "
+                       "of time")  # fmt: skip
     if not from_scratch:  # started at x too (an active set started at a near-optimal point
         # can stop a hair above the optimum; one started apart need not): the better one
-        warm = lexls_reference(problem, start=out.x)
+        warm = lexls_reference(problem, start=out.x, deadline=deadline)
         if not ref.ok or (warm.ok and _lex_less(problem, out.x, warm.norms, ref.norms)):
             ref = warm
     if not ref.ok or ref.x is None:
