@@ -17,7 +17,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linprog
 from taskstack.hlp.problem import HierarchicalProblem, Rows
 from taskstack.tolerances import HQP_REF_ACTIVE, HQP_REF_MAX_ITER, HQP_REF_MET, HQP_REF_RANK
 
@@ -216,6 +215,8 @@ def _hard_point(
     G, h = _one_sided(C @ Z, clo - C @ xp, chi - C @ xp)
     y0 = np.zeros(ny)
     if G.shape[0]:
+        from scipy.optimize import linprog  # on first use: a slow import `solve` skips
+
         res = linprog(np.zeros(ny), A_ub=-G, b_ub=-h, bounds=[(None, None)] * ny, method="highs")
         if res.status != 0:
             return None

@@ -36,6 +36,16 @@ def test_help_imports_no_numerical_package() -> None:
     assert loaded_after(code, NUMERICAL) == []
 
 
+def test_a_wlp_solve_imports_no_scipy_optimize() -> None:
+    """A default ``wlp`` solve loads HiGHS but not scipy.optimize (hqp's repair, on first use)."""
+    code = (
+        "from taskstack import HierarchicalProblem, Level, Rows, Solver\n"
+        "p = HierarchicalProblem.build(2, [Level('a', Rows([[1, 0]], [0.5], [0.5]))])\n"
+        "assert Solver('wlp').solve(p).ok"
+    )
+    assert loaded_after(code, ("scipy.optimize", "highspy")) == ["highspy"]
+
+
 def test_verify_imports_no_solver(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """``taskstack verify`` checks a certified result with numpy alone."""
     assert main(["solve", TWO, "--certificate"]) == 0

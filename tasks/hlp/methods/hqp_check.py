@@ -19,7 +19,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import lsq_linear
 from taskstack.hlp.elastic import ElasticLP
 from taskstack.hlp.lexls_reference import TIME_LIMIT_MESSAGE, lexls_reference, residuals
 from taskstack.hlp.methods.common import Outcome
@@ -186,6 +185,8 @@ def _active_stationary(
         # dependent active rows (more than n, or a rank-deficient set): the minimum-norm λ
         # need not have the signs some other λ has; bounded least squares decides
         lower, upper = np.where(u & ~f, 0.0, -np.inf), np.where(d & ~f, 0.0, np.inf)
+        from scipy.optimize import lsq_linear  # on first use: a slow import `solve` skips
+
         bounded = lsq_linear(M.T, -g, bounds=(lower, upper), method="bvls")
         if np.linalg.norm(g + M.T @ bounded.x) > slack:
             return False
