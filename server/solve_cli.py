@@ -38,7 +38,7 @@ def add_solve_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_solve(args: argparse.Namespace) -> int:
     """Solve every document of ``args.file``; print the results (one, or a batch) as JSON."""
-    from taskstack.hlp.methods.dt_plan import dt_refusal
+    from taskstack.hlp.methods.dt_plan import first_dt_refusal
     from taskstack.hlp.solver import Solver
 
     data, err = read_json(args.file, "FILE")
@@ -49,15 +49,12 @@ def run_solve(args: argparse.Namespace) -> int:
     if parsed is None:
         return EXIT_USAGE
     docs, batch = parsed
-    if args.method == Method.DT:
-        for i, d in enumerate(docs):
-            why = dt_refusal(d.to_problem(), regularization=args.regularization,
-                             rate_bounds=d.to_rate_bounds())  # fmt: skip
-            if why is not None:
-                where = f"document {i}" if batch else "the document"
-                print(f"taskstack solve: {args.file}: {where}: --method dt: {why}",
-                      file=sys.stderr)  # fmt: skip
-                return EXIT_USAGE
+    refused = first_dt_refusal(docs, args.regularization) if args.method == Method.DT else None
+    if refused is not None:
+        i, why = refused
+        where = f"document {i}" if batch else "the document"
+        print(f"taskstack solve: {args.file}: {where}: --method dt: {why}", file=sys.stderr)
+        return EXIT_USAGE
     solver = Solver(args.method, regularization=args.regularization, gamma=args.gamma,
                     qp_backend=args.qp_backend)  # fmt: skip
     results = []

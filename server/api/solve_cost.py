@@ -93,14 +93,13 @@ def prepare(body: bytes, settings: SolverSettings, time_limit: float) -> tuple[l
         api = from_document(err)
         raise RefusedRequest(api.kind, [(f, m, "value_error") for f, m in api.errors]) from None
     if settings.method == Method.DT:
-        from taskstack.hlp.methods.dt_plan import dt_refusal
+        from taskstack.hlp.methods.dt_plan import first_dt_refusal
 
-        for i, d in enumerate(docs):
-            why = dt_refusal(d.to_problem(), regularization=settings.regularization,
-                             rate_bounds=d.to_rate_bounds())  # fmt: skip
-            if why is not None:
-                where = f"body[{i}]" if batch else "body"
-                raise RefusedRequest("invalid", [(where, f"method=dt: {why}", "too_large")])
+        refused = first_dt_refusal(docs, settings.regularization)
+        if refused is not None:
+            i, why = refused
+            where = f"body[{i}]" if batch else "body"
+            raise RefusedRequest("invalid", [(where, f"method=dt: {why}", "too_large")])
     cost = estimate_seconds(docs, settings)
     if cost > REFUSE_FACTOR * time_limit:
         msg = (

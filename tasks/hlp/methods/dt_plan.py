@@ -15,8 +15,9 @@ one past ``DT_MAX_ROWS`` rows or ``DT_MAX_NNZ`` entries is refused before it is 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 from taskstack.hlp.elastic import ElasticLP, HardInfeasible
@@ -375,6 +376,19 @@ def dt_refusal(
         return None
     size = folded_size(el, active, row_classes(el), box_classes(el, True))
     return refusal(size, len(active)) if size.over_limit else None
+
+
+def first_dt_refusal(
+    documents: Sequence[Any], regularization: Regularization | str
+) -> tuple[int, str] | None:
+    """The index of the first problem document (``to_problem``, ``to_rate_bounds``) DT would
+    refuse, and why (:func:`dt_refusal`); None when it would solve them all."""
+    for i, d in enumerate(documents):
+        why = dt_refusal(d.to_problem(), regularization=regularization,
+                         rate_bounds=d.to_rate_bounds())  # fmt: skip
+        if why is not None:
+            return i, why
+    return None
 
 
 class DTPlan:
