@@ -11,6 +11,8 @@ nav:
   - Task stacks: STACK.md
   - Architecture: ARCHITECTURE.md
   - Benchmarks: BENCHMARKS.md
+  - Sweeps: SWEEPS.md
+  - Hosting: DEPLOY.md
   - API reference:
       - taskstack: api/taskstack.md
       - taskstack.stack: api/stack.md

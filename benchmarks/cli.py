@@ -63,6 +63,15 @@ BENCHMARKS: dict[str, Benchmark] = {
     "cli": Benchmark(
         "cli_startup", "start-up of the taskstack command: --help, solve, verify (process runs)"
     ),
+    "sessions": Benchmark(
+        "session_cost",
+        "CPU and memory per visitor's session of serve --sessions N",
+        requires=("httpx", "websockets"),
+        extra="test",
+    ),
+    "sweep": Benchmark(
+        "sweep", "taskstack sweep: per-cell overhead, dispatch cost, 1 vs 2 worker throughput"
+    ),
 }
 
 

@@ -7,9 +7,11 @@ mink objects). Four methods answer each step: the strict stack of :func:`strict_
 tasks; ``weighted 2 frames``: two pose frame tasks and the posture task, what a mink user
 writes — the same QP objective). Reported per method and scene: time per call, the level
 violations of each answer measured on the strict stack's rows, and how many steps are
-lexicographically worse or better than ``strict``'s. The closed loop, the block timing and what
-each timing includes: :func:`run_levels`. The strict / weighted ratio of median calls is printed
-against ``TARGET_RATIO``; timings are never asserted in tests.
+lexicographically worse or better than ``strict``'s. Scenes: ``free``, ``clearance`` (+ the
+tool clearance) and ``tracking`` (targets circling faster than the tools can follow, the
+position levels violated: :mod:`.mink_tracking`). The closed loop, the block timing and what
+each timing includes: :func:`run_levels`. The strict / weighted-split ratio of median calls is
+printed against ``TARGETS``; timings are never asserted in tests.
 """
 
 from __future__ import annotations
@@ -29,11 +31,13 @@ LEVEL_NAMES = ("vertical tools", "left tool", "right tool", "posture")
 LEVEL_UNITS = ("rad", "m", "m", "rad")
 METHODS = ("weighted 2 frames", "weighted split", "strict", "strict hqp")
 STRICT = ("strict", "strict hqp")
-SCENES = ("free", "clearance")
+SCENES = ("free", "clearance", "tracking")
 DEFAULT_STEPS = 1000
 WARMUP = 20
 BLOCK = 50  # consecutive steps one method is timed on before the next one's turn
-TARGET_RATIO = 2.0  # strict within 2× of mink's weighted call (median)
+# median call at most this multiple of mink.solve_ik's on the same five tasks (weighted split)
+TARGETS = {"strict": 1.0, "strict hqp": 0.8}
+VIOLATED = 1e-6  # [m] a position level's ℓ1 violation above this counts the call as violated
 
 
 def strict_stack(
@@ -78,6 +82,7 @@ class Trace:
     solve_us: list[float] = field(default_factory=list)
     violations: list[np.ndarray] = field(default_factory=list)
     hard: list[float] = field(default_factory=list)
+    solves: list[int] = field(default_factory=list)  # LP/QP solves per call (strict only)
     failures: int = 0
 
 
@@ -108,8 +113,11 @@ def run_levels(
     violation evaluation and integration are outside every timing.
     """
     from taskstack.benchmarks.mink_baseline import TS, make_scene
+    from taskstack.benchmarks.mink_tracking import make_tracking_scene
 
-    sc = make_scene(collision=scene == "clearance")
+    sc = (
+        make_tracking_scene() if scene == "tracking" else make_scene(collision=scene == "clearance")
+    )
     cfg = sc.configuration
     n = WARMUP + steps
     qs = []
@@ -128,9 +136,9 @@ def run_levels(
     }
     flat = {"weighted 2 frames": sc.baseline_tasks, "weighted split": split_tasks(sc)}
     calls: dict[str, Any] = {m: _mink_call(cfg, tasks, sc.limits) for m, tasks in flat.items()}
-    calls.update({m: _strict_call(cfg, stack) for m, stack in stacks.items()})
-    answers: dict[str, list[np.ndarray | None]] = {m: [] for m in METHODS}
     traces = {m: Trace(scene, m) for m in METHODS}
+    calls.update({m: _strict_call(cfg, stack, traces[m].solves) for m, stack in stacks.items()})
+    answers: dict[str, list[np.ndarray | None]] = {m: [] for m in METHODS}
 
     def at(k: int) -> None:
         sc.set_targets(k * TS)
@@ -201,12 +209,14 @@ def _mink_qp(cfg: Any, tasks: list[Any], limits: list[Any]) -> tuple[float, floa
     return (time.perf_counter() - t0) * 1e6, float(sol.solve_time) * 1e6
 
 
-def _strict_call(cfg: Any, stack: Any) -> Any:
+def _strict_call(cfg: Any, stack: Any, solves: list[int]) -> Any:
+    """``StrictIK.solve``; each call's solve count appended to ``solves``."""
     from taskstack.benchmarks.mink_baseline import TS
 
     def call() -> _Call:
         sol = stack.solve(cfg, TS)
         r = sol.result
+        solves.append(r.solves)
         return sol.v, r.wall_time_s * 1e6, r.solver_time_s * 1e6
 
     return call
@@ -247,7 +257,11 @@ def summarize(traces: Sequence[Trace]) -> list[dict[str, Any]]:
             "lex_better_than_strict": int(sum(c < 0 for c in cmp)),
             "max_hard_violation": float(np.nanmax(tr.hard)) if tr.hard else float("nan"),
             "failures": tr.failures,
-        }
+            # calls whose answer leaves a tool's position level violated (levels 2–3)
+            "position_violated_share": float(np.mean(np.any(v[:, 1:3] > VIOLATED, axis=1)))
+            if v.size else float("nan"),
+            "solves_per_call": common.mean(tr.solves[-len(tr.call_us):]) if tr.solves else None,
+        }  # fmt: skip
         for i, name in enumerate(LEVEL_NAMES):
             key = name.replace(" ", "_")
             row[f"mean_{key}"] = float(np.nanmean(v[:, i])) if v.size else float("nan")
@@ -273,6 +287,8 @@ TIME_COLUMNS = [
     ("× weighted split", "vs_weighted_split"),
     ("lex worse than strict", "lex_worse_than_strict"),
     ("lex better than strict", "lex_better_than_strict"),
+    ("position levels violated", "position_violated_share"),
+    ("solves / call", "solves_per_call"),
     ("fail", "failures"),
 ]
 
@@ -319,7 +335,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         nargs="+",
         choices=SCENES,
         default=list(SCENES),
-        help="free: configuration + velocity limits; clearance: + tool clearance",
+        help="free: configuration + velocity limits; clearance: + tool clearance; tracking: "
+        "targets circling faster than the tools can follow",
     )
     common.add_common_arguments(p, seed_help="unused (the scene is deterministic)")
 
@@ -375,18 +392,12 @@ def run(args: argparse.Namespace) -> int:
             common.format_table([h for h, _ in cols], [[r[k] for _, k in cols] for r in rows]),
             report,
         )
-    for scene in args.scenes:
-        for name in STRICT:
-            strict = next(r for r in rows if r["scene"] == scene and r["method"] == name)
-            for base in ("weighted split", "weighted 2 frames"):
-                w = next(r for r in rows if r["scene"] == scene and r["method"] == base)
-                ratio = strict["median_us"] / w["median_us"]
-                met = "met" if ratio <= TARGET_RATIO else "NOT met"
-                common.emit(
-                    f"{scene}: {name} / {base} median call = {ratio:.2f}× (target ≤ "
-                    f"{TARGET_RATIO:g}×: {met})",
-                    report,
-                )
+    common.emit("\nTargets: median call as a multiple of mink.solve_ik on the same five "
+                "tasks (weighted split); the two-frame mink call beside it, not judged\n",
+                report)  # fmt: skip
+    common.emit(common.format_table(["scene", "method", "target", "measured", "met",
+                                     "vs weighted 2 frames"],
+                                    _target_rows(rows, args.scenes)), report)  # fmt: skip
     common.write_csv(out / "mink_levels_summary.csv", rows)
     common.write_csv(out / "mink_levels_steps.csv", _step_rows(traces))
     plot(traces, out / "mink_levels.png")
@@ -396,6 +407,19 @@ def run(args: argparse.Namespace) -> int:
         report,
     )
     return 0
+
+
+def _target_rows(rows: list[dict[str, Any]], scenes: Sequence[str]) -> list[list[Any]]:
+    """One row per scene and strict method: its median call / mink's, against ``TARGETS``."""
+    out = []
+    for scene in scenes:
+        by = {r["method"]: r for r in rows if r["scene"] == scene}
+        for name in STRICT:
+            ratio = by[name]["median_us"] / by["weighted split"]["median_us"]
+            two = by[name]["median_us"] / by["weighted 2 frames"]["median_us"]
+            out.append([scene, name, f"≤ {TARGETS[name]:g}×", f"{ratio:.2f}×",
+                        "yes" if ratio <= TARGETS[name] else "NO", f"{two:.2f}×"])  # fmt: skip
+    return out
 
 
 def _step_rows(traces: Sequence[Trace]) -> list[dict[str, Any]]:

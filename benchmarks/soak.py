@@ -97,8 +97,9 @@ def run(args: argparse.Namespace) -> int:
     the running loop; RSS of the server's processes from ``--memory-after`` on within
     ``--memory-tolerance`` of its value then; Ctrl-C exits 0 within 2 s with both ports free;
     applied commands within the hard rows (the server's tally of every step, and every
-    message) and the joint ranges; the dual-arm clearance while its safety level holds; no
-    broken invariant (``CHECKS``). The server runs in a temporary directory.
+    message) and the joint ranges (steps whose stack has its position limits enabled); the
+    dual-arm clearance while its safety level holds; no broken invariant (``CHECKS``). The
+    server runs in a temporary directory.
     """
     if args.clients < MIN_CLIENTS or args.minutes <= 0:
         print(f"soak: --clients must be ≥ {MIN_CLIENTS} and --minutes > 0", file=sys.stderr)

@@ -253,6 +253,53 @@ class LevelsWatch:
                          f"{' (paused)' if msg.get('paused') else ''}")  # fmt: skip
 
 
+def position_limited(doc: dict[str, Any]) -> bool:
+    """The stack's hard level holds every joint in its range: an enabled
+    ``joint_position_limit`` task over all joints at the robot's own limits, and a bounded
+    acceleration (an enabled ``joint_acceleration_limit`` over all joints, or the solver's
+    rate bound). The limit rows bound the *command* one step ahead; the velocity actuators
+    follow it with a first-order lag, so a command that may jump (no acceleration bound)
+    carries the joint past its limit by up to v·τ (τ ≈ inertia/kv: a few 1e-4 rad)."""
+    tasks = [t for t in doc["levels"][0]["tasks"] if t.get("enabled", True)
+             and t.get("joints") is None]  # fmt: skip
+    position = any(t["type"] == "joint_position_limit" and t.get("lower") is None
+                   and t.get("upper") is None for t in tasks)  # fmt: skip
+    rate = doc["solver"].get("rate_bound") is not None or any(
+        t["type"] == "joint_acceleration_limit" for t in tasks
+    )
+    return position and rate
+
+
+class JointRangeWatch:
+    """The largest joint-range excess [rad] of applied steps whose stack (the record's
+    ``stack_version``) keeps every joint in its range. A stack with the limits disabled lets
+    q leave the range legally; after the limits come back into force the watch waits until q
+    is back within ``JOINT_LIMIT`` (the recovery is not a breach), as after a new session."""
+
+    def __init__(self, ledger: StackLedger) -> None:
+        self.ledger = ledger
+        self.worst = 0.0
+        self.steps = 0  # messages measured
+        self._armed = False
+        self._session: tuple[Any, Any] | None = None
+
+    def see(self, msg: dict[str, Any]) -> None:
+        session = (msg.get("generation"), msg.get("epoch"))
+        version = msg.get("stack_version", msg.get("version"))
+        excess = msg.get("joint_limit_violation")
+        if session != self._session:
+            self._session, self._armed = session, False
+        doc = self.ledger.document(version) if version is not None else None
+        if doc is None or excess is None or not position_limited(doc):
+            self._armed = False
+            return
+        if not self._armed:
+            self._armed = excess <= JOINT_LIMIT
+        if self._armed and msg.get("ok"):
+            self.steps += 1
+            self.worst = max(self.worst, excess)
+
+
 def check_applied(msg: dict[str, Any], out: Violations) -> None:
     """An applied command off the hard level by more than ``HARD_LEVEL_APPLIED`` while that
     level was not known infeasible (``hard_satisfiable`` false) breaks the hard rows."""
@@ -298,7 +345,7 @@ class SoakFigures:
     stop_rc: int
     ports_free: bool
     hard: float  # max hard violation of applied (ok) commands seen
-    joint: float  # max joint-range excess seen [rad]
+    joint: float  # max joint-range excess seen while the stack limits q [rad]
     clearance: float  # min tool distance while the safety level held [m]
     safe_periods: int
     applied: dict[str, dict[str, Any]]  # the server's tally by fallback
@@ -366,7 +413,7 @@ def target_rows(f: SoakFigures) -> list[Target]:
     rows.append(Target("Ctrl-C → exit", f"{f.stop_s:.2f} s, rc {f.stop_rc}, ports free "
                        f"{f.ports_free}", f"≤ {STOP_LIMIT:g} s, rc 0, ports free",
                        stop_ok))  # fmt: skip
-    rows.append(Target("hard rows / joint range (applied, seen)",
+    rows.append(Target("hard rows / joint range while limited (applied, seen)",
                        f"{f.hard:.1e} / {f.joint:.1e} rad", f"≤ {HARD_LIMIT:g} / {JOINT_LIMIT:g}",
                        f.hard <= HARD_LIMIT and f.joint <= JOINT_LIMIT))  # fmt: skip
     rows.append(Target("clearance while the safety level holds (stretches)",

@@ -22,9 +22,9 @@ from taskstack.benchmarks import soak_clients as sc
 
 PROBE_PERIOD = 0.1  # [s] GET /api/health
 SAFETY_TASKS = {"left_tool_vertical", "right_tool_vertical", "tool_clearance"}
-KEPT = ("generation", "version", "step", "t", "levels", "paused", "step_gap_s", "ok", "status",
-        "hard_violation", "joint_limit_violation", "hard_satisfiable", "fallback",
-        "distances")  # fmt: skip
+KEPT = ("generation", "epoch", "version", "stack_version", "step", "t", "levels", "paused",
+        "step_gap_s", "ok", "status", "hard_violation", "joint_limit_violation",
+        "hard_satisfiable", "fallback", "distances")  # fmt: skip
 
 
 def probe_health(api: str, seconds: float, conn: Connection) -> None:
@@ -152,6 +152,7 @@ def judge_stream(shared: sc.Shared, sent: dict[str, Any]) -> Stream:
     versions = checks.VersionWatch("websocket", out)
     monotone = checks.TelemetryWatch(shared.marks, out)
     levels = checks.LevelsWatch(shared.ledger, out)
+    joints = checks.JointRangeWatch(shared.ledger)
     stream = Stream(applied=sent["applied"])
     armed = False  # safe, and the clearance reached d_min since it became safe
     for received, msg in sent["messages"]:
@@ -160,13 +161,13 @@ def judge_stream(shared: sc.Shared, sent: dict[str, Any]) -> Stream:
         monotone.see(msg, received)
         levels.see(msg)
         checks.check_applied(msg, out)
+        joints.see(msg)
         if not msg.get("paused"):
             stream.gaps.append(msg.get("step_gap_s") or 0.0)
         if not msg.get("ok"):
             continue
         stream.hard = max(stream.hard, msg.get("hard_violation") or 0.0)
-        stream.joint = max(stream.joint, msg.get("joint_limit_violation") or 0.0)
-        version = msg.get("version")
+        version = msg.get("stack_version", msg.get("version"))  # the stack the step ran
         doc = shared.ledger.document(version) if version is not None else None
         distances = msg.get("distances")
         if doc is None or not safety_level(doc) or not distances:
@@ -179,4 +180,5 @@ def judge_stream(shared: sc.Shared, sent: dict[str, Any]) -> Stream:
             armed = True
             stream.safe_periods += 1
     levels.settle()
+    stream.joint = joints.worst
     return stream

@@ -26,7 +26,6 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from taskstack.benchmarks import common
 from taskstack.benchmarks.step_targets import (
-    MINK_REFERENCE_US,
     RUN_PHASE,
     print_targets,
     relative_rows,
@@ -306,10 +305,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         default=DEFAULT_BLOCK,
         help="steps a configuration runs in a row (1: interleaved step by step)",
     )
+    p.add_argument("--ts", type=float, default=None,
+                   help="instead: the closed-loop run at this period [s], steps' CPU time vs Ts "
+                        "(0.001: the dual_arm_assembly_1khz preset)")  # fmt: skip
     common.add_common_arguments(p)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.ts is not None:
+        from taskstack.benchmarks import step_rate
+
+        return step_rate.run(args)
     out = common.out_dir(args.out)
     ts = load_preset(PRESET).stack.solver.ts
     print(common.header("Control step, dual arm (taskstack bench step)", [
@@ -350,18 +356,18 @@ def run(args: argparse.Namespace) -> int:
     print(f"\nHeadless 5 s dual-arm wlp-ℓ1 run (physics, exact metrics, telemetry): {wall:.3f} s "
           f"wall, real-time factor {rtf:.1f}× (best of 3)")  # fmt: skip
     mink_res = _mink(mink, by)
-    targets = target_rows(by, ph, rtf)
-    common.write_csv(out / "step_targets.csv", targets)
-    print("\nTargets (this run, this machine):")
-    print_targets(targets)
     if mink_res is not None:
         relative = relative_rows(by, mink_res["median_us"])
         common.write_csv(out / "step_targets_mink.csv", relative)
-        print(f"\nThe same µs targets as multiples of mink.solve_ik in this run "
-              f"({mink_res['median_us']:.0f} µs; they were set where it took "
-              f"{MINK_REFERENCE_US:g}): "
-              "what the code costs against a Python IK step on the same machine")  # fmt: skip
+        print(f"\nTargets: multiples of mink.solve_ik's median call in this run "
+              f"({mink_res['median_us']:.0f} µs, the same machine and phases)")  # fmt: skip
         print_targets(relative)
+    else:
+        print("\nTargets as multiples of mink.solve_ik: not judged without mink")
+    targets = target_rows(by, ph, rtf)
+    common.write_csv(out / "step_targets.csv", targets)
+    print("\nBeside them: the absolute µs targets and the rest (this run, this machine):")
+    print_targets(targets)
     _plot(series, out / "step.png", ts)
     targets_mink = f"{out / 'step_targets_mink.csv'}, " if mink_res is not None else ""
     print(f"\nwrote {out / 'step.csv'}, {out / 'step_phases.csv'}, {out / 'step_targets.csv'}, "

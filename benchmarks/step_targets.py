@@ -1,8 +1,10 @@
 """The control step's targets of ``taskstack bench step``, judged on a run's own figures.
 
-Printed and written as CSV on every run, never asserted (timings depend on the machine); the
-µs targets are also read as multiples of ``mink.solve_ik`` in the same run, which takes the
-machine's Python speed out (:func:`relative_rows`).
+Printed and written as CSV on every run, never asserted (timings depend on the machine). The
+time targets are multiples of ``mink.solve_ik``'s median call in the same run
+(:func:`relative_rows`), which takes the machine's Python speed out: a strict step cheaper
+than mink's weighted one. The absolute µs targets they replaced are judged beside them
+(:func:`target_rows`, with the targets that are not times).
 """
 
 from __future__ import annotations
@@ -11,17 +13,20 @@ from typing import Any
 
 from taskstack.benchmarks import common
 
-TARGET_CONTROL_MEDIAN_US = 300.0  # wlp-ℓ1 control step, at most
+# Multiples of mink.solve_ik's median call in the same run, at most
+TARGET_CONTROL_MEDIAN_X = 0.75  # wlp-ℓ1 control step (read q → command) median
+TARGET_CONTROL_P99_X = 2.0  # ... its p99
+TARGET_SOLVE_MEDIAN_X = 0.35  # wlp-ℓ1 Solver.solve median
+TARGET_HQP_MEDIAN_X = 0.35  # hqp (daqp) Solver.solve median
+# The absolute targets, judged beside them [µs, at most]
+TARGET_CONTROL_MEDIAN_US = 300.0  # wlp-ℓ1 control step
 TARGET_CONTROL_P99_US = 1000.0
-TARGET_SOLVE_MEDIAN_US = 150.0  # wlp-ℓ1 Solver.solve, at most
-TARGET_RUN_MEDIAN_US = 60.0  # HiGHS run() of a step, at most (wlp-ℓ1, HiGHS every solve)
-TARGET_HEADLESS_RTF = 10.0  # headless 5 s run, real-time factor, at least
-TARGET_ADAPTIVE_RATIO = 1.3  # wlp-adaptive / wlp per call, at most
-TARGET_HQP_MEDIAN_US = 100.0  # hqp (daqp) Solver.solve, at most (and 0 failures)
+TARGET_SOLVE_MEDIAN_US = 150.0  # wlp-ℓ1 Solver.solve
+TARGET_RUN_MEDIAN_US = 60.0  # HiGHS run() of a step (wlp-ℓ1, HiGHS every solve)
+TARGET_HQP_MEDIAN_US = 100.0  # hqp (daqp) Solver.solve (and 0 failures)
+TARGET_HEADLESS_RTF = 25.0  # headless 5 s run, real-time factor, at least
+TARGET_ADAPTIVE_RATIO = 1.2  # wlp-adaptive / wlp per call, at most
 RUN_PHASE = "HighsLP.solve, HiGHS ran (check failed)"  # the phase timer's label
-# mink.solve_ik per call [µs] where the targets were set (docs/BENCHMARKS.md): the slowest
-# of its measurements, so that the targets read as multiples of it are the strictest.
-MINK_REFERENCE_US = 125.0
 
 
 def _verdict(met: bool | None) -> str:
@@ -35,23 +40,21 @@ def print_targets(rows: list[dict[str, Any]]) -> None:
 
 
 def relative_rows(by: dict[str, dict[str, Any]], mink_us: float) -> list[dict[str, Any]]:
-    """The µs targets of the control step as multiples of ``mink.solve_ik``'s median call
-    (``target / MINK_REFERENCE_US``), against this run's figures divided by this run's mink
-    median ``mink_us``: the targets with the machine's Python speed taken out. (HiGHS's
-    ``run()`` and the headless run, mostly C++ and MuJoCo, are left out.)"""
+    """The time targets of the control step, multiples of ``mink.solve_ik``'s median call in
+    this run (``mink_us`` [µs]), against this run's figures divided by it."""
     wlp, hqp = "wlp-l1", "hqp-l2 (daqp)"
-    figures = [(wlp, "control_median_us", "wlp-ℓ1 control step median", TARGET_CONTROL_MEDIAN_US),
-               (wlp, "control_p99_us", "wlp-ℓ1 control step p99", TARGET_CONTROL_P99_US),
-               (wlp, "solve_median_us", "wlp-ℓ1 Solver.solve median", TARGET_SOLVE_MEDIAN_US),
+    figures = [(wlp, "control_median_us", "wlp-ℓ1 control step median", TARGET_CONTROL_MEDIAN_X),
+               (wlp, "control_p99_us", "wlp-ℓ1 control step p99", TARGET_CONTROL_P99_X),
+               (wlp, "solve_median_us", "wlp-ℓ1 Solver.solve median", TARGET_SOLVE_MEDIAN_X),
                (hqp, "solve_median_us", "hqp (daqp) Solver.solve median",
-                TARGET_HQP_MEDIAN_US)]  # fmt: skip
+                TARGET_HQP_MEDIAN_X)]  # fmt: skip
     rows: list[dict[str, Any]] = []
-    for config, key, name, target_us in figures:
+    for config, key, name, bound in figures:
         r = by.get(config)
         if r is None:
             continue
-        bound, ratio = target_us / MINK_REFERENCE_US, r[key] / mink_us
-        target = f"{name} ≤ {bound:.2f}× mink ({target_us:g} µs at {MINK_REFERENCE_US:g})"
+        ratio = r[key] / mink_us
+        target = f"{name} ≤ {bound:g}× mink.solve_ik"
         measured = f"{ratio:.2f}× ({r[key]:.0f} µs)"
         rows.append({"target": target, "measured": measured, "met": ratio <= bound})
     return rows

@@ -42,10 +42,20 @@ COMMANDS: dict[str, Command] = {
     "serve": Command(
         "taskstack.server.serve", "add_serve_arguments", "run the live session: REST API + 3D scene"
     ),
+    "replay": Command(
+        "taskstack.server.replay_cli",
+        "add_replay_arguments",
+        "the metrics (and plots) of a recorded run (the page's Record)",
+    ),
     "verify": Command(
         "taskstack.server.verify_cli",
         "add_verify_arguments",
         "check the certificates of `taskstack solve --certificate` output",
+    ),
+    "sweep": Command(
+        "taskstack.server.sweep.cli",
+        "add_sweep_arguments",
+        "run a spec's cells (headless runs or raw problems) locally or on Ray: table, summary",
     ),
 }
 

@@ -3,14 +3,16 @@
 ::
 
     taskstack serve [--preset dual_arm_assembly] [--host 127.0.0.1] [--port 8000]
-                    [--viser-port 8080] [--no-scene]
+                    [--viser-port 8080] [--no-scene] [--sessions 1] [--session-idle 300]
 
 The API port is bound here, before uvicorn starts, so a busy port is an error (exit 1) and
 ``--port 0`` picks a free one; Viser silently moves to the next free port, so its real port is
 read back. Both URLs are printed once the API answers (the line ``ready`` follows them).
 The simulation loop runs in a child process (``taskstack.server.live.loop``). SIGINT/SIGTERM stop
 uvicorn, then the scene, Viser and the loop process (asked to stop, terminated if it does not
-within a second); the ports are free when the process exits.
+within a second); the ports are free when the process exits. ``--sessions N`` (N > 1) runs a
+front instead that gives each visitor a child ``serve`` of their own
+(:mod:`taskstack.server.sessions`).
 """
 
 from __future__ import annotations
@@ -45,9 +47,39 @@ def add_serve_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--viser-port", type=int, default=8080, help="Viser port (0 = any free)")
     p.add_argument("--no-scene", action="store_true", help="no Viser server")
     p.add_argument("--paused", action="store_true", help="start with the simulation paused")
+    p.add_argument(
+        "--sessions",
+        type=_positive_int,
+        default=1,
+        metavar="N",
+        help="simulations at once, one per visitor (1: one shared by every visitor)",
+    )
+    p.add_argument(
+        "--session-idle",
+        type=_positive_float,
+        default=300.0,
+        metavar="S",
+        help="stop a visitor's simulation after S seconds without a connection",
+    )
+    # A child of the sessions front: the scene's URL as /api/health reports it (behind the front).
+    p.add_argument("--public-viser-url", default=None, help=argparse.SUPPRESS)
     # Tests only: POST /api/debug/stall makes the loop's next step slow.
     p.add_argument("--test-hooks", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=run_serve)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+    return value
 
 
 def _bind(host: str, port: int) -> socket.socket:
@@ -94,6 +126,10 @@ def run_serve(args: argparse.Namespace) -> int:
     if threading.current_thread() is threading.main_thread():
         stop.install()  # a signal during start-up stops cleanly too
     try:
+        if getattr(args, "sessions", 1) > 1:
+            from taskstack.server.sessions import run_front
+
+            return run_front(args, stop, t0)
         return _serve(args, stop, t0)
     finally:
         stop.restore()
@@ -102,6 +138,7 @@ def run_serve(args: argparse.Namespace) -> int:
 def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
     import uvicorn
     import viser
+    from taskstack.hlp import kernels
     from taskstack.server.api import create_app
     from taskstack.server.live import LiveClient, LoopError
     from taskstack.server.scene import LiveScene
@@ -115,6 +152,8 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
     live = viser_server = scene = app = None
     viser_url = None
     try:
+        if kernels.enabled() and not kernels.cached():  # the loop process compiles them
+            print("compiling the solver kernels (first run only)…", flush=True)
         try:
             live = LiveClient(args.preset, paused=args.paused, allow_stall=args.test_hooks)
         except LoopError as err:
@@ -127,7 +166,8 @@ def _serve(args: argparse.Namespace, stop: _StopSignal, t0: float) -> int:
             if args.viser_port and viser_port != args.viser_port:
                 print(f"note: Viser port {args.viser_port} was busy, using {viser_port}")
             scene = LiveScene(viser_server, live)
-        app = create_app(live=live, viser_url=viser_url, scene=scene,
+        shown_viser = (args.public_viser_url or viser_url) if viser_url else None
+        app = create_app(live=live, viser_url=shown_viser, scene=scene,
                          test_hooks=args.test_hooks)  # fmt: skip
         app.state.solve_pool.warm()
         config = uvicorn.Config(app, log_level="warning", lifespan="off")

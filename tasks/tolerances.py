@@ -174,3 +174,12 @@ HQP_JUDGE_HARD = 1e-7
 # ... keeps each higher level's norm to this (relative, plus a distance [x units] × its row norm)
 HQP_JUDGE_KEEP_REL = 1e-9
 HQP_JUDGE_KEEP_ABS = 1e-11
+# The stack's compiled row kernels (tasks/stack/kernels.py) against the tasks' numpy rows, per
+# entry [row units]: the same operations in the same order, bit for bit, except the dot
+# products numpy hands to BLAS (the collision row), whose summation order may differ by ulps
+STACK_KERNEL_ROWS = 1e-14
+# The solver's compiled kernels (tasks/hlp/kernels) against the numpy path they mirror: the LP's
+# numbers are the same bit for bit (the row norms come from numpy); the kept-basis check's LU
+# and products, and the reported violations, sum in another order than LAPACK and BLAS, so x,
+# duals and violations agree to this, relative to 1 + the largest magnitude
+KERNEL_MATCH_RELATIVE = 1e-9

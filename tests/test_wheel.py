@@ -20,6 +20,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from queue import Empty, Queue
+from urllib.parse import urljoin
 
 import httpx
 import pytest
@@ -160,7 +161,7 @@ def _fetch_page_and_assets(http: httpx.Client, path: str) -> list[str]:
     r = http.get(path)
     assert r.status_code == 200, path
     assert not re.search(r"https?://", r.text), f"{path} references another host"
-    assets = _assets(r.text)
+    assets = [urljoin(path, u) for u in _assets(r.text)]  # the page's are relative (./assets/)
     for url in assets:
         assert url.startswith("/"), (path, url)
         asset = http.get(url)

@@ -50,6 +50,9 @@ function docsAssets(): Plugin {
 }
 
 export default defineConfig({
+  // Relative asset URLs: the page also runs under a visitor's session path (`/s/{id}/`) and
+  // behind a reverse proxy's prefix.
+  base: "./",
   server: {
     proxy: {
       "/api": api,

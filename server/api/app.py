@@ -12,7 +12,17 @@ from fastapi.openapi.utils import get_openapi
 from fastapi.responses import HTMLResponse
 from fastapi.staticfiles import StaticFiles
 from taskstack.hlp.document import ProblemDocument
-from taskstack.server.api import routes_debug, routes_session, routes_solve, routes_stack
+from taskstack.server.api import (
+    routes_debug,
+    routes_joints,
+    routes_record,
+    routes_robot,
+    routes_scene,
+    routes_session,
+    routes_share,
+    routes_solve,
+    routes_stack,
+)
 from taskstack.server.api.body_deadline import BodyDeadline
 from taskstack.server.api.errors import BodyGuard, install_error_handlers
 from taskstack.server.api.solve_pool import SolveLanes
@@ -121,6 +131,11 @@ def create_app(
     app.add_middleware(BodyDeadline)  # outermost: the deadline covers BodyGuard's read too
     for module in (routes_session, routes_stack, routes_solve):
         app.include_router(module.router)
+    app.include_router(routes_robot.router)
+    app.include_router(routes_joints.router)
+    app.include_router(routes_share.router)
+    app.include_router(routes_record.router)
+    app.include_router(routes_scene.router)
     if test_hooks:
         app.include_router(routes_debug.router)
     _install_openapi(app)

@@ -56,6 +56,20 @@ _STEP_FIELDS: dict[str, Any] = {
 
 _FORBID = ConfigDict(extra="forbid")
 
+
+class PhaseMessage(BaseModel):
+    """The timeline segment or assembly cycle in force (taskstack.server.sim.phase.Phase)."""
+
+    model_config = _FORBID
+
+    kind: Literal["segment", "cycle"]
+    index: int = Field(description="1-based: the segment's number or the cycle's")
+    count: int | None = Field(description="segments of the timeline (None: cycles repeat)")
+    name: str = Field(description="what the span does: a priority order or a direction")
+    since: float = Field(description="when the span began [s]")
+    until: float | None = Field(description="when it ends [s] (None: the last segment lasts)")
+
+
 StepMessage: type[BaseModel] = create_model(
     "StepMessage",
     __config__=_FORBID,
@@ -102,6 +116,7 @@ TelemetryMessage: type[BaseModel] = create_model(
         FailureReportModel | None,
         Field(None, description="failed steps of the main robot: last minute, since start"),
     ),
+    phase=(PhaseMessage | None, Field(None, description="segment or cycle in force")),
     ghost=(GhostStepMessage | None, None),
     **{name: (kind | None, None) for name, kind in _STEP_FIELDS.items()},
 )

@@ -369,7 +369,8 @@ class LiveClient:
                        speed=status.speed, step_gap_s=status.step_gap_s,
                        joints=list(status.joints), epoch=status.epoch,
                        applied={k: asdict(v) for k, v in status.applied.items()},
-                       failure_counts=_failure_counts(status))  # fmt: skip
+                       failure_counts=_failure_counts(status),
+                       phase=None if status.phase is None else asdict(status.phase))  # fmt: skip
         main = latest.get(p.MAIN)
         if main is not None:
             msg.update(_record_message(main))

@@ -3,8 +3,10 @@
 :func:`run_loop` is the entry of that process. It owns the sessions (the main robot and, when
 on, the ghost), steps them every ``ts`` in real time (no catch-up bursts after a stall),
 answers one command at a time *between* two steps, and sends a telemetry batch about 30 times
-a second. Nothing else runs in this process, so a slow solve delays only the loop itself; and
-nothing the API process does (requests, WebSocket clients, the 3D scene) can delay a step.
+a second (from a thread of its own: a slow reader never holds up a step). Nothing else runs
+in this process, so a slow solve delays only the loop itself; and nothing the API process does
+(requests, WebSocket clients, the 3D scene) can delay a step. Imports the solver defers are
+made before the first step (:mod:`.warm`).
 
 A stack is installed whole or not at all: compiled once per robot, checked at the current
 state, solved once to prime the hot start, then put in force under a new version (a refusal
@@ -29,9 +31,13 @@ from taskstack.errors import error_fields
 from taskstack.hlp.settings import SolverSettings
 from taskstack.limits import MAX_STEPS_PER_CALL
 from taskstack.presets import Preset, list_presets, load_preset
+from taskstack.server.live import joints
 from taskstack.server.live import protocol as p
+from taskstack.server.live.telemetry_sender import TelemetrySender
+from taskstack.server.live.warm import warm_up
 from taskstack.server.sim.failures import FailureTally
 from taskstack.server.sim.heap import settle_heap
+from taskstack.server.sim.phase import phase_at
 from taskstack.server.sim.session import (
     SOLVE_BUDGET,
     Session,
@@ -45,6 +51,7 @@ RT_WINDOW = 1.0  # [s] of wall time the real-time factor is measured over
 CAPACITY = 512  # step records a session keeps (the API process keeps the long history)
 STEP_CALL_BUDGET = 1.0  # [s] a Step command runs at most this long (then answers)
 MIN_SPEED, MAX_SPEED = 0.05, 100.0  # × real time (0: as fast as possible)
+SENDER_RETRY = 0.002  # [s] a batch still in flight: the next one is tried this much later
 
 
 @dataclass(frozen=True)
@@ -156,6 +163,7 @@ class Loop:
             speed=self.speed, step_gap_s=self._gap, joints=tuple(s.robot.joint_names),
             applied=self.applied.figures(), epoch=self.epoch, serial=self._serial,
             failure_counts=self.failures.report(),
+            phase=phase_at(s.preset, s.document, s.t, s.segment, s.following_timeline),
         )  # fmt: skip
 
     def _realtime_factor(self) -> float | None:
@@ -240,6 +248,8 @@ class Loop:
         elif isinstance(cmd, p.Resume):
             self.paused = False
             self._rt.clear()
+            for session in self.sessions.values():  # caches went cold while paused
+                session.prime()
         elif isinstance(cmd, p.Step):
             if not 1 <= cmd.n <= MAX_STEPS_PER_CALL:
                 raise Refused("invalid", [("n", f"must be between 1 and {MAX_STEPS_PER_CALL}, "
@@ -287,6 +297,8 @@ class Loop:
                 raise Refused("invalid", [("command", "the loop was not started for tests")])
             for session in self.sessions.values():
                 session.set_solve_budget(cmd.fraction)
+        elif isinstance(cmd, joints.SetJoints):
+            return self.set_joints(cmd.q)
         elif isinstance(cmd, p.Stop):
             self.stopped = True
         else:  # pragma: no cover - the protocol has no other command
@@ -311,6 +323,18 @@ class Loop:
             self._ghost_install(ghost, ghost_plan)
         self.events.append(f"stack v{self.version}")
         return self.view()
+
+    def set_joints(self, q: tuple[float, ...] | None) -> joints.JointsView:
+        """Put the paused main robot at ``q`` (None: read only); see :mod:`.joints`."""
+        if q is not None:
+            if not self.paused:
+                raise Refused("conflict", [("", "the simulation is running: pause it first")])
+            errors = joints.joint_errors(self.main, q)
+            if errors:
+                raise Refused("invalid", errors)
+            joints.put_joints(self.main, q)
+            self.events.append("joints set by hand")
+        return joints.view(self.main, self.paused)
 
     def _ghost_install(self, ghost: Session, plan: Any) -> None:
         """Run the main robot's stack (compiled for the ghost) on the ghost, at its version."""
@@ -358,8 +382,18 @@ def run_loop(config: LoopConfig, commands: Connection, telemetry: Connection) ->
     except Exception as err:  # report why, then end
         commands.send(p.Reply(0, False, kind="invalid", errors=(("preset", str(err)),)))
         return
+    warm_up()  # no deferred import between two steps (server/live/warm.py)
     settle_heap()  # start-up objects out of every later collection (server/sim/heap.py)
     commands.send(p.Reply(0, True, loop.view()))
+    sender = TelemetrySender(telemetry)
+    try:
+        _run(loop, config, commands, sender)
+    finally:
+        sender.close()
+
+
+def _run(loop: Loop, config: LoopConfig, commands: Connection, sender: TelemetrySender) -> None:
+    """Step, answer and publish until stopped (or the API process is gone)."""
     period_pub = 1.0 / config.telemetry_rate
     now = time.perf_counter()
     next_step, next_pub = now, now
@@ -383,11 +417,12 @@ def run_loop(config: LoopConfig, commands: Connection, telemetry: Connection) ->
                 next_step += loop.main.ts / loop.speed
                 if next_step < now - 0.1:  # fell behind (a stall): no burst to catch up
                     next_step = now
-        if now >= next_pub:
-            try:
-                telemetry.send(loop.batch())
-            except (BrokenPipeError, OSError):
-                return
+        if sender.broken:
+            return
+        if now >= next_pub and not sender.idle:  # the last batch is not out: look again soon
+            next_pub = now + SENDER_RETRY
+        elif now >= next_pub:
+            sender.offer(loop.batch())
             next_pub += period_pub
             if next_pub < now:
                 next_pub = now + period_pub

@@ -14,6 +14,7 @@ from typing import Any
 
 from taskstack.hlp.settings import SolverSettings
 from taskstack.server.sim.failures import FailureReport
+from taskstack.server.sim.phase import Phase
 from taskstack.server.sim.telemetry import AppliedFigures, StepRecord
 from taskstack.stack import StackDocument
 
@@ -47,6 +48,7 @@ class SimStatus:
     epoch: int = 0  # increments at every reset and session switch (records of before: stale)
     serial: int = 0  # the loop's count of statuses: a larger one is newer
     failure_counts: FailureReport | None = None  # the main robot's failed steps
+    phase: Phase | None = None  # the timeline segment or assembly cycle in force
 
 
 @dataclass(frozen=True)

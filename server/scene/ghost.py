@@ -14,8 +14,8 @@ import numpy as np
 import viser
 from mjviser.conversions import get_body_name, is_fixed_body, merge_geoms
 
-GHOST_COLOR = (120, 170, 255)
-GHOST_OPACITY = 0.35
+GHOST_COLOR = (234, 88, 12)  # the page's colour of robot B (its plots' dashed orange)
+GHOST_OPACITY = 0.55  # see-through, yet plain against the grey arm it overlaps
 
 
 class Ghost:

@@ -53,13 +53,16 @@ from taskstack.stack import CompiledStack, StackDocument, StackState
 DEFAULT_EXCLUDED_JOINTS = ("turntable",)  # not "arm joints" for the joints-actuated count
 SOLVE_BUDGET = 0.4  # real time: the whole solve of a step may take this fraction of Ts
 PRIME_BUDGET = 1.0  # real time: a new stack/solver is first solved cold within this × Ts
+# [s] the solve budget's floor: at Ts = 1 ms, 0.4·Ts is below a cold step's pivots; a step's
+# physics and telemetry take ~50 µs, so with the safe stop's share the step still fits in Ts
+MIN_SOLVE_TIME = 5e-4
 # real time: a failed step's hard-level LP may take this × Ts more (with the solve's, within Ts)
 SAFE_STOP_BUDGET = 0.4
 
 __all__ = [
-    "DEFAULT_EXCLUDED_JOINTS", "EXCEPTION_STATUS", "PRIME_BUDGET", "SAFE_STOP_BUDGET",
-    "SOLVE_BUDGET", "Fallback", "Plan", "Session", "SessionError", "SessionEvent",
-    "StackRefused", "hard_conflict", "stack_settings",
+    "DEFAULT_EXCLUDED_JOINTS", "EXCEPTION_STATUS", "MIN_SOLVE_TIME", "PRIME_BUDGET",
+    "SAFE_STOP_BUDGET", "SOLVE_BUDGET", "Fallback", "Plan", "Session", "SessionError",
+    "SessionEvent", "StackRefused", "hard_conflict", "stack_settings",
 ]  # fmt: skip
 
 
@@ -127,6 +130,7 @@ class Session:
         self._override = solver
         self.measure_every_step = measure_every_step
         self.solve_budget = solve_budget
+        self._solve_floor = MIN_SOLVE_TIME  # [s] none once a budget is set by hand
         self._pending: Plan | None = None
         self._step_events: list[SessionEvent] = []  # events of the step under way
         self._primed: tuple[Any, Any] | None = None
@@ -195,8 +199,9 @@ class Session:
         return self.solver_settings
 
     def set_solve_budget(self, fraction: float | None) -> None:
-        """Each step's solve may take ``fraction`` × Ts of wall time (None: no limit)."""
-        self.solve_budget = fraction
+        """Each step's solve may take exactly ``fraction`` × Ts of wall time, no floor (None:
+        no limit); a hook to force time limits."""
+        self.solve_budget, self._solve_floor = fraction, 0.0
         self._make_solver()
 
     def _set_plan(self, plan: Plan) -> None:
@@ -216,12 +221,13 @@ class Session:
             self.solver = Solver.from_settings(settings)
             self._settings = settings
         budget = self.solve_budget
-        self.solver.time_limit_s = None if budget is None else budget * self._plan.stack.ts
+        ts = self._plan.stack.ts
+        self.solver.time_limit_s = None if budget is None else max(budget * ts, self._solve_floor)
         primed = self._primed
         if primed is None or primed[0] is not self._plan or primed[1] is not self.solver:
-            self._prime()
+            self.prime()
 
-    def _prime(self) -> None:
+    def prime(self) -> None:
         """Solve once at the current state, unapplied: the compiled LP and the solver's hot
         start exist before the first step that counts (a cold solve takes ~1 ms)."""
         self._primed = (self._plan, self.solver)

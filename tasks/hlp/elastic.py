@@ -13,6 +13,7 @@ across calls.
 from __future__ import annotations
 
 import numpy as np
+from taskstack.hlp import kernels
 from taskstack.hlp.elastic_structure import REGULARIZATION_LEVEL, ElasticStructure, LevelBlock
 from taskstack.hlp.hard import HardInfeasible, crossing, zero_row_conflict
 from taskstack.hlp.model import LinearModel, RowwiseLP
@@ -20,7 +21,7 @@ from taskstack.hlp.problem import HierarchicalProblem, Rows
 from taskstack.hlp.settings import RateBounds, Regularization
 from taskstack.tolerances import ZERO_ROW_NORM
 
-__all__ = ["REGULARIZATION_LEVEL", "ElasticLP", "HardInfeasible", "LevelBlock"]
+__all__ = ["REGULARIZATION_LEVEL", "ElasticLP", "HardInfeasible", "LevelBlock", "kernel_layout"]
 
 
 class ElasticLP(ElasticStructure):
@@ -103,7 +104,20 @@ class ElasticLP(ElasticStructure):
                 np.concatenate([lv.rows.lb for lv in levels], out=soft.lb)
                 np.concatenate([lv.rows.ub for lv in levels], out=soft.ub)
         # Without the LP's numbers (hqp) the soft rows' pattern is never read: not checked.
-        if mp and self.lp_values and (
+        kern = kernels.compiled() if mp and self.lp_values and kernel_layout(soft) else None
+        fit = 0
+        if kern is not None:  # the check and, when every row has a direction, the refresh
+            nrm = np.sqrt(np.vecdot(soft.A, soft.A))
+            fit, mins = kern.refresh_soft(
+                soft.A, soft.lb, soft.ub, nrm, self._off_s, self._has_p_rows, self._has_q_rows,
+                self._row_lb[self.n_hard_rows : self.n_hard_rows + mp],
+                self._row_ub[self.n_hard_rows : self.n_hard_rows + mp], self._values,
+                self._pos_s, self._s_flat, self._s_row, self.slack_cost[: self._nslack_p],
+                self._slack_row, self._pos_sum, self._seg_start, ZERO_ROW_NORM,
+            )  # fmt: skip
+            if not fit:
+                return False
+        elif mp and self.lp_values and (
             (self._off_s.size and np.count_nonzero(soft.A.reshape(-1).take(self._off_s)))
             or np.isfinite(soft.lb).tobytes() != self._has_p
             or np.isfinite(soft.ub).tobytes() != self._has_q
@@ -112,7 +126,9 @@ class ElasticLP(ElasticStructure):
         self._soft = soft
         self._fold(problem, rate_bounds)
         self._refresh_hard(A_h, lb_h, ub_h)
-        if mp:
+        if fit == 1:
+            self._soft_stats(nrm, np.add.reduceat(nrm, self._seg_start).tolist(), mins.tolist())
+        elif mp:
             self._refresh_soft(soft)
         if problem is not self.problem:
             for b, lv in zip(self.blocks, levels, strict=False):
@@ -234,6 +250,24 @@ class ElasticLP(ElasticStructure):
         m_kept = self.level_sizes if keep_all else np.add.reduceat(keep.astype(int), start)
         for j, k in enumerate(self._seg_list):
             st.m[k] = int(m_kept[k] if keep_all else m_kept[j])
+            st.norm_sum[k], st.norm_min[k] = norm_sum[j], mins[j]
+
+    def _soft_stats(self, nrm: np.ndarray, norm_sum: list[float], mins: list[float]) -> None:
+        """After the kernel wrote the soft rows (every row with a direction): the level
+        statistics, as :meth:`_refresh_soft` keeps them."""
+        self.soft_norms = nrm
+        self.zero_row_violation = self._no_zero_rows
+        if self._any_zero_row:
+            self._col_ub[self.n : self.n + self._nslack_p] = np.inf
+            self._any_zero_row = False
+        self._keep = None
+        st = self.stats
+        if self._seg_all:
+            j = len(norm_sum)
+            st.m[:j], st.norm_sum[:j], st.norm_min[:j] = self.level_sizes, norm_sum, mins
+            return
+        for j, k in enumerate(self._seg_list):
+            st.m[k] = self.level_sizes[k]
             st.norm_sum[k], st.norm_min[k] = norm_sum[j], mins[j]
 
     def _refresh_zero_rows(self, soft: Rows, nrm: np.ndarray) -> None:
@@ -358,6 +392,23 @@ class ElasticLP(ElasticStructure):
             out[-1] = np.abs(x).sum()
         return out
 
+    def report_values(self, x: np.ndarray, hard: bool) -> tuple[bool, np.ndarray, float] | None:
+        """What a result reports at ``x`` in one compiled call: ``x`` finite, each level's
+        violation (:meth:`violations_at`) and, if ``hard``, :meth:`hard_violation_at`
+        (else NaN); None with the numpy path chosen. Its sums round as a loop does, not as
+        numpy's products (``KERNEL_MATCH_RELATIVE``): for reports, never for a method."""
+        kern = kernels.compiled()
+        if kern is None or not kernel_layout(self._soft):
+            return None
+        A, lb, ub = self._soft
+        keep = self._keep
+        nh = self.n_hard_rows
+        return kern.report_values(
+            x, A, lb, ub, self._lid, _ALL if keep is None else keep, keep is not None, self.p,
+            self.regularization == Regularization.L1, self.zero_row_violation, hard,
+            self.x_lb, self.x_ub, self._hard_A, self._row_lb[:nh], self._row_ub[:nh],
+        )  # fmt: skip
+
     def hard_violation_at(self, x: np.ndarray) -> float:
         """Largest violation of the hard level at ``x``: folded box (bounds, singleton rows,
         rate bounds; in units of x) and the other hard rows (unit-normalised)."""
@@ -390,6 +441,20 @@ class ElasticLP(ElasticStructure):
         H[: self.n, : self.n] = l2_scale * self.Q
         m = self.model
         return LinearModel(c, m.A, m.row_lb, m.row_ub, m.col_lb, m.col_ub, H)
+
+
+_ALL = np.ones(0, dtype=np.bool_)  # the kernel's ``keep`` when every row is kept (unread)
+
+
+def kernel_layout(rows: Rows) -> bool:
+    """``rows`` in the layout the kernels were compiled for (C-contiguous float64): another
+    one would compile anew, seconds in the middle of a loop, so it takes the numpy path."""
+    A, lb, ub = rows
+    return (A.flags.c_contiguous and lb.flags.c_contiguous and ub.flags.c_contiguous
+            and A.dtype == _F64 and lb.dtype == _F64 and ub.dtype == _F64)  # fmt: skip
+
+
+_F64 = np.dtype(np.float64)
 
 
 def _spectral_norm(Q: np.ndarray, identity: bool) -> float:

@@ -121,6 +121,7 @@ class ElasticStructure:
         lid = np.repeat(np.arange(p), m_levels)
         self._lid = lid[:mp]
         self._has_p, self._has_q = has_p[:mp].tobytes(), has_q[:mp].tobytes()
+        self._has_p_rows, self._has_q_rows = has_p[:mp].copy(), has_q[:mp].copy()  # (kernels)
         cnt = has_p.astype(int) + has_q
         nslack = int(cnt.sum())
         self._nslack_p = int(cnt[:mp].sum())  # slacks of the problem's rows (first)

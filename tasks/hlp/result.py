@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from enum import StrEnum
 from typing import Any
 
@@ -61,6 +61,16 @@ class SolveResult:
     kept_basis_solves: int = 0  # LP solves answered by the last basis, checked optimal
     extra: dict[str, Any] = field(default_factory=dict)
 
+    @classmethod
+    def _of(cls, **fields: Any) -> SolveResult:
+        """The result of ``fields`` (every field but ``extra`` named): what ``__init__`` makes,
+        without its one ``object.__setattr__`` per field (~2 µs of a ~25 µs control solve)."""
+        if fields.keys() != _FIELDS_BUT_EXTRA:
+            raise TypeError(f"SolveResult fields: {sorted(_FIELDS_BUT_EXTRA ^ fields.keys())}")
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields, extra={})
+        return obj
+
     @property
     def ok(self) -> bool:
         return self.status == Status.OPTIMAL
@@ -91,3 +101,6 @@ class SolveResult:
 
 def _num(v: float) -> float | None:
     return float(v) if np.isfinite(v) else None
+
+
+_FIELDS_BUT_EXTRA = {f.name for f in fields(SolveResult)} - {"extra"}

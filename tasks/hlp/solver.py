@@ -20,6 +20,7 @@ from collections.abc import Callable
 from typing import Any, Protocol
 
 import numpy as np
+from taskstack.hlp import kernels
 from taskstack.hlp.backends.highs import HighsLP
 from taskstack.hlp.diagnose import conflicting_set
 from taskstack.hlp.elastic import REGULARIZATION_LEVEL, ElasticLP
@@ -145,6 +146,7 @@ class Solver:
         self.l2_Q = l2_Q
         self.time_limit_s = time_limit_s
         self.plan_builds = 0  # compilations of the elastic LP (1 when the structure holds)
+        self._calls = 0  # calls so far, counted to 2
         self._plan: ElasticLP | None = None
         self._names: tuple[HierarchicalProblem, tuple[str, ...]] | None = None
         build = METHODS.get(self.method)
@@ -193,6 +195,10 @@ class Solver:
             time_limit_s: budget of this call [s] (default: the Solver's).
         """
         t0 = time.perf_counter()
+        if self._calls < 2:  # a solver called again: worth the kernels (one-shot: numpy)
+            self._calls += 1
+            if self._calls == 2:
+                kernels.want()
         budget = self.time_limit_s if time_limit_s is None else time_limit_s
         tally = Tally(deadline=None if budget is None else t0 + budget)
         names = self._level_names(problem)
@@ -258,13 +264,22 @@ class Solver:
         el: ElasticLP | None = None,
     ) -> SolveResult:
         x = out.x if out.status == BackendStatus.OPTIMAL else None
-        if x is not None and np.count_nonzero(np.isfinite(x)) < x.size:
+        # The elastic LP holds every level's rows already: one pass (one compiled call).
+        kept = None if x is None or el is None else el.report_values(x, out.hard_violation is None)
+        if x is not None and (
+            not kept[0] if kept is not None else np.count_nonzero(np.isfinite(x)) < x.size
+        ):
             x, out = None, out._replace(status=BackendStatus.ERROR, message="non-finite x")
         if x is None or el is None:
             viol = tuple(float("nan") for _ in names)
             hard = float("nan")
+        elif kept is not None:
+            v = kept[1].tolist()
+            if self.regularization == Regularization.L2:
+                v.append(el.l2_value(x))
+            viol = tuple(v)
+            hard = kept[2] if out.hard_violation is None else out.hard_violation
         else:
-            # The elastic LP holds every level's rows already: one pass.
             v = el.violations_at(x).tolist()
             if self.regularization == Regularization.L2:
                 v.append(el.l2_value(x))
@@ -272,7 +287,7 @@ class Solver:
             hard = out.hard_violation
             if hard is None:
                 hard = el.hard_violation_at(x)
-        return SolveResult(
+        return SolveResult._of(
             status=_STATUS[out.status],
             method=self._labels[0],
             regularization=self._labels[1],

@@ -12,13 +12,21 @@
 # (elbow ±π), braking at 150 °/s².
 #
 # Start pose: the UR5 "home" pose q = (0, −π/2, π/2, −π/2, −π/2, 0): upper arm up, forearm
-# forward, tool pointing straight down at (0.4869, 0.10915, 0.431859) — the target's start,
-# so the arm is at rest until the target moves.
+# forward, tool pointing straight down at (0.4869, 0.10915, 0.431859) — the target's start.
+#
+# Motion: the target runs a figure-eight on its own (`motion`, tasks/stack/target_motion.py:
+# 0.2 m wide, 0.1 m high in the y–z plane, once every 12 s, centred on the start) until a drag
+# or PUT /api/targets/reach sets it, which stops the motion. Reach: gain K = 2 /s with the
+# target's velocity fed forward (the tool follows within 0.3 mm). Damping: the target level
+# also holds `damping` (joint_damping, λ = 0.02 m/rad: rows λ·q̇ = 0), so a joint moves only
+# where each rad/s of it lowers the target's residual by more than λ. An unreachable target
+# (out of reach, or blocked by the vertical tool) then settles at the closest reachable pose
+# (|q̇| < 1e-3 rad/s within 2 s of the tool's arrival) instead of swinging at 50 °/s.
 name: interactive_ur5
 joints_actuated_optimum: 5  # 3 translations + 2 rotations pinned
 description: >-
-  A UR5 whose tool follows a target you drag, the tool kept vertical (the interactive stack on
-  one arm).
+  A UR5 whose tool follows a target running a slow figure-eight until you drag it, the tool
+  kept vertical (the interactive stack on one arm).
 model: ur5
 initial_state:
   q:  # [rad]
@@ -54,4 +62,6 @@ stack:
     - name: target
       tasks:
         - {name: reach, type: frame_position, frame: tool, target: [0.4869, 0.10915, 0.431859],
-           gain: 2.0}
+           gain: 2.0,
+           motion: {type: figure_eight, width: 0.2, height: 0.1, period: 12.0, plane: yz}}
+        - {name: damping, type: joint_damping, damping: 0.02}  # [m/rad] settles an unreachable target

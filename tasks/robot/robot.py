@@ -127,6 +127,7 @@ class Robot:
         ]  # MJCF sites (and URDF operational frames): the usual task frames
         self._jac_cache: dict[int, np.ndarray] = {}
         self._pos_cache: dict[int, np.ndarray] = {}
+        self._oMf = self.data.oMf  # the placements' vector, kept (its lookup is a bound call)
         self.q: np.ndarray = pin.neutral(model)
         self.update(self.q)
 
@@ -251,7 +252,7 @@ class Robot:
         fid = name if isinstance(name, int) else self.frame_id(name)
         p = self._pos_cache.get(fid)
         if p is None:
-            p = self.data.oMf[fid].translation.copy()
+            p = self._oMf[fid].translation.copy()
             p.setflags(write=False)
             self._pos_cache[fid] = p
         return p
@@ -259,7 +260,7 @@ class Robot:
     def frame_rotation(self, name: str | int) -> np.ndarray:
         """Rotation world ← frame (3×3), at the last :meth:`update`."""
         fid = name if isinstance(name, int) else self.frame_id(name)
-        return self.data.oMf[fid].rotation.copy()
+        return self._oMf[fid].rotation.copy()
 
     def frame_jacobian(self, name: str | int) -> np.ndarray:
         """6×nv Jacobian, LOCAL_WORLD_ALIGNED, linear rows first (read-only, cached per update)."""

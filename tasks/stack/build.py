@@ -17,12 +17,13 @@ units; pass ``normalize=True`` to :meth:`CompiledStack.problem` for the letter's
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
 from taskstack.robot.robot import Robot
+from taskstack.stack import kernels
 from taskstack.stack.context import Context, Pose, StackState, VariableLayout
 from taskstack.stack.document import StackDocument
 from taskstack.stack.joint_acceleration_limit import JointAccelerationLimitTask
@@ -70,15 +71,17 @@ def _slices(tasks: list[Task]) -> list[slice]:
 
 
 class _Buffer:
-    """Rows of a list of tasks, one slice per task, allocated once."""
+    """Rows of a list of tasks, one slice per task, allocated once; ``compiled``: written by
+    the tasks' kernels (:meth:`Task.write_rows_compiled`), else by their numpy reference."""
 
-    def __init__(self, tasks: list[Task], n: int) -> None:
+    def __init__(self, tasks: list[Task], n: int, *, compiled: bool = True) -> None:
         m = sum(t.m for t in tasks)
         self.rows = Rows(np.zeros((m, n)), np.zeros(m), np.zeros(m))
         self.slices = _slices(tasks)
         self.tasks = tasks
         self._writes = [
-            (t.write_rows, *self.view(sl)) for t, sl in zip(tasks, self.slices, strict=True)
+            (t.write_rows_compiled if compiled else t.write_rows, *self.view(sl))
+            for t, sl in zip(tasks, self.slices, strict=True)
         ]
 
     def fill(self, ctx: Context) -> None:
@@ -103,6 +106,10 @@ class CompiledStack:
     * :meth:`CompiledStack.problem` — fresh arrays, every hard task as rows (the letter's counts,
       e.g. 46 hard rows for the dual arm). Its hard rows are what :meth:`hard_row_owner` names,
       which is what a conflict report needs.
+
+    ``compiled``: :meth:`fill` writes through the tasks' compiled kernels
+    (:mod:`taskstack.stack.kernels`, the default unless ``TASKSTACK_KERNELS=numpy``); False:
+    through their numpy code, the reference the kernels are tested against.
     """
 
     document: StackDocument
@@ -110,13 +117,15 @@ class CompiledStack:
     layout: VariableLayout
     hard: CompiledLevel
     levels: tuple[CompiledLevel, ...]
+    compiled: bool = field(default_factory=kernels.enabled)
 
     def __post_init__(self) -> None:
-        n = self.layout.n
+        n, compiled = self.layout.n, self.compiled
         self._bound_tasks = [t for t in self.hard.tasks if t.bound_columns is not None]
-        self._hard_rows = _Buffer([t for t in self.hard.tasks if t.bound_columns is None], n)
+        self._hard_rows = _Buffer([t for t in self.hard.tasks if t.bound_columns is None], n,
+                                  compiled=compiled)  # fmt: skip
         soft_tasks = [t for lvl in self.levels for t in lvl.tasks]
-        self._soft = _Buffer(soft_tasks, n)
+        self._soft = _Buffer(soft_tasks, n, compiled=compiled)
         self._lo, self._hi = np.full(n, -np.inf), np.full(n, np.inf)
         # Every bound task's (lo, hi) in one buffer: two scatter-reductions per step.
         self._bound_slices = _slices(self._bound_tasks)
@@ -125,6 +134,11 @@ class CompiledStack:
         ).astype(int)
         self._bound_lo = np.zeros(self._bound_cols.size)
         self._bound_hi = np.zeros(self._bound_cols.size)
+        self._bound_writes = [
+            (t.write_bounds_compiled if compiled else t.write_bounds, self._bound_lo[sl],
+             self._bound_hi[sl])
+            for t, sl in zip(self._bound_tasks, self._bound_slices, strict=True)
+        ]  # fmt: skip
         # Each bound task's worst entry in one reduceat over the tasks that own entries (a task
         # without any reports 0).
         self._bound_names = [t.name for t in self._bound_tasks]
@@ -233,12 +247,15 @@ class CompiledStack:
         """
         ctx = self.context(state)
         lo, hi, b_lo, b_hi = self._lo, self._hi, self._bound_lo, self._bound_hi
-        for task, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
-            b_lo[sl], b_hi[sl] = task.compute_bounds(ctx)
-        lo.fill(-np.inf)
-        hi.fill(np.inf)
-        np.maximum.at(lo, self._bound_cols, b_lo)
-        np.minimum.at(hi, self._bound_cols, b_hi)
+        for write, task_lo, task_hi in self._bound_writes:
+            write(ctx, task_lo, task_hi)
+        if self.compiled:
+            kernels.box_of_entries(self._bound_cols, b_lo, b_hi, lo, hi)
+        else:
+            lo.fill(-np.inf)
+            hi.fill(np.inf)
+            np.maximum.at(lo, self._bound_cols, b_lo)
+            np.minimum.at(hi, self._bound_cols, b_hi)
         self._hard_rows.fill(ctx)
         self._soft.fill(ctx)
         return self._filled
@@ -289,8 +306,11 @@ def _stack(blocks: list[Rows], n: int) -> Rows:
     )
 
 
-def compile_stack(document: StackDocument, robot: Robot) -> CompiledStack:
-    """Validate ``document`` against ``robot`` and instantiate its tasks.
+def compile_stack(
+    document: StackDocument, robot: Robot, *, compiled: bool | None = None
+) -> CompiledStack:
+    """Validate ``document`` against ``robot`` and instantiate its tasks (``compiled``: see
+    :class:`CompiledStack`; None: :func:`taskstack.stack.kernels.enabled`).
 
     Raises:
         pydantic.ValidationError: unknown frame or joint (the location names the field), or a
@@ -316,7 +336,8 @@ def compile_stack(document: StackDocument, robot: Robot) -> CompiledStack:
         )
         hard = CompiledLevel(hard.name, None, (*hard.tasks, rate))
     levels = tuple(make(i) for i in range(1, len(doc.levels)))
-    return CompiledStack(doc, robot, layout, hard, levels)
+    return CompiledStack(doc, robot, layout, hard, levels,
+                         kernels.enabled() if compiled is None else compiled)  # fmt: skip
 
 
 def build_problem(

@@ -21,6 +21,7 @@ import numpy as np
 from pydantic import AfterValidator, Field
 from taskstack.hlp.problem import Rows
 from taskstack.robot.robot import Robot
+from taskstack.stack import kernels
 from taskstack.stack.context import Context, VariableLayout
 from taskstack.stack.drawing import Clearance as DrawnClearance
 from taskstack.stack.task import (
@@ -122,6 +123,15 @@ class CollisionAvoidanceTask(Task):
         A[0, nv:] = 0.0
         lb[0] = -np.inf
         ub[0] = -self.gain * (self.d_min - dist)
+
+    def write_rows_compiled(
+        self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray
+    ) -> None:
+        robot = ctx.robot
+        kernels.collision_row(robot.frame_position(self.fa), robot.frame_position(self.fb),
+                              robot.frame_jacobian(self.fa), robot.frame_jacobian(self.fb),
+                              self.zero_distance_normal, ZERO_DISTANCE, self.d_min, self.gain,
+                              self.layout.nv, A, lb, ub)  # fmt: skip
 
 
 def _nonzero(v: Vec3) -> Vec3:

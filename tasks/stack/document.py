@@ -21,7 +21,7 @@ from taskstack.robot.robot import Robot
 from taskstack.stack.task import TaskSpec
 
 _NOT_TASK_MODULES = {"document", "build", "normalize", "context", "task", "limit", "edits",
-                     "drawing", "conflict"}  # fmt: skip
+                     "drawing", "conflict", "kernels", "_row_kernels"}  # fmt: skip
 
 
 def _walk(cls: type) -> Iterator[type]:

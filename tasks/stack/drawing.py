@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+from taskstack.stack.target_motion import TargetMotion
+
 Point = tuple[float, float, float]
 
 
@@ -32,11 +34,13 @@ class Clearance(NamedTuple):
 
 
 class Target(NamedTuple):
-    """A point a frame is driven to [m]; a handle (field ``target``)."""
+    """A point a frame is driven to [m]; a handle (field ``target``). With ``motion`` the
+    point moves with the step's time, ``motion.at(point, t)`` (``point`` its centre)."""
 
     task: str
     point: Point
     frame: str
+    motion: TargetMotion | None = None
 
 
 Drawable = Segment | Clearance | Target

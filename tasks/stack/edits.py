@@ -188,6 +188,8 @@ def patch_task(
         if bad:
             raise invalid(f"parameters.{bad[0]}", "cannot be changed by a patch")
         spec.update(parameters)
+        if "target" in parameters and "motion" not in parameters:
+            spec.pop("motion", None)  # a target set by hand (a drag) stops its motion
     if enabled is not None:
         spec["enabled"] = enabled
     return validated(data)

@@ -1,7 +1,8 @@
 """Frame position error with feedback: ``S·ṗ = −K·S·(p − p_target)``.
 
 For reaching targets (e.g. dragged in the UI). Error ``e = S·(p − p_target)`` [m] (world axes),
-Jacobian ``J = S·J_lin``; rows [m/s]: ``J·q̇ = −K·e``.
+Jacobian ``J = S·J_lin``; rows [m/s]: ``J·q̇ = −K·e``. With ``motion`` the target moves with
+time and its velocity is fed forward (:mod:`.target_motion`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from taskstack.hlp.problem import Rows
 from taskstack.robot.robot import Robot
 from taskstack.stack.context import Context, VariableLayout
 from taskstack.stack.drawing import Target
+from taskstack.stack.target_motion import TargetMotion
 from taskstack.stack.task import Axes, FrameName, FrameTask, Gain, TaskSpec, Vec3, equality_rows
 
 
@@ -30,19 +32,25 @@ class FramePositionTask(FrameTask):
         target: np.ndarray,
         gain: float,
         axes: tuple[str, ...] = ("x", "y", "z"),
+        motion: TargetMotion | None = None,
     ) -> None:
         super().__init__(name, robot, layout, frame, axes)
         self.target = np.asarray(target, dtype=float)  # [m]
         self.gain = float(gain)  # [1/s]
+        self.motion = motion  # the target moves with t (:mod:`.target_motion`)
 
     def compute_error(self, ctx: Context) -> np.ndarray:
-        return (ctx.robot.frame_position(self.fid) - self.target)[self.rows_sel]
+        target = self.target if self.motion is None else self.motion.at(self.target, ctx.t)[0]
+        return (ctx.robot.frame_position(self.fid) - target)[self.rows_sel]
 
     def compute_jacobian(self, ctx: Context) -> np.ndarray:
         return self.embed(ctx.robot.frame_jacobian(self.fid)[:3])
 
     def compute_rows(self, ctx: Context) -> Rows:
-        return equality_rows(self.compute_jacobian(ctx), -self.gain * self.compute_error(ctx))
+        b = -self.gain * self.compute_error(ctx)
+        if self.motion is not None:  # feed-forward: the target's own velocity
+            b += self.motion.at(self.target, ctx.t)[1][self.rows_sel]
+        return equality_rows(self.compute_jacobian(ctx), b)
 
 
 class FramePositionSpec(TaskSpec):
@@ -53,11 +61,19 @@ class FramePositionSpec(TaskSpec):
     target: Vec3  # [m]
     gain: Gain = 1.0  # [1/s]
     axes: Axes = ("x", "y", "z")
+    motion: TargetMotion | None = None  # None: the target stays put
 
     def drawables(self) -> tuple[Target, ...]:
-        return (Target(self.name, tuple(self.target), self.frame),)
+        return (Target(self.name, tuple(self.target), self.frame, self.motion),)
 
     def make(self, robot: Robot, layout: VariableLayout) -> FramePositionTask:
         return FramePositionTask(
-            self.name, robot, layout, self.frame, np.array(self.target), self.gain, self.axes
+            self.name,
+            robot,
+            layout,
+            self.frame,
+            np.array(self.target),
+            self.gain,
+            self.axes,
+            self.motion,
         )

@@ -11,6 +11,7 @@ from typing import ClassVar, Literal
 import numpy as np
 from taskstack.hlp.problem import Rows
 from taskstack.robot.robot import Robot
+from taskstack.stack import kernels
 from taskstack.stack.context import Context, VariableLayout
 from taskstack.stack.task import FrameTask, equality_rows
 
@@ -55,3 +56,12 @@ class FrameVelocityTask(FrameTask):
         A[:, nv:] = 0.0
         lb[:] = self.target
         ub[:] = self.target
+
+    def write_rows_compiled(
+        self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray
+    ) -> None:
+        if self.reference == "local":
+            super().write_rows(ctx, A, lb, ub)
+            return
+        J = ctx.robot.frame_jacobian(self.fid)
+        kernels.jacobian_rows(J, self._jrows, self.layout.nv, self.target, A, lb, ub)

@@ -12,6 +12,7 @@ from typing import Annotated, Literal
 import numpy as np
 from pydantic import Field
 from taskstack.robot.robot import Robot
+from taskstack.stack import kernels
 from taskstack.stack.context import Context
 from taskstack.stack.limit import SymmetricJointLimitSpec, SymmetricJointLimitTask
 
@@ -24,6 +25,9 @@ class JointAccelerationLimitTask(SymmetricJointLimitTask):
 
     def half_width(self, ctx: Context) -> np.ndarray:
         return self.limit * ctx.ts  # [rad/s]
+
+    def write_bounds_compiled(self, ctx: Context, lo: np.ndarray, hi: np.ndarray) -> None:
+        kernels.symmetric_bounds(ctx.qdot_prev, self.iv, self.limit, ctx.ts, lo, hi)
 
     def rate_limits(self) -> tuple[np.ndarray, np.ndarray]:
         return self.iv, self.limit

@@ -22,6 +22,7 @@ from pydantic import Field, ValidationInfo, model_validator
 from taskstack.errors import FieldError
 from taskstack.hlp.problem import Rows
 from taskstack.robot.robot import Robot
+from taskstack.stack import kernels
 from taskstack.stack.context import Context, VariableLayout
 from taskstack.stack.limit import JointTask, JointTaskSpec, number, per_joint
 
@@ -56,6 +57,7 @@ class JointPositionLimitTask(JointTask):
         self._iq2 = np.concatenate([self.iq, self.iq])
         self._limit2 = np.concatenate([self.upper, self.lower])
         self._side2 = np.concatenate([np.ones(self.iq.size), -np.ones(self.iq.size)])
+        self._no_brake = (self._side2, self._side2, self._side2)  # unread without a brake
 
     def _travel(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         """How far each joint may move this step, ``(lo, hi)`` [rad]."""
@@ -88,6 +90,11 @@ class JointPositionLimitTask(JointTask):
 
     def compute_rows(self, ctx: Context) -> Rows:
         return Rows(ctx.ts * self._S, *self._travel(ctx))
+
+    def write_bounds_compiled(self, ctx: Context, lo: np.ndarray, hi: np.ndarray) -> None:
+        k = self._no_brake if self.brake is None else self._brake_terms(ctx.ts)
+        kernels.position_bounds(ctx.q, self._iq2, self._limit2, self._side2, *k,
+                                self.brake is not None, 1.0 / ctx.ts, lo, hi)  # fmt: skip
 
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         r = self._distances(ctx)

@@ -16,6 +16,7 @@ from typing import Literal
 import numpy as np
 from taskstack.hlp.problem import Rows
 from taskstack.robot.robot import Robot
+from taskstack.stack import kernels
 from taskstack.stack.context import Context, VariableLayout
 from taskstack.stack.drawing import Segment
 from taskstack.stack.task import FrameName, FrameTask, Gain, TaskSpec, Vec3
@@ -70,6 +71,15 @@ class PathFollowingTask(FrameTask):
         A[:, self.col] = -self._direction
         np.multiply(self.compute_error(ctx), -self.gain, out=lb)
         ub[:] = lb
+
+    def write_rows_compiled(
+        self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray
+    ) -> None:
+        robot = ctx.robot
+        s = ctx.s[self.col - self.layout.nv]
+        kernels.path_rows(robot.frame_jacobian(self.fid), robot.frame_position(self.fid),
+                          self.start, self._direction, s, self.gain, self.col, self.layout.nv,
+                          A, lb, ub)  # fmt: skip
 
 
 class PathFollowingSpec(TaskSpec):

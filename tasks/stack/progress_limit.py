@@ -33,6 +33,11 @@ class ProgressLimitTask(ProgressTask):
         s = ctx.progress(self.progress)
         return Rows(ctx.ts * self._J, np.array([self.lower - s]), np.array([self.upper - s]))
 
+    def write_bounds_compiled(self, ctx: Context, lo: np.ndarray, hi: np.ndarray) -> None:
+        s = float(ctx.s[self.col - ctx.layout.nv])
+        lo[0] = (self.lower - s) / ctx.ts
+        hi[0] = (self.upper - s) / ctx.ts
+
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         s = ctx.progress(self.progress)
         return np.array([(self.lower - s) / ctx.ts]), np.array([(self.upper - s) / ctx.ts])

@@ -95,6 +95,21 @@ class Task(abc.ABC):
         lb[...] = rows.lb
         ub[...] = rows.ub
 
+    def write_rows_compiled(
+        self, ctx: Context, A: np.ndarray, lb: np.ndarray, ub: np.ndarray
+    ) -> None:
+        """:meth:`write_rows` by a compiled kernel (:mod:`taskstack.stack.kernels`) for the
+        task types that have one; the default is :meth:`write_rows` itself."""
+        self.write_rows(ctx, A, lb, ub)
+
+    def write_bounds(self, ctx: Context, lo: np.ndarray, hi: np.ndarray) -> None:
+        """Write :meth:`compute_bounds` into ``lo``, ``hi`` (m,) [units of x]."""
+        lo[:], hi[:] = self.compute_bounds(ctx)
+
+    def write_bounds_compiled(self, ctx: Context, lo: np.ndarray, hi: np.ndarray) -> None:
+        """:meth:`write_bounds` by a compiled kernel where the task type has one."""
+        self.write_bounds(ctx, lo, hi)
+
     def compute_bounds(self, ctx: Context) -> tuple[np.ndarray, np.ndarray]:
         """The rows as bounds ``lo ≤ x[bound_columns] ≤ hi`` [units of x].
 

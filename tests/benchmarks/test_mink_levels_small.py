@@ -56,8 +56,31 @@ def test_run_writes_the_tables_and_files(tmp_path: Path) -> None:
     ):
         assert (tmp_path / name).stat().st_size > 0, name
     report = (tmp_path / "mink_levels.md").read_text(encoding="utf-8")
-    assert "| free" in report and "strict / weighted split median call" in report
-    assert "strict hqp / weighted split median call" in report
+    assert "| free" in report and "Targets: median call as a multiple of mink.solve_ik" in report
+    assert "| free  | strict hqp | ≤ 0.8×" in report and "| free  | strict     | ≤ 1×" in report
+
+
+def test_tracking_targets_circle_their_path_points() -> None:
+    """The tracking scene's targets are the free scene's path points plus the circle's offset."""
+    from taskstack.benchmarks import mink_tracking
+
+    free, tracking = mink_baseline.make_scene(), mink_tracking.make_tracking_scene()
+    for t in (0.0, 0.13, 0.6):
+        a, b = free.targets(t), tracking.targets(t)
+        for side in ("left", "right"):
+            offset = b[side] - a[side]
+            assert np.linalg.norm(offset) == pytest.approx(mink_tracking.RADIUS)
+            assert offset[2] == 0.0
+        assert np.allclose(b["left"] - a["left"], a["right"] - b["right"])  # opposite phase
+
+
+def test_tracking_keeps_the_position_levels_violated(traces: list[mink_levels.Trace]) -> None:
+    """In the tracking scene the strict answers leave a tool position level violated on most
+    calls, where the free scene meets them."""
+    rows = {(r["scene"], r["method"]): r for r in mink_levels.summarize(traces)}
+    assert rows["tracking", "strict"]["position_violated_share"] > 0.5
+    assert rows["free", "strict"]["position_violated_share"] < 0.5
+    assert rows["tracking", "strict"]["solves_per_call"] >= 1.0
 
 
 def test_baseline_reports_its_parts() -> None:

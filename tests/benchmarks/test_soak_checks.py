@@ -308,3 +308,43 @@ def test_ws_windows_rate_each_five_seconds() -> None:
     """30 messages a second for 10 s, then 10 a second for 5 s: windows 30, 30, 10."""
     times = [k / 30.0 for k in range(300)] + [10 + k / 10.0 for k in range(51)]
     assert checks.ws_windows(times) == pytest.approx([30.0, 30.0, 10.0])
+
+
+# --------------------------------------------------------------------- joint ranges
+def limited_doc(enabled: bool) -> dict[str, Any]:
+    """A stack whose hard level has a joint position limit, enabled or not."""
+    data = doc("a")
+    data["levels"][0]["tasks"] = [{"name": "position_limits", "type": "joint_position_limit",
+                                   "enabled": enabled, "joints": None, "lower": None,
+                                   "upper": None},
+                                  {"name": "acceleration_limits", "enabled": True,
+                                   "type": "joint_acceleration_limit", "joints": None,
+                                   "limit": 2.6}]  # fmt: skip
+    return data
+
+
+def test_joint_range_needs_position_and_acceleration_limits() -> None:
+    """Position limits alone (the command may jump: actuator lag) do not count as a stack
+    that holds q in range; with the acceleration limit, or the rate bound, they do."""
+    data = limited_doc(True)
+    assert checks.position_limited(data)
+    data["levels"][0]["tasks"][1]["enabled"] = False
+    assert not checks.position_limited(data)
+    data["solver"]["rate_bound"] = 10.0
+    assert checks.position_limited(data)
+    assert not checks.position_limited(limited_doc(False))
+
+
+def test_joint_range_counts_only_steps_whose_stack_limits_q() -> None:
+    """Excess on a stack with the limits disabled, and while recovering after they are
+    enabled again, is not a breach; once back in range, excess counts."""
+    out = checks.Violations()
+    ledger = checks.StackLedger(out)
+    ledger.observe(1, limited_doc(False), "edit")
+    ledger.observe(2, limited_doc(True), "edit")
+    watch = checks.JointRangeWatch(ledger)
+    for step, (version, excess) in enumerate([(1, 0.05), (2, 0.03), (2, 1e-3), (2, 0.0),
+                                              (2, 2e-4)]):  # fmt: skip
+        watch.see(msg(step, step * 0.005, version=1, stack_version=version, ok=True,
+                      joint_limit_violation=excess))  # fmt: skip
+    assert watch.worst == 2e-4 and watch.steps == 2

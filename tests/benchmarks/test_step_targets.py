@@ -7,15 +7,18 @@ from typing import Any
 
 from taskstack.benchmarks.step import CONFIGS, Series
 from taskstack.benchmarks.step_targets import (
-    MINK_REFERENCE_US,
     RUN_PHASE,
     TARGET_ADAPTIVE_RATIO,
     TARGET_CONTROL_MEDIAN_US,
+    TARGET_CONTROL_MEDIAN_X,
     TARGET_CONTROL_P99_US,
+    TARGET_CONTROL_P99_X,
     TARGET_HEADLESS_RTF,
     TARGET_HQP_MEDIAN_US,
+    TARGET_HQP_MEDIAN_X,
     TARGET_RUN_MEDIAN_US,
     TARGET_SOLVE_MEDIAN_US,
+    TARGET_SOLVE_MEDIAN_X,
     relative_rows,
     target_rows,
 )
@@ -63,7 +66,7 @@ def test_a_step_over_ts_or_an_hqp_failure_misses_its_target() -> None:
 
 
 def test_configurations_not_run_are_left_out() -> None:
-    rows = target_rows({}, {}, 12.0)
+    rows = target_rows({}, {}, TARGET_HEADLESS_RTF + 1.0)
     assert [r["target"].split(" ")[0] for r in rows] == ["headless", "no"]
     assert all(r["met"] for r in rows)
 
@@ -93,13 +96,18 @@ def test_the_cpu_row_is_left_out_when_no_step_is_over_ts() -> None:
 
 
 def test_targets_relative_to_mink_scale_with_the_machine() -> None:
-    by, _, _ = figures(slack=0.01)  # every µs figure 1 % inside its target
-    for speed in (1.0, 1.6):  # mink (and every figure) as on the reference machine, 1.6× slower
-        scaled = {k: {q: v * speed if q.endswith("_us") else v for q, v in r.items()}
-                  for k, r in by.items()}  # fmt: skip
-        rows = relative_rows(scaled, MINK_REFERENCE_US * speed)
+    """The multiples of mink are met just inside and missed just outside, on any machine."""
+    mink_us = 63.0
+    inside = 0.99  # every figure 1 % under its multiple of mink
+    by = {"wlp-l1": {"control_median_us": TARGET_CONTROL_MEDIAN_X * mink_us * inside,
+                     "control_p99_us": TARGET_CONTROL_P99_X * mink_us * inside,
+                     "solve_median_us": TARGET_SOLVE_MEDIAN_X * mink_us * inside},
+          "hqp-l2 (daqp)": {"solve_median_us": TARGET_HQP_MEDIAN_X * mink_us * inside}}  # fmt: skip
+    for speed in (1.0, 1.6):  # mink and every figure as measured, then 1.6× slower
+        scaled = {k: {q: v * speed for q, v in r.items()} for k, r in by.items()}
+        rows = relative_rows(scaled, mink_us * speed)
         assert len(rows) == 4 and all(r["met"] for r in rows), rows
         # the same figures against a mink 2 % faster than that: every ratio over its bound
-        rows = relative_rows(scaled, MINK_REFERENCE_US * speed * 0.98)
+        rows = relative_rows(scaled, mink_us * speed * 0.98)
         assert not any(r["met"] for r in rows), rows
-    assert relative_rows({}, MINK_REFERENCE_US) == []
+    assert relative_rows({}, mink_us) == []

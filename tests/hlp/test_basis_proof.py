@@ -62,6 +62,8 @@ def proofs(monkeypatch: pytest.MonkeyPatch) -> Counter:
         return ok
 
     monkeypatch.setattr(adaptive, "basis_proves_level", confirmed)
+    # every level through basis_proves_level (its kernel, one level at a time), confirmed
+    monkeypatch.setattr(adaptive, "kept_basis_proves_levels", lambda *args: None)
     return seen
 
 

@@ -75,7 +75,7 @@ def test_import_taskstack_is_light_and_every_public_name_resolves() -> None:
 
 
 OWN_OPTION = {"solve": "--certificate", "run": "--headless", "serve": "--viser-port",
-              "verify": "--json"}  # fmt: skip
+              "verify": "--json", "replay": "--metrics", "sweep": "--workers"}  # fmt: skip
 
 
 @pytest.mark.parametrize("command", sorted(COMMANDS))

@@ -55,6 +55,7 @@ SPECS: dict[str, dict] = {
     "progress_rate": {"progress": "s_a", "rate": 0.25},
     "progress_limit": {"progress": "s_b"},
     "regularization": {"variables": "all"},
+    "joint_damping": {"damping": 0.05, "joints": ["left_joint2", "right_joint7"]},
 }
 LOCAL_VARIANTS = {
     "frame_linear_velocity": {"reference": "local", "axes": "xyz", "target": [0.0, 0.1, 0.2]},

@@ -31,7 +31,9 @@ function serveCommand() {
   return [py, ["-m", "taskstack.server.serve"]];
 }
 
-export async function startServer({ preset, timeoutMs = 30000 } = {}) {
+/** `sessions` > 1: the one-simulation-per-visitor front (`--sessions`); it is up once
+ *  `/api/sessions` answers (a visitor's session starts with its first `GET /`). */
+export async function startServer({ preset, sessions, sessionIdle, timeoutMs = 30000 } = {}) {
   if (!existsSync(join(WEBUI_DIST, "index.html")))
     throw new Error(`no ${WEBUI_DIST}/index.html: run \`npm run build\` first`);
   const port = await freePort();
@@ -39,6 +41,8 @@ export async function startServer({ preset, timeoutMs = 30000 } = {}) {
   const [cmd, pre] = serveCommand();
   const args = [...pre, "--port", String(port), "--viser-port", String(viserPort)];
   if (preset) args.push("--preset", preset);
+  if (sessions) args.push("--sessions", String(sessions));
+  if (sessionIdle) args.push("--session-idle", String(sessionIdle));
   const proc = spawn(cmd, args, {
     cwd: REPO,
     env: { ...process.env, PYTHONUNBUFFERED: "1" },
@@ -58,7 +62,7 @@ export async function startServer({ preset, timeoutMs = 30000 } = {}) {
       throw new Error(`server not ready in ${timeoutMs} ms:\n${log}`);
     }
     try {
-      const r = await fetch(`${url}/api/health`);
+      const r = await fetch(`${url}${sessions > 1 ? "/api/sessions" : "/api/health"}`);
       if (r.ok) break;
     } catch {
       /* not yet */
@@ -75,7 +79,11 @@ export async function startServer({ preset, timeoutMs = 30000 } = {}) {
     if (code === "timeout") proc.kill("SIGKILL");
     return code;
   };
-  return { url, port, viserPort, proc, stop, log: () => log, command: [cmd, ...args].join(" ") };
+  // a port asked for can be taken meanwhile (an outgoing connection's ephemeral port): the
+  // server then says which one it uses
+  const used = /Viser port \d+ was busy, using (\d+)/.exec(log);
+  const actualViser = used ? Number(used[1]) : viserPort;
+  return { url, port, viserPort: actualViser, proc, stop, log: () => log, command: [cmd, ...args].join(" ") };
 }
 
 export async function getJSON(url) {

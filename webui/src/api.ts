@@ -27,6 +27,12 @@ export type ConflictRow = Schemas["ConflictRow"];
 export type ErrorResponse = Schemas["ErrorResponse"];
 export type TelemetryRecord = Schemas["TelemetryRecord"];
 export type FailureReport = Schemas["FailureReportModel"];
+export type RobotFrames = Schemas["RobotFrames"];
+export type Phase = Schemas["PhaseMessage"];
+export type FramePose = Schemas["FramePose"];
+export type ShareDocument = Schemas["ShareDocument"];
+export type RecordingStatus = Schemas["RecordingStatus"];
+export type ReplayPose = Schemas["ReplayPose"];
 export type Robot = "main" | "ghost";
 
 type Verb = "get" | "put" | "post" | "patch" | "delete";
@@ -58,8 +64,19 @@ export class ApiError extends Error {
   }
 }
 
+/** The folder the page was served from: `/`, a visitor's session `/s/{id}/` (`taskstack serve
+ *  --sessions N`) or a reverse proxy's prefix. Every API and WebSocket URL is relative to it. */
+export function basePath(pathname = typeof location === "undefined" ? "/" : location.pathname): string {
+  return pathname.slice(0, pathname.lastIndexOf("/") + 1) || "/";
+}
+
+/** An absolute API path (`/api/stack`, `/ws/telemetry`) under the page's {@link basePath}. */
+export function apiPath(path: string, base = basePath()): string {
+  return base + path.replace(/^\//, "");
+}
+
 function url(path: string, params?: object, query?: object): string {
-  let out = path.replace(/\{(\w+)\}/g, (_, k: string) =>
+  let out = apiPath(path).replace(/\{(\w+)\}/g, (_, k: string) =>
     encodeURIComponent(String((params as Record<string, unknown> | undefined)?.[k])),
   );
   const q = Object.entries(query ?? {}).filter(([, v]) => v !== undefined && v !== null);
@@ -138,7 +155,23 @@ export const api = {
   ghost: () => call("get", "/api/ghost"),
   putGhost: (settings: GhostRequest) => call("put", "/api/ghost", { body: settings }),
   ghostOff: () => call("delete", "/api/ghost"),
+
+  scene: () => call("get", "/api/scene"),
+  resetCamera: () => call("post", "/api/scene/reset-camera"),
   syncGhost: () => call("post", "/api/ghost/sync"),
 
   lp: (robot: Robot = "main") => call("get", "/api/lp", { query: { robot } }),
+  robotFrames: () => call("get", "/api/robot/frames"),
+
+  share: () => call("get", "/api/share"),
+  putShare: (doc: ShareDocument) => call("put", "/api/share", { body: doc }),
+  postShare: (doc: ShareDocument) => call("post", "/api/shares", { body: doc }),
+  getShare: (id: string) => call("get", "/api/shares/{id}", { params: { id } }),
+  recording: (what: "start" | "stop" | "status") =>
+    what === "status" ? call("get", "/api/recording/status") : call("post", `/api/recording/${what}`),
+  recordingFile: () => call("get", "/api/recording"),
+  /** draw the 3D robot at a replayed pose (`q` null: the live pose again) */
+  replayPose: (q: number[] | null, joints?: string[]) =>
+    call("put", "/api/recording/pose", { body: joints ? { q, joints } : { q } }),
+  endReplayPose: () => call("delete", "/api/recording/pose"),
 };

@@ -1,6 +1,6 @@
 /** The link to the server: the telemetry WebSocket (reconnecting) and GET /api/health every
  *  2 s, which says whether the server is up and where the 3D scene is. */
-import { api, type Health } from "./api";
+import { api, apiPath, type Health } from "./api";
 import type { TelemetryMessage } from "./telemetry-message";
 
 export interface ConnectionEvents {
@@ -35,7 +35,7 @@ export class Connection {
 
   private connect(): void {
     const proto = location.protocol === "https:" ? "wss:" : "ws:";
-    const ws = new WebSocket(`${proto}//${location.host}/ws/telemetry`);
+    const ws = new WebSocket(`${proto}//${location.host}${apiPath("/ws/telemetry")}`);
     this.ws = ws;
     ws.onopen = () => this.on.socket(true);
     ws.onmessage = (e) => {

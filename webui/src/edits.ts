@@ -73,10 +73,29 @@ export class Editor {
   private async undoNewest(): Promise<boolean> {
     const entry = this.history.peek();
     if (!entry) return false;
+    const current = this.store.state.view?.document;
     const ok = await this.stackNow(`undo ${entry.label}`, () => api.putStack(entry.before), { undoable: false });
     if (ok) {
-      this.history.drop();
+      if (current) this.history.undone(current);
+      else this.history.drop();
       await this.refresh().catch(() => undefined); // the solver settings came back too
+    }
+    return ok;
+  }
+
+  /** Put the document the last undo replaced back, whole. */
+  redo(): Promise<boolean> {
+    return this.enqueue(() => this.redoNewest());
+  }
+
+  private async redoNewest(): Promise<boolean> {
+    const entry = this.history.peekRedo();
+    const current = this.store.state.view?.document;
+    if (!entry || !current) return false;
+    const ok = await this.stackNow(`redo ${entry.label}`, () => api.putStack(entry.before), { undoable: false });
+    if (ok) {
+      this.history.redone(current);
+      await this.refresh().catch(() => undefined);
     }
     return ok;
   }

@@ -7,11 +7,27 @@ export interface FormView {
   read(): Record<string, Raw>;
   /** something was typed since the form was built */
   dirty(): boolean;
+  /** something was typed into field `key` */
+  touched(key: string): boolean;
+  /** put `value` into field `key` (a vector's parts, a text) as if the form were built with it */
+  set(key: string, value: unknown): void;
 }
 
+/** A field that names a frame of the robot (frame, frame_a, frame_b). */
+export const isFrameField = (key: string): boolean => /^frame(_|$)/.test(key);
+
 /** `idPrefix`: data-testid of each input is `${idPrefix}${key}` (vector parts: `…-<i>`). */
-export function buildForm(fields: Field[], values: Record<string, unknown>, idPrefix: string, suggest: (key: string) => string[]): FormView {
+/** `frames`: the robot's frames; a frame field is then a list of them (and of its value). */
+export function buildForm(
+  fields: Field[],
+  values: Record<string, unknown>,
+  idPrefix: string,
+  suggest: (key: string) => string[],
+  frames: readonly string[] | null = null,
+): FormView {
   const readers: Record<string, () => Raw> = {};
+  const writers: Record<string, (raw: Raw) => void> = {};
+  const touched = new Set<string>();
   let dirty = false;
   const rows = fields.map((f) => {
     const raw = formatValue(f, values[f.key]);
@@ -35,6 +51,7 @@ export function buildForm(fields: Field[], values: Record<string, unknown>, idPr
         return inp;
       });
       readers[f.key] = () => parts.map((p) => p.value);
+      writers[f.key] = (r) => (r as string[]).forEach((v, i) => parts[i] && (parts[i].value = v));
       input = h("span", { class: "vector", "data-testid": id }, ...parts);
     } else if (k.kind === "choices") {
       const chosen = new Set(raw as string[]);
@@ -45,6 +62,15 @@ export function buildForm(fields: Field[], values: Record<string, unknown>, idPr
       });
       readers[f.key] = () => boxes.map((b) => b.querySelector("input")!).filter((c) => c.checked).map((c) => c.value);
       input = h("span", { class: "choices", "data-testid": id }, ...boxes);
+    } else if (k.kind === "text" && frames?.length && isFrameField(f.key)) {
+      // the robot's frames as a list: the ones the stack uses first, then the others
+      const used = suggest(f.key);
+      const names = [...new Set([...(raw === "" ? [] : [String(raw)]), ...used, ...frames])];
+      const sel = h("select", { "data-testid": id }, ...names.map((v) => h("option", { value: v }, v)));
+      sel.value = String(raw || names[0] || "");
+      readers[f.key] = () => sel.value;
+      writers[f.key] = (r) => (sel.value = String(r));
+      input = sel;
     } else {
       const numeric = k.kind === "number";
       const listId = `${id}-list`;
@@ -58,9 +84,12 @@ export function buildForm(fields: Field[], values: Record<string, unknown>, idPr
       });
       inp.value = String(raw);
       readers[f.key] = () => inp.value;
+      writers[f.key] = (r) => (inp.value = String(r));
       input = opts.length ? h("span", {}, inp, h("datalist", { id: listId }, ...opts.map((o) => h("option", { value: o })))) : inp;
     }
     const wide = k.kind === "vector" && k.length > 2;
+    input.addEventListener("input", () => touched.add(f.key));
+    input.addEventListener("change", () => touched.add(f.key));
     const label = h("label", { class: `field${f.required ? " required" : ""}${wide ? " wide" : ""}`, title: f.key }, h("span", { class: "field-name" }, f.title), input);
     return label;
   });
@@ -71,5 +100,10 @@ export function buildForm(fields: Field[], values: Record<string, unknown>, idPr
     el,
     read: () => Object.fromEntries(Object.entries(readers).map(([k, r]) => [k, r()])),
     dirty: () => dirty,
+    touched: (key) => touched.has(key),
+    set: (key, value) => {
+      const f = fields.find((x) => x.key === key);
+      if (f && writers[key]) writers[key](formatValue(f, value));
+    },
   };
 }

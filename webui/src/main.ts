@@ -9,10 +9,19 @@ import { Editor } from "./edits";
 import { FailuresPanel } from "./panels/failures-panel";
 import { GhostPanel } from "./panels/ghost-panel";
 import { InfeasiblePanel } from "./panels/infeasible";
+import { JointSliders } from "./panels/joint-sliders";
 import { Messages } from "./panels/messages";
+import { RecordPanel } from "./panels/record";
+import { ReplayPanel } from "./panels/replay";
+import { ReplayPoseSender } from "./replay-pose";
 import { RobotPicker } from "./panels/robot-picker";
-import { ScenePanel } from "./panels/scene";
+import { resetCamera, ScenePanel } from "./panels/scene";
+import { LayoutSplit } from "./layout-split";
 import { SegmentBadge } from "./panels/segment";
+import { installHelp, methodTitles } from "./help";
+import { installShortcuts } from "./shortcuts";
+import { TopBar } from "./topbar";
+import { SharePanel } from "./panels/share";
 import { SimControls } from "./panels/sim-controls";
 import { SolverPanel } from "./panels/solver-panel";
 import { StackPanel } from "./panels/stack-panel";
@@ -34,12 +43,16 @@ const buf = new TelemetryBuffer(10);
 new StackPanel($("stack"), store, editor, error);
 new StackToolbar(store, editor);
 new SegmentBadge(store);
+new TopBar(store);
+const help = installHelp();
+store.on(["options", "ghost"], () => methodTitles([$("method"), $("ghost-method")]));
 new InfeasiblePanel(store);
 new FailuresPanel(store);
 new TaskEditor(store, editor);
 new SolverPanel(store, editor, error);
 const ghost = new GhostPanel(store, error);
-new ScenePanel(store);
+new ScenePanel(store, error);
+new LayoutSplit($("scene").parentElement as HTMLElement, $("split-handle"), $("scene"), $("plot-violations").parentElement as HTMLElement);
 
 const plots = new LivePlots(
   buf,
@@ -57,6 +70,11 @@ const lp = new LpSparsity($("lp-sparsity"), () => store.state.ghost?.on ?? false
 
 new SimControls(store, error, () => buf.clear(), (frozen) => (plots.paused = frozen));
 new RobotPicker(store, error, () => afterPresetSwitch());
+const share = new SharePanel(error, () => afterPresetSwitch());
+new RecordPanel(error);
+new JointSliders(store, error);
+const replayPose = new ReplayPoseSender(error);
+const replay = new ReplayPanel(buf, error, (q, joints) => replayPose.set(q, joints));
 
 /** Options, task types, presets and the ghost: read once per (re)connection. */
 async function loadSession(): Promise<void> {
@@ -76,7 +94,7 @@ let generation = -1;
 function onTelemetry(m: TelemetryMessage): void {
   const prev = store.state.last;
   store.set({ last: m });
-  buf.push(m);
+  if (!replay.active) buf.push(m); // a replay open: the plots show the recording
   if (m.generation !== generation) {
     const first = generation === -1;
     generation = m.generation;
@@ -95,12 +113,23 @@ const connection = new Connection({
   telemetry: onTelemetry,
   health: (h, wasDown) => {
     store.set({ serverUp: true, viserUrl: h.viser_url ?? null });
-    if (wasDown || !store.state.view || !store.state.taskTypes) void loadSession().catch(() => undefined);
+    if (wasDown || !store.state.view || !store.state.taskTypes)
+      void loadSession().then(() => share.openFromLocation()).catch(() => undefined); // a shared link opens once
   },
   down: () => store.set({ serverUp: false }),
   socket: (open) => store.set({ wsOpen: open }),
 });
 
+installShortcuts(document, (action) => {
+  const click = (id: string) => document.querySelector<HTMLButtonElement>(`[data-testid="${id}"]`)?.click();
+  if (action === "undo") void editor.undo();
+  else if (action === "redo") void editor.redo();
+  else if (action === "pause") click("sim-pause");
+  else if (action === "step") click("sim-step");
+  else if (action === "reset") click("sim-reset");
+  else if (action === "camera") void resetCamera().catch(error);
+  else if (action === "help") help.toggle();
+});
 connection.start();
 lp.start();
 // 10 Hz: smooth enough for 10 s windows, and light on a machine without a GPU

@@ -32,9 +32,10 @@ export function stepBadge(
       : "the hard level cannot be met here: it brakes within its acceleration limits";
   const members = (m.conflict ?? []).map((c) => c.message ?? `${c.task}[${c.row}]`);
   const why = members.length ? `; in conflict: ${members.join("; ")}` : "";
+  // short, so that the badge is never cut: which stop acted is its colour and its tooltip
   return {
-    text: `${robot} ${m.status} ⚠ ${FALLBACK_TEXT[fallback] || "safe stop"}`,
-    title: `robot ${robot}'s last step failed (${m.status}): ${how}${why}`,
+    text: `${robot} ${m.status} ⚠`,
+    title: `robot ${robot}'s last step failed (${m.status}), ${FALLBACK_TEXT[fallback] || "safe stop"}: ${how}${why}`,
     cls: fallback === "hard_level" ? "pill warn" : "pill bad",
   };
 }

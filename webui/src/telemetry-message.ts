@@ -2,7 +2,7 @@
  *  `TelemetryMessage` (server/api/ws_models.py; the server's tests hold live messages to it).
  *  It is written here by hand because its fields are *absent* until known (before the first
  *  step, while the ghost is off), which the generated types render as present-but-null. */
-import type { FailureReport, Method, QPBackend, Regularization, TelemetryRecord, Verification } from "./api";
+import type { FailureReport, Method, Phase, QPBackend, Regularization, TelemetryRecord, Verification } from "./api";
 
 type StepFields = Pick<
   TelemetryRecord,
@@ -54,6 +54,8 @@ export interface TelemetryMessage extends StepMessage {
   paused: boolean;
   ts?: number;
   segment?: number;
+  /** the timeline segment or assembly cycle in force (absent or null: none) */
+  phase?: Phase | null;
   events: string[];
   failures: number;
   realtime_factor: number | null;

@@ -1,8 +1,9 @@
 import { describe, expect, it } from "vitest";
-import { activityColor, levelColorOf, PALETTE } from "../src/plots/colors";
+import { activityColor, levelColorOf, levelColors, PALETTE } from "../src/plots/colors";
 
 describe("colours", () => {
   it("a level keeps its colour by name, whatever its position", () => {
+    levelColors.assign(["test-a", "test-b"]); // the levels of one stack: distinct colours
     const a = levelColorOf("test-a"), b = levelColorOf("test-b");
     expect(a).not.toBe(b);
     expect(levelColorOf("test-b")).toBe(b);

@@ -22,6 +22,7 @@ import time
 
 import highspy
 import numpy as np
+from taskstack.hlp import kernels
 from taskstack.hlp.backends.kept_basis import CheckedBasis, KeptBasis, KeptDuals
 from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel, RowwiseLP, to_rowwise
 from taskstack.tolerances import (
@@ -333,7 +334,9 @@ class HighsLP:
         """``y = B⁻ᵀ rhs`` with the current factored basis ``B`` (``rhs`` in basis order, see
         :meth:`basic_variables`): for the basic costs of an objective, its row duals."""
         rhs = np.ascontiguousarray(rhs, dtype=float)
-        if self._factor is not None and self._kept is not None and self._A is not None:
+        if self._factor is not None and self._kept is not None and self._model is not None:
+            if self._A is None:
+                self._A = self._dense_matrix(self._model)
             return self._kept.btran(self._A, self._factor, rhs)
         self._sync()
         status, y = self._h.getBasisTransposeSolve(rhs)
@@ -342,9 +345,10 @@ class HighsLP:
     def kept_duals(self) -> KeptDuals | None:
         """The basis of the last solve in the kept-basis check's form (its statuses and its
         factor's reduced costs), or None when HiGHS answered that solve."""
-        if self._factor is None or self._kept is None or self._A is None:
+        lp = self._model
+        if self._factor is None or self._kept is None or lp is None:
             return None
-        return KeptDuals(self._kept, self._A, self._factor)
+        return KeptDuals(self._kept, self._A, self._factor, (lp.starts, lp.index, lp.values))
 
     def set_basis(self, basis: Basis) -> None:
         if basis.valid and basis is not self._basis:
@@ -425,9 +429,10 @@ class HighsLP:
             self._kept = self._kept_form(self._basis)
         if not self._kept.usable:
             return None
-        if self._A is None:
+        if self._A is None and not kernels.enabled():  # (the kernel reads the CSR arrays)
             self._A = self._dense_matrix(lp)
-        return self._kept.check(self._A, lp.c, *self._bounds, bounds=self._lbub)
+        return self._kept.check(self._A, lp.c, *self._bounds, bounds=self._lbub,
+                                csr=(lp.starts, lp.index, lp.values))  # fmt: skip
 
     def _kept_form(self, basis: Basis) -> KeptBasis:
         """The numpy form of ``basis``, remembered for the last few basis objects (SLP keeps

@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
+from taskstack.hlp import kernels
 from taskstack.tolerances import KEPT_BASIS_MAX_ENTRIES, LP_DUAL_FEASIBILITY, LP_PRIMAL_FEASIBILITY
 
 # HiGHS's basis statuses (highspy.HighsBasisStatus).
@@ -38,8 +39,9 @@ class KeptDuals(NamedTuple):
     and the factor of the LP it was accepted for (``A``, dense)."""
 
     basis: KeptBasis
-    A: np.ndarray
+    A: np.ndarray | None  # None: not made (the kernels read ``csr``)
     factor: CheckedBasis
+    csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # (starts, index, values)
 
     @property
     def at_lower(self) -> np.ndarray:  # (ncol + nrow,) bool: nonbasic, d ≥ 0 wanted
@@ -55,11 +57,11 @@ class KeptDuals(NamedTuple):
 
     def duals(self, g: np.ndarray, tol: float) -> np.ndarray | None:
         """:meth:`KeptBasis.duals` of the objective ``g``."""
-        return self.basis.duals(self.A, self.factor, g, tol)
+        return self.basis.duals(self.A, self.factor, g, tol, csr=self.csr)
 
     def column_duals(self, gc: np.ndarray, tol: float) -> np.ndarray | None:
         """:meth:`KeptBasis.column_duals` of the objective ``gc`` (overwritten)."""
-        return self.basis.column_duals(self.A, self.factor, gc, tol)
+        return self.basis.column_duals(self.A, self.factor, gc, tol, csr=self.csr)
 
     @property
     def open_sign(self) -> np.ndarray:  # d·open_sign ≥ 0 wanted (see CheckedBasis)
@@ -122,31 +124,51 @@ class KeptBasis:
         self.at_lower = lower | (status == ZERO)  # a nonbasic with d ≥ 0 wanted (free: both)
         self.at_upper = upper | (status == ZERO)  # ... with d ≤ 0 wanted
         self._square = (self.rows[:, None] * ncol + self.basic_cols).ravel()
+        self._col_pos = np.full(ncol, -1, dtype=np.int64)  # a column's place among the basic
+        self._col_pos[self.basic_cols] = np.arange(k)
         # The basis in HiGHS's order for a BTRAN: columns as j, rows as −1 − r.
         self.basic_variables = np.concatenate([self.basic_cols, -1 - self.basic_rows])
 
     def check(
         self,
-        A: np.ndarray,
+        A: np.ndarray | None,
         c: np.ndarray,
         lb: np.ndarray,
         ub: np.ndarray,
         *,
         bounds: np.ndarray | None = None,
+        csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> CheckedBasis | None:
         """The optimum of ``min cᵀz, lb ≤ [z | A z] ≤ ub`` from this basis, or None when the
         basis is not optimal for it (or singular, or its solves do not reproduce the bounds
         the nonbasic rows sit on). ``bounds``: ``[lb | ub | 0]`` in one array, if the caller
-        keeps one (``lb`` and ``ub`` its views)."""
-        from scipy.linalg import lapack  # on first use: a slow import the CLI skips
-
-        if not self.usable or A.shape != self.shape:
+        keeps one (``lb`` and ``ub`` its views). ``csr``: ``A`` row-wise (``starts``,
+        ``index``, ``values``), what the kernel reads; ``A`` may then be None."""
+        if (
+            not self.usable
+            or (c.size, lb.size - c.size) != self.shape[::-1]
+            or (A is not None and A.shape != self.shape)
+        ):
             return None
         nrow, ncol = self.shape
         ptol, dtol = LP_PRIMAL_FEASIBILITY, LP_DUAL_FEASIBILITY
         rows, bc, k = self.rows, self.basic_cols, self.basic_cols.size
         if bounds is None:
             bounds = np.concatenate([lb, ub, _ZERO])
+        kern = kernels.compiled()
+        if kern is not None:  # the same check in one compiled call
+            starts, index, values = _csr(A) if csr is None else csr
+            ok, u, y, lu, piv, open_sign, obj = kern.check_basis(
+                starts, index, values, c, bounds, self._src, rows, bc, self._col_pos, self.sign,
+                self.free, ptol, dtol, _HUGE,
+            )  # fmt: skip
+            return CheckedBasis(u[:ncol], y, obj, lu, piv, open_sign) if ok else None
+        from scipy.linalg import lapack  # on first use: a slow import the CLI skips
+
+        if A is None:
+            assert csr is not None
+            A = _dense(self.shape, csr)
+
         u = bounds.take(self._src)  # nonbasic values, basic 0
         # A nonbasic variable on a bound HiGHS reads as infinite (≥ 1e20: a limit switched
         # off since the basis was optimal) or NaN: not a vertex of this LP. Tested before the
@@ -188,21 +210,35 @@ class KeptBasis:
         return CheckedBasis(z, y, float(c @ z), lu, piv, open_sign)
 
     def duals(
-        self, A: np.ndarray, factor: CheckedBasis, g: np.ndarray, tol: float
-    ) -> np.ndarray | None:
+        self, A: np.ndarray | None, factor: CheckedBasis, g: np.ndarray, tol: float, *,
+        csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray | None:  # fmt: skip
         """Reduced costs of the objective ``g`` (over ``[columns | rows]``, the rows' part
         zero) at this basis, over ``[columns | rows]`` (a row's: its dual); None when the
         basic columns' do not vanish to ``tol`` (the factor is too ill-conditioned)."""
-        return self.column_duals(A, factor, g[: self.shape[1]].copy(), tol)
+        return self.column_duals(A, factor, g[: self.shape[1]].copy(), tol, csr=csr)
 
     def column_duals(
-        self, A: np.ndarray, factor: CheckedBasis, gc: np.ndarray, tol: float
-    ) -> np.ndarray | None:
+        self, A: np.ndarray | None, factor: CheckedBasis, gc: np.ndarray, tol: float, *,
+        csr: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> np.ndarray | None:  # fmt: skip
         """:meth:`duals` of the objective ``gc`` on the columns (0 on the rows), without
-        building it over ``[columns | rows]``; ``gc`` is overwritten."""
+        building it over ``[columns | rows]``; ``gc`` is overwritten. ``csr`` as in
+        :meth:`check`."""
+        bc = self.basic_cols
+        kern = kernels.compiled()
+        if kern is not None:
+            starts, index, values = _csr(A) if csr is None else csr
+            ok, g = kern.column_duals(starts, index, values, factor.lu, factor.piv, self.rows,
+                                      bc, gc, tol)  # fmt: skip
+            gc[:] = g[: gc.size]
+            return g if ok else None
         from scipy.linalg import lapack  # on first use: a slow import the CLI skips
 
-        bc = self.basic_cols
+        if A is None:
+            assert csr is not None
+            A = _dense(self.shape, csr)
+
         y = np.zeros(self.shape[0])
         y[self.rows], _ = lapack.dgetrs(factor.lu, factor.piv, gc.take(bc), trans=1)
         gc -= y @ A
@@ -226,6 +262,23 @@ class KeptBasis:
 
 _ZERO = np.zeros(1)
 _HUGE = 1e20  # HiGHS's infinite bound and cost: larger numbers are not checked here
+
+
+def _csr(A: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The dense ``A`` row-wise, as the kernels read it (callers without the LP's own)."""
+    assert A is not None
+    rows, cols = np.nonzero(A)
+    starts = np.searchsorted(rows, np.arange(A.shape[0])).astype(np.int32)
+    return starts, cols.astype(np.int32), np.ascontiguousarray(A[rows, cols], dtype=float)
+
+
+def _dense(shape: tuple[int, int], csr: tuple[np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """The row-wise ``csr`` as a dense matrix of ``shape``."""
+    starts, index, values = csr
+    counts = np.diff(np.append(starts, values.size))
+    A = np.zeros(shape)
+    A[np.repeat(np.arange(shape[0]), counts), index] = values
+    return A
 
 
 def _finite(v: np.ndarray) -> bool:

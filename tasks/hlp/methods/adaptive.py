@@ -16,7 +16,7 @@ import numpy as np
 from taskstack.hlp.backends.highs import HighsLP
 from taskstack.hlp.backends.qp import make_qp
 from taskstack.hlp.elastic import ElasticLP
-from taskstack.hlp.methods.basis_proof import basis_proves_level
+from taskstack.hlp.methods.basis_proof import basis_proves_level, kept_basis_proves_levels
 from taskstack.hlp.methods.common import Outcome, PlanKept, Tally, failed, kept_bound
 from taskstack.hlp.methods.l2 import l2_step
 from taskstack.hlp.methods.slp import SequentialLP
@@ -164,20 +164,29 @@ class AdaptiveWLP:
         """
         lp = self._lp
         weighted: np.ndarray | None = None
+        unpinned = pinned is None
+        kept = lp.kept_duals() if unpinned else None
+        # The common case in one compiled call: every check proved by the kept basis (else
+        # the levels above ``first`` were).
+        fast = None if kept is None else kept_basis_proves_levels(el, kept, v, eps)
+        first = 0
+        if fast is not None:
+            first, proved = fast
+            self.basis_proofs += proved
+            if first < 0:
+                return None
         # Tolerances in normalised units, as the LP's: a level's Σ‖a‖ converts them. Plain
         # floats: a handful of levels, every control step.
         vs = v.tolist()
         ms = [ADAPT_IMPROVEMENT * max(b.norm_sum, 1e-300) + ADAPT_IMPROVEMENT_REL * abs(x)
               for b, x in zip(el.blocks, vs, strict=True)]  # fmt: skip
         # The last level needs no check (module docstring); a pinned one is kept already.
-        todo = [k for k in range(len(vs) - 1) if vs[k] > ms[k]]
-        unpinned = pinned is None
+        todo = [k for k in range(first, len(vs) - 1) if vs[k] > ms[k]]
         if not unpinned:
             pins = pinned.tolist()
             todo = [k for k in todo if pins[k] == math.inf]
         if not todo:
             return None
-        kept = lp.kept_duals() if unpinned else None
         # HiGHS's basis (its order, its factor) only when the kept basis did not answer.
         basic = lp.basic_variables() if unpinned and kept is None else None
         provable = kept is not None or basic is not None

@@ -19,9 +19,10 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
+from taskstack.hlp import kernels
 from taskstack.hlp.backends.kept_basis import KeptDuals
 from taskstack.hlp.elastic import ElasticLP
-from taskstack.tolerances import ADAPT_BASIS_DUAL_TOL
+from taskstack.tolerances import ADAPT_BASIS_DUAL_TOL, ADAPT_IMPROVEMENT, ADAPT_IMPROVEMENT_REL
 
 Btran = Callable[[np.ndarray], "np.ndarray | None"]
 
@@ -187,6 +188,28 @@ def _signs_hold(
     return _allowance(el, d0, quiet_above, vs) <= ms[i]
 
 
+def kept_basis_proves_levels(
+    el: ElasticLP, kept: KeptDuals, v: np.ndarray, weights: np.ndarray
+) -> tuple[int, int] | None:
+    """Adaptive WLP's checks of every violated level (but the last), top down, proved from
+    the kept basis with the WLP's weights in one compiled call: ``(the first level not
+    proved (−1: all were), how many were)``, or None without the kernels. Proofs as
+    :func:`basis_proves_level`'s first attempt, with ``AdaptiveWLP._check``'s margins; a
+    level not proved here goes to :func:`basis_proves_level` (its other multipliers) and
+    then to its check LP."""
+    kern = kernels.compiled()
+    if kern is None or kept.csr is None:
+        return None
+    basis, factor = kept.basis, kept.factor
+    first, proved = kern.adaptive_proofs(
+        *kept.csr, factor.lu, factor.piv, basis.rows, basis.basic_cols, factor.open_sign,
+        basis.free, el.n, el.slack_level, el.slack_cost, v,
+        np.asarray(el.stats.norm_sum, dtype=float), weights, ADAPT_IMPROVEMENT,
+        ADAPT_IMPROVEMENT_REL, ADAPT_BASIS_DUAL_TOL,
+    )  # fmt: skip
+    return int(first), int(proved)
+
+
 def _kept_basis_proof(
     el: ElasticLP,
     kept: KeptDuals,
@@ -204,6 +227,23 @@ def _kept_basis_proof(
     blk = blocks[i]
     cost, own = blk.slack_cost, blk.slack_cols
     tol = _tol(el, i)
+    kern = kernels.compiled()
+    if kern is not None and kept.csr is not None:  # the same proof in one compiled call
+        p = len(vs)
+        loud_mask = np.zeros(p, dtype=np.bool_)
+        lam = np.zeros(p)
+        if loud:
+            assert weights is not None
+            eps = weights.tolist()
+            for k in loud:
+                loud_mask[k] = True
+                lam[k] = eps[k] / eps[i]
+        basis, factor = kept.basis, kept.factor
+        return bool(kern.kept_level_proof(
+            *kept.csr, factor.lu, factor.piv, basis.rows, basis.basic_cols, factor.open_sign,
+            basis.free, el.n, el.slack_level, el.slack_cost, i, loud_mask, lam,
+            np.array(vs, dtype=float), tol, float(ms[i]),
+        ))  # fmt: skip
     g = np.zeros(el.shape[1])
     g[own] = cost
     if loud:

@@ -17,10 +17,11 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from taskstack.hlp import kernels
 from taskstack.hlp.backends.daqp import EQUALITY_SENSE, DaqpQP, Hierarchy, solve_hierarchy
 from taskstack.hlp.backends.proxsuite import ProxQP
 from taskstack.hlp.backends.qp import QP_BACKENDS
-from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.elastic import ElasticLP, kernel_layout
 from taskstack.hlp.methods.common import Outcome, Tally, failed
 from taskstack.hlp.methods.hqp_check import check_or_repair
 from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel
@@ -208,7 +209,7 @@ class LexLeastSquares:
                 self._damp = (Q, cached[1], cached[2])  # the next call of this plan: `is`
                 return cached[1], cached[2]
         factor = np.eye(el.n) if Q is None else _sqrt_factor(Q)
-        D = np.sqrt(HQP_DAMPING) * factor
+        D = np.ascontiguousarray(np.sqrt(HQP_DAMPING) * factor)  # (the kernel's layout)
         self._damp = (Q, D, row_norms(D))
         return D, self._damp[2]
 
@@ -372,6 +373,7 @@ class _Layout:
     def __init__(self, el: ElasticLP, sizes: tuple[int, ...]) -> None:
         self.el, self.sizes = el, sizes
         self.starts = np.cumsum([0, *sizes[:-1]])
+        self._no_damping = np.zeros((0, el.n))  # (C-contiguous: the kernel's one signature)
         self.level_of_row = np.repeat(np.arange(len(sizes)), sizes)
         self._key: tuple[bytes, bool] | None = None
 
@@ -414,6 +416,14 @@ class _Layout:
         n, nh, ncol, n_hard = el.n, el.n_hard_rows, M.shape[1], h.n_hard
         m_t = inv.size
         hard_A, hard_lb, hard_ub = el.hard_rows_shared()
+        kern = kernels.compiled()
+        if kern is not None and kernel_layout(soft):  # the same numbers in one compiled call
+            D, d_norms = (self._no_damping, inv[:0]) if damping is None else damping
+            assert h.sense is not None
+            kern.hqp_fill(soft.A, soft.lb, soft.ub, inv, rel, D, d_norms, hard_A, hard_lb,
+                          hard_ub, el.x_lb, el.x_ub, M, lower, upper, h.sense, self._idx,
+                          self._rh, n_hard, self._first, EQUALITY_SENSE)  # fmt: skip
+            return h
         M[:nh, :n] = hard_A
         S = M[n_hard:]
         np.multiply(soft.A, inv[:, None], out=S[:m_t, :n])

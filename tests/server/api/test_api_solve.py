@@ -1,4 +1,5 @@
-"""POST /api/solve answers exactly as `taskstack solve`, with limits."""
+"""POST /api/solve answers as `taskstack solve` (the same x, violations to the kernels'
+rounding: a worker that solved before runs the compiled kernels), with limits."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import numpy as np
 import pytest
 from taskstack.server.api.errors import MAX_SOLVE_BODY_BYTES
 from taskstack.server.cli import main as cli_main
+from taskstack.tolerances import KERNEL_MATCH_RELATIVE
 
 EXAMPLES = Path(__file__).resolve().parents[3] / "examples"
 VOLATILE = ("solve_time_s", "wall_time_s")
@@ -31,6 +33,22 @@ def strip(result):
     return {k: v for k, v in result.items() if k not in VOLATILE}
 
 
+def close(result):
+    """``strip(result)`` with each list of numbers as approx (the kernels' rounding)."""
+    if isinstance(result, list):
+        return [close(r) for r in result]
+    return {k: _approx(v) for k, v in strip(result).items()}
+
+
+def _approx(value):
+    if isinstance(value, float):
+        return pytest.approx(value, rel=0.0, abs=KERNEL_MATCH_RELATIVE * (1.0 + abs(value)))
+    if isinstance(value, list) and value and all(isinstance(v, float) for v in value):
+        scale = 1.0 + max(abs(v) for v in value)
+        return pytest.approx(value, rel=0.0, abs=KERNEL_MATCH_RELATIVE * scale)
+    return value
+
+
 DOC = {
     "n": 2,
     "bounds": {"lb": [-1, -1], "ub": [1, 1]},
@@ -49,7 +67,7 @@ def test_same_results_as_the_cli(client, tmp_path, method, reg):
     r = client.post("/api/solve", params={"method": method, "regularization": reg}, json=DOC)
     assert r.status_code == 200, r.text
     expected = cli_solve(DOC, "--method", method, "--regularization", reg, tmp_path=tmp_path)
-    assert strip(r.json()) == strip(expected)
+    assert strip(r.json()) == close(expected)
 
 
 def test_batch_and_example_files(client, tmp_path):
@@ -57,7 +75,7 @@ def test_batch_and_example_files(client, tmp_path):
     docs = [d for d in docs if isinstance(d, dict)] or [DOC]
     r = client.post("/api/solve", json=docs)
     assert r.status_code == 200
-    assert strip(r.json()) == strip(cli_solve(docs, tmp_path=tmp_path))
+    assert strip(r.json()) == close(cli_solve(docs, tmp_path=tmp_path))
 
 
 def test_infeasible_hard_level_is_a_result_not_an_error(client):

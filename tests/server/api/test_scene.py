@@ -27,7 +27,7 @@ def scene(live: LiveClient):
 
 def drag(scene: LiveScene, task: str, field: str, pos, *, client=True, phase="end") -> None:
     gizmo = scene.overlays._gizmos[(task, field)]
-    gizmo.position = pos
+    gizmo.position = tuple(float(p + o) for p, o in zip(pos, scene.overlays.offset, strict=True))
     event = SimpleNamespace(client=object() if client else None, target=gizmo, phase=phase)
     scene.overlays._on_gizmo(task, field)(event)
 
@@ -119,3 +119,24 @@ def test_a_record_of_the_previous_robot_is_not_drawn(scene: LiveScene, live: Liv
     stale = dataclasses.replace(rec, q=np.zeros(rec.q.size + 8))
     with scene.server.atomic():
         scene.overlays.update(stale)  # raised ValueError before
+
+
+def test_the_one_arm_target_moves_in_the_scene(scene: LiveScene, live: LiveClient):
+    """interactive_ur5's target ball follows its figure-eight in the live scene (it stood
+    still at the figure's centre while the arm followed the moving point)."""
+    import numpy as np
+
+    live.load_preset("interactive_ur5")
+    assert wait_for(lambda: scene.overlays is not None and "reach" in scene.overlays._balls
+                    and scene.overlays.version == version(live), timeout=10)  # fmt: skip
+    item = next(i for i in scene.overlays._items if i.task == "reach")
+
+    def ball() -> np.ndarray:
+        return np.array(scene.overlays.target_positions()["reach"])
+
+    first = ball()
+    assert wait_for(lambda: np.linalg.norm(ball() - first) > 0.01, timeout=10)  # [m]
+    off = np.abs(ball() - np.array(item.point))
+    assert off[0] < 1e-9 and off[1] <= item.motion.width / 2 + 1e-9  # in its yz plane
+    assert off[2] <= item.motion.height / 2 + 1e-9
+    assert scene.errors == 0

@@ -139,6 +139,172 @@ export interface paths {
         patch?: never;
         trace?: never;
     };
+    "/api/recording": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Recording
+         * @description The last ended recording as its file's JSON (format ``taskstack-recording`` 1).
+         */
+        get: operations["get_recording_api_recording_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/recording/pose": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Replay Pose
+         * @description The pose the 3D robot is drawn at (replayed or live).
+         */
+        get: operations["replay_pose_api_recording_pose_get"];
+        /**
+         * Put Replay Pose
+         * @description Draw the 3D robot at a replayed pose (joints not named follow the live pose); ``q``
+         *     null: the live pose again. The live robot and its loop are not touched.
+         */
+        put: operations["put_replay_pose_api_recording_pose_put"];
+        post?: never;
+        /**
+         * End Replay Pose
+         * @description Draw the live pose again.
+         */
+        delete: operations["end_replay_pose_api_recording_pose_delete"];
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/recording/start": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Start Recording
+         * @description Start recording the main robot's steps (a recording in progress is dropped).
+         */
+        post: operations["start_recording_api_recording_start_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/recording/status": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /** Recording Status */
+        get: operations["recording_status_api_recording_status_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/recording/stop": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Stop Recording
+         * @description End the recording; the reply has its figures.
+         */
+        post: operations["stop_recording_api_recording_stop_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/robot/frames": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Robot Frames
+         * @description The robot's task frames and their poses at the last step (the loop is not asked).
+         */
+        get: operations["robot_frames_api_robot_frames_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/scene": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Scene View
+         * @description Every tab's camera, what a framing shows (the robot, its tasks' points) and the gizmos.
+         */
+        get: operations["scene_view_api_scene_get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/scene/reset-camera": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Reset Camera
+         * @description Frame every tab's camera on the robot again (the page's reset-camera button, key C).
+         */
+        post: operations["reset_camera_api_scene_reset_camera_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
     "/api/session/preset": {
         parameters: {
             query?: never;
@@ -153,6 +319,94 @@ export interface paths {
          * @description Load a preset: its scene, start state and stack (the simulation restarts).
          */
         post: operations["set_preset_api_session_preset_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/share": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Share
+         * @description The experiment in force as a share document (what the page's Share puts in a link).
+         */
+        get: operations["get_share_api_share_get"];
+        /**
+         * Put Share
+         * @description Open a shared experiment: scene, start state, stack, timeline, solver and ghost.
+         */
+        put: operations["put_share_api_share_put"];
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/shares": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        get?: never;
+        put?: never;
+        /**
+         * Post Share
+         * @description Keep a share document (validated) under an id, for a link too long to carry it.
+         */
+        post: operations["post_share_api_shares_post"];
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/shares/{id}": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Shared
+         * @description A kept share document (404: unknown, or dropped from the bounded store).
+         */
+        get: operations["get_shared_api_shares__id__get"];
+        put?: never;
+        post?: never;
+        delete?: never;
+        options?: never;
+        head?: never;
+        patch?: never;
+        trace?: never;
+    };
+    "/api/sim/joints": {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        /**
+         * Get Joints
+         * @description The main robot's joints: positions and ranges.
+         */
+        get: operations["get_joints_api_sim_joints_get"];
+        /**
+         * Put Joints
+         * @description Put the paused robot at ``q`` [rad], at rest; a resume continues from there.
+         */
+        put: operations["put_joints_api_sim_joints_put"];
+        post?: never;
         delete?: never;
         options?: never;
         head?: never;
@@ -571,6 +825,64 @@ export interface components {
              */
             ub: (number | null)[] | null;
         };
+        /** CameraReset */
+        CameraReset: {
+            /**
+             * Framed
+             * @description how many tabs were framed
+             */
+            framed: number;
+        };
+        /** ClientCameraModel */
+        ClientCameraModel: {
+            /**
+             * Client Id
+             * @description Viser's id of the browser tab
+             */
+            client_id: number;
+            /**
+             * Fov
+             * @description vertical field of view [rad]
+             */
+            fov: number;
+            /**
+             * Height
+             * @description the canvas height [px]
+             */
+            height: number;
+            /**
+             * Look At
+             * @description the point it looks at [m, world]
+             */
+            look_at: [
+                number,
+                number,
+                number
+            ];
+            /**
+             * Position
+             * @description camera position [m, world]
+             */
+            position: [
+                number,
+                number,
+                number
+            ];
+            /**
+             * Up
+             * @description its up direction
+             */
+            up: [
+                number,
+                number,
+                number
+            ];
+            /**
+             * Width
+             * @description the canvas width [px]
+             */
+            width: number;
+        };
         /**
          * CollisionAvoidanceSpec
          * @description ``type: collision_avoidance`` — ``d_min`` > 0 [m], ``gain`` K ≥ 0 [1/s].
@@ -765,6 +1077,41 @@ export interface components {
             window_s: number;
         };
         /**
+         * FigureEight
+         * @description ``motion: {type: figure_eight, width, height, period, plane}`` of a ``frame_position``
+         *     task: a 1:2 Lissajous figure-eight ``width`` × ``height`` [m] in ``plane``, once every
+         *     ``period`` [s], centred on the task's ``target``.
+         */
+        FigureEight: {
+            /**
+             * Height
+             * @default 0.1
+             */
+            height: number;
+            /**
+             * Period
+             * @default 12
+             */
+            period: number;
+            /**
+             * Plane
+             * @default yz
+             * @enum {string}
+             */
+            plane: "xy" | "yz" | "xz" | "yx" | "zy" | "zx";
+            /**
+             * Type
+             * @default figure_eight
+             * @constant
+             */
+            type: "figure_eight";
+            /**
+             * Width
+             * @default 0.2
+             */
+            width: number;
+        };
+        /**
          * FrameAngularVelocitySpec
          * @description ``type: frame_angular_velocity`` — ``target`` [rad/s], one value per axis (default 0).
          */
@@ -879,6 +1226,21 @@ export interface components {
              */
             type: "frame_orientation";
         };
+        /** FramePose */
+        FramePose: {
+            /** Name */
+            name: string;
+            /**
+             * Orientation
+             * @description world ← frame as a quaternion (w, x, y, z); None before a step
+             */
+            orientation: number[] | null;
+            /**
+             * Position
+             * @description origin, world axes [m]; None before a step
+             */
+            position: number[] | null;
+        };
         /**
          * FramePositionSpec
          * @description ``type: frame_position`` — ``target`` [m] (3 values, world), ``gain`` K ≥ 0 [1/s].
@@ -905,6 +1267,7 @@ export interface components {
              * @default 1
              */
             gain: number;
+            motion?: components["schemas"]["FigureEight"] | null;
             /** Name */
             name: string;
             /** Target */
@@ -1019,6 +1382,35 @@ export interface components {
             /** Violations */
             violations: (number | null)[];
         };
+        /** GizmoModel */
+        GizmoModel: {
+            /**
+             * Field
+             * @description the task parameter a drag edits (target, start, end)
+             */
+            field: string;
+            /**
+             * Position
+             * @description the gizmo's origin [m, world] (above its point)
+             */
+            position: [
+                number,
+                number,
+                number
+            ];
+            /**
+             * Scale
+             * @description its arrows' length [m]
+             */
+            scale: number;
+            /** Task */
+            task: string;
+        };
+        /** HTTPValidationError */
+        HTTPValidationError: {
+            /** Detail */
+            detail?: components["schemas"]["ValidationError"][];
+        };
         /** Health */
         Health: {
             /** @description failed steps of the main robot (null before the loop reports) */
@@ -1093,6 +1485,32 @@ export interface components {
             type: "joint_acceleration_limit";
         };
         /**
+         * JointDampingSpec
+         * @description ``type: joint_damping`` — ``damping`` λ ≥ 0 [m/rad] on ``joints`` (None: all): put it
+         *     in the level of the task it damps.
+         */
+        JointDampingSpec: {
+            /**
+             * Damping
+             * @default 0.02
+             */
+            damping: number;
+            /**
+             * Enabled
+             * @default true
+             */
+            enabled: boolean;
+            /** Joints */
+            joints?: string[] | null;
+            /** Name */
+            name: string;
+            /**
+             * @description discriminator enum property added by openapi-typescript
+             * @enum {string}
+             */
+            type: "joint_damping";
+        };
+        /**
          * JointPositionLimitSpec
          * @description ``type: joint_position_limit``; ``lower``/``upper`` default to the robot's limits [rad].
          */
@@ -1139,6 +1557,42 @@ export interface components {
              * @enum {string}
              */
             type: "joint_velocity_limit";
+        };
+        /** JointsRequest */
+        JointsRequest: {
+            /**
+             * Q
+             * @description one position per joint, in the order of joints [rad]
+             */
+            q: number[];
+        };
+        /** JointsState */
+        JointsState: {
+            /**
+             * Joints
+             * @description the robot's joint names, in the order of q
+             */
+            joints: string[];
+            /**
+             * Lower
+             * @description each joint's lower limit [rad] (null: unlimited)
+             */
+            lower: (number | null)[];
+            /**
+             * Paused
+             * @description a PUT is accepted only while paused
+             */
+            paused: boolean;
+            /**
+             * Q
+             * @description joint positions now [rad]
+             */
+            q: number[];
+            /**
+             * Upper
+             * @description each joint's upper limit [rad] (null: unlimited)
+             */
+            upper: (number | null)[];
         };
         /**
          * LPPattern
@@ -1216,7 +1670,7 @@ export interface components {
             /** Name */
             name: string;
             /** Tasks */
-            tasks?: (components["schemas"]["CollisionAvoidanceSpec"] | components["schemas"]["FrameAngularVelocitySpec"] | components["schemas"]["FrameLinearVelocitySpec"] | components["schemas"]["FrameOrientationSpec"] | components["schemas"]["FramePositionSpec"] | components["schemas"]["JointAccelerationLimitSpec"] | components["schemas"]["JointPositionLimitSpec"] | components["schemas"]["JointVelocityLimitSpec"] | components["schemas"]["PathFollowingSpec"] | components["schemas"]["ProgressLimitSpec"] | components["schemas"]["ProgressRateSpec"] | components["schemas"]["RegularizationSpec"])[];
+            tasks?: (components["schemas"]["CollisionAvoidanceSpec"] | components["schemas"]["FrameAngularVelocitySpec"] | components["schemas"]["FrameLinearVelocitySpec"] | components["schemas"]["FrameOrientationSpec"] | components["schemas"]["FramePositionSpec"] | components["schemas"]["JointAccelerationLimitSpec"] | components["schemas"]["JointDampingSpec"] | components["schemas"]["JointPositionLimitSpec"] | components["schemas"]["JointVelocityLimitSpec"] | components["schemas"]["PathFollowingSpec"] | components["schemas"]["ProgressLimitSpec"] | components["schemas"]["ProgressRateSpec"] | components["schemas"]["RegularizationSpec"])[];
         };
         /**
          * Method
@@ -1320,6 +1774,42 @@ export interface components {
              * @enum {string}
              */
             type: "path_following";
+        };
+        /**
+         * PhaseMessage
+         * @description The timeline segment or assembly cycle in force (taskstack.server.sim.phase.Phase).
+         */
+        PhaseMessage: {
+            /**
+             * Count
+             * @description segments of the timeline (None: cycles repeat)
+             */
+            count: number | null;
+            /**
+             * Index
+             * @description 1-based: the segment's number or the cycle's
+             */
+            index: number;
+            /**
+             * Kind
+             * @enum {string}
+             */
+            kind: "segment" | "cycle";
+            /**
+             * Name
+             * @description what the span does: a priority order or a direction
+             */
+            name: string;
+            /**
+             * Since
+             * @description when the span began [s]
+             */
+            since: number;
+            /**
+             * Until
+             * @description when it ends [s] (None: the last segment lasts)
+             */
+            until: number | null;
         };
         /** PresetInfo */
         PresetInfo: {
@@ -1434,6 +1924,46 @@ export interface components {
             x_prev: number[];
         };
         /**
+         * RecordingStatus
+         * @description Whether a recording runs, what it holds, why it ended and (ended) its figures.
+         */
+        RecordingStatus: {
+            /**
+             * Ended
+             * @description null (running or none), stopped, reset or full
+             */
+            ended: string | null;
+            /**
+             * Metrics
+             * @description an ended recording's figures (taskstack run --metrics)
+             */
+            metrics?: {
+                [key: string]: unknown;
+            } | null;
+            /** Recording */
+            recording: boolean;
+            /**
+             * Stacks
+             * @description stack versions the recording went through
+             */
+            stacks: number;
+            /**
+             * Steps
+             * @description step records kept
+             */
+            steps: number;
+            /**
+             * T End
+             * @description [s] of the last
+             */
+            t_end: number | null;
+            /**
+             * T Start
+             * @description [s] simulated time of the first step
+             */
+            t_start: number | null;
+        };
+        /**
          * Regularization
          * @description What the lowest priority level does with the remaining freedom.
          *
@@ -1467,6 +1997,61 @@ export interface components {
             variables: "all" | "joints" | "progress";
         };
         /**
+         * ReplayPose
+         * @description The pose the 3D robot is drawn at.
+         */
+        ReplayPose: {
+            /**
+             * Joints
+             * @description the robot's joints
+             */
+            joints: string[];
+            /**
+             * Q
+             * @description their values as drawn [rad, m]
+             */
+            q: number[];
+            /**
+             * Replaying
+             * @description a replayed pose is drawn (not the live one)
+             */
+            replaying: boolean;
+        };
+        /**
+         * ReplayPoseBody
+         * @description A recorded pose to draw: a record's ``q`` and the recording's ``joints``.
+         */
+        ReplayPoseBody: {
+            /**
+             * Joints
+             * @description their joint names (a recording's joints); null: the robot's joints in order
+             */
+            joints?: string[] | null;
+            /**
+             * Q
+             * @description joint values [rad, m]; null: the live pose again
+             */
+            q: number[] | null;
+        };
+        /** RobotFrames */
+        RobotFrames: {
+            /**
+             * Frames
+             * @description the task frames (MJCF sites), in model order
+             */
+            frames: components["schemas"]["FramePose"][];
+            /**
+             * Model
+             * @description the scene in force (dual_iiwa, iiwa, ur5, panda, …)
+             */
+            model: string;
+            /**
+             * T
+             * @description simulated time of the poses [s] (None: no step yet)
+             */
+            t: number | null;
+        };
+        /**
          * RobotInfo
          * @description A robot model the server simulates.
          */
@@ -1496,6 +2081,75 @@ export interface components {
              * @default null
              */
             ub: (number | null)[] | null;
+        };
+        /** SceneView */
+        SceneView: {
+            /**
+             * Cameras
+             * @description every tab's camera, as last reported
+             */
+            cameras: components["schemas"]["ClientCameraModel"][];
+            /**
+             * Framings
+             * @description camera framings made (connects, presets, resets)
+             */
+            framings: number;
+            /**
+             * Gizmo Edits
+             * @description gizmo drags that became stack edits
+             */
+            gizmo_edits: number;
+            /** Gizmos */
+            gizmos: components["schemas"]["GizmoModel"][];
+            /**
+             * Robot
+             * @description the robot's bounding-box corners at its latest pose [m, world]
+             */
+            robot: [
+                number,
+                number,
+                number
+            ][];
+            /**
+             * Task Points
+             * @description targets and path ends [m, world] (a framing shows them too)
+             */
+            task_points: [
+                number,
+                number,
+                number
+            ][];
+        };
+        /**
+         * ShareDocument
+         * @description One experiment as a link carries it (see the module docstring).
+         */
+        ShareDocument: {
+            /** Experiment */
+            experiment: {
+                [key: string]: unknown;
+            };
+            /**
+             * Format
+             * @default taskstack-share
+             * @constant
+             */
+            format: "taskstack-share";
+            ghost?: components["schemas"]["GhostRequest"] | null;
+            /**
+             * Version
+             * @default 1
+             * @constant
+             */
+            version: 1;
+        };
+        /**
+         * ShareId
+         * @description Where the server keeps a share document: ``GET /api/shares/{id}``.
+         */
+        ShareId: {
+            /** Id */
+            id: string;
         };
         /** SimStatusModel */
         SimStatusModel: {
@@ -2041,6 +2695,11 @@ export interface components {
              */
             paused: boolean | null;
             /**
+             * @description segment or cycle in force
+             * @default null
+             */
+            phase: components["schemas"]["PhaseMessage"] | null;
+            /**
              * Preset
              * @default null
              */
@@ -2285,6 +2944,19 @@ export interface components {
              * @description steps recorded since the preset was loaded (all resets)
              */
             total: number;
+        };
+        /** ValidationError */
+        ValidationError: {
+            /** Context */
+            ctx?: Record<string, never>;
+            /** Input */
+            input?: unknown;
+            /** Location */
+            loc: (string | number)[];
+            /** Message */
+            msg: string;
+            /** Error Type */
+            type: string;
         };
         /**
          * Verification
@@ -2623,6 +3295,311 @@ export interface operations {
             };
         };
     };
+    get_recording_api_recording_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": {
+                        [key: string]: unknown;
+                    };
+                };
+            };
+            /** @description unknown preset, task or level */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    replay_pose_api_recording_pose_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ReplayPose"];
+                };
+            };
+            /** @description unknown preset, task or level */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    put_replay_pose_api_recording_pose_put: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["ReplayPoseBody"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ReplayPose"];
+                };
+            };
+            /** @description malformed JSON */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description unknown preset, task or level */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description body too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description invalid field (named in detail[].field); an infeasible stack lists its conflict */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    end_replay_pose_api_recording_pose_delete: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ReplayPose"];
+                };
+            };
+            /** @description unknown preset, task or level */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    start_recording_api_recording_start_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["RecordingStatus"];
+                };
+            };
+            /** @description the simulation did not answer in time (Retry-After) */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    recording_status_api_recording_status_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["RecordingStatus"];
+                };
+            };
+        };
+    };
+    stop_recording_api_recording_stop_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["RecordingStatus"];
+                };
+            };
+        };
+    };
+    robot_frames_api_robot_frames_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["RobotFrames"];
+                };
+            };
+            /** @description the simulation did not answer in time (Retry-After) */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    scene_view_api_scene_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["SceneView"];
+                };
+            };
+            /** @description unknown preset, task or level */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    reset_camera_api_scene_reset_camera_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["CameraReset"];
+                };
+            };
+            /** @description unknown preset, task or level */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
     set_preset_api_session_preset_post: {
         parameters: {
             query?: never;
@@ -2656,6 +3633,288 @@ export interface operations {
             };
             /** @description unknown preset, task or level */
             404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description body too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description invalid field (named in detail[].field); an infeasible stack lists its conflict */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description the simulation did not answer in time (Retry-After) */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    get_share_api_share_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ShareDocument"];
+                };
+            };
+            /** @description the simulation did not answer in time (Retry-After) */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    put_share_api_share_put: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": {
+                    [key: string]: unknown;
+                };
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["SimStatusModel"];
+                };
+            };
+            /** @description malformed JSON */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description body too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description invalid field (named in detail[].field); an infeasible stack lists its conflict */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description the simulation did not answer in time (Retry-After) */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    post_share_api_shares_post: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": {
+                    [key: string]: unknown;
+                };
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ShareId"];
+                };
+            };
+            /** @description malformed JSON */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description body too large */
+            413: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description invalid field (named in detail[].field); an infeasible stack lists its conflict */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    get_shared_api_shares__id__get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path: {
+                id: string;
+            };
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ShareDocument"];
+                };
+            };
+            /** @description unknown preset, task or level */
+            404: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description Validation Error */
+            422: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["HTTPValidationError"];
+                };
+            };
+        };
+    };
+    get_joints_api_sim_joints_get: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody?: never;
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["JointsState"];
+                };
+            };
+            /** @description the simulation did not answer in time (Retry-After) */
+            503: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+        };
+    };
+    put_joints_api_sim_joints_put: {
+        parameters: {
+            query?: never;
+            header?: never;
+            path?: never;
+            cookie?: never;
+        };
+        requestBody: {
+            content: {
+                "application/json": components["schemas"]["JointsRequest"];
+            };
+        };
+        responses: {
+            /** @description Successful Response */
+            200: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["JointsState"];
+                };
+            };
+            /** @description malformed JSON */
+            400: {
+                headers: {
+                    [name: string]: unknown;
+                };
+                content: {
+                    "application/json": components["schemas"]["ErrorResponse"];
+                };
+            };
+            /** @description the stack changed meanwhile (the edit was not made) */
+            409: {
                 headers: {
                     [name: string]: unknown;
                 };

@@ -1,5 +1,7 @@
 /** Which segment of the preset's priority timeline is in force (the didactical preset switches
- *  priorities at given times until the stack is edited). */
+ *  priorities at given times until the stack is edited), by the stream's 0-based `segment`
+ *  index: kept as data (data-segment, data-timeline and its text) for scripts and tests, not
+ *  shown — the top bar shows the segment, numbered from 1 as the letter does (topbar.ts). */
 import { $ } from "../dom";
 import type { Store } from "../store";
 
@@ -36,7 +38,7 @@ export class SegmentBadge {
         text = "timeline off: the stack was edited (switch the preset again to follow it)";
         cls += " off";
       }
-      el.hidden = text === "";
+      el.hidden = true; // the top bar says it (one place, one numbering)
       if (el.textContent !== text) el.textContent = text;
       el.className = cls;
       el.dataset.segment = String(seg);

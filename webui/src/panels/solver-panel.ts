@@ -6,6 +6,7 @@ import type { Editor } from "../edits";
 import type { Store } from "../store";
 import { VERIFICATION_TITLE, verificationText } from "../verification";
 import { stepBadge } from "../step-status";
+import { angular, sig } from "../format";
 
 export class SolverPanel {
   /** the field whose edit the server just answered: it is overwritten even with the focus */
@@ -72,7 +73,9 @@ export class SolverPanel {
     set("method", s.method);
     set("regularization", s.regularization);
     set("qp-backend", s.qp_backend);
-    set("rate-bound", s.rate_bound == null ? "" : String(s.rate_bound));
+    // 3 significant digits (1.05, not 1.0471975511965976): the exact value is in the tooltip
+    set("rate-bound", s.rate_bound == null ? "" : sig(s.rate_bound));
+    $("rate-bound").title = s.rate_bound == null ? "off" : `${angular(s.rate_bound, "rad/s²")}; exactly ${s.rate_bound}`;
     set("ts", String(s.ts));
     $("solver-active").textContent = `${s.method} · ${s.regularization} · ${s.qp_backend}`;
   }
@@ -85,10 +88,11 @@ export class SolverPanel {
     if (status.textContent !== badge.text) status.textContent = badge.text;
     if (status.title !== badge.title) status.title = badge.title;
     status.className = badge.cls;
-    const ver = verificationText(m.verification);
+    // the bare word (verified, corrected, slp_fallback) fits the bar uncut; the tooltip says more
+    const ver = m.verification ?? "no check";
     if ($("verification").textContent !== ver) $("verification").textContent = ver;
     $("verification").className = "pill";
-    $("verification").title = VERIFICATION_TITLE;
+    $("verification").title = `${verificationText(m.verification)} — ${VERIFICATION_TITLE}`;
     const rt = m.realtime_factor == null ? "–" : `${m.realtime_factor.toFixed(2)}×`;
     if ($("realtime").textContent !== rt) $("realtime").textContent = rt;
     $("realtime").className = "pill";

@@ -5,7 +5,7 @@ import { api, type StackDocument, type TaskSpec } from "../api";
 import { button, fmt, h, keepFocus } from "../dom";
 import { draggable, dropTarget as registerDrop, type Payload } from "../drag";
 import type { Editor } from "../edits";
-import { HARD_COLOR, levelColorOf } from "../plots/colors";
+import { HARD_COLOR, levelColorOf, levelColors } from "../plots/colors";
 import {
   conflictByTask,
   dropIndex,
@@ -44,6 +44,7 @@ export class StackPanel {
     const key = JSON.stringify([d, [...s.busy], s.conflict, s.selection, s.solver?.gamma ?? null]);
     if (key === this.rendered && !force) return;
     this.rendered = key;
+    levelColors.assign(d.levels.slice(1).map((l) => l.name)); // distinct, and kept by name
     const restore = keepFocus(this.root);
     const zone = h("div", { class: "new-level", "data-testid": "new-level" }, "+ drop a task here: new lowest level");
     this.dropTarget(zone, d.levels.length, false);
@@ -152,6 +153,8 @@ export class StackPanel {
       void this.editor.stack(`${toggle.checked ? "switch on" : "switch off"} ${name}`, () => api.patchTask(name, { enabled: toggle.checked }), { busy: `task:${name}` }),
     );
     const label = h("span", { class: "chip-name" }, name);
+    // the left edge is a grip, not the checkbox: a press there starts a drag like the rest
+    if (k > 0) c.append(h("span", { class: "chip-grip", "aria-hidden": "true", "data-testid": `grip-${name}` }, "⠿"));
     c.append(toggle, label);
     if (conflictRows) c.append(h("span", { class: "conflict-rows", title: "hard rows in conflict" }, `${conflictRows.length > 1 ? "rows" : "row"} ${conflictRows.join(",")}`));
     if (k > 0) {

@@ -1,4 +1,4 @@
-/** The stack's tools: add a level, undo this page's last edit, export and import the stack. */
+/** The stack's tools: add a level, undo and redo this page's edits, export and import the stack. */
 import { api } from "../api";
 import { $, h } from "../dom";
 import type { Editor } from "../edits";
@@ -18,11 +18,21 @@ export class StackToolbar {
     const showUndo = () => {
       const top = editor.history.peek();
       undo.disabled = !top;
-      undo.title = top ? `undo: ${top.label} (puts the stack in force before it back, whole)` : "nothing to undo";
+      undo.title = top ? `undo: ${top.label} (puts the stack in force before it back, whole; Ctrl+Z)` : "nothing to undo";
       undo.dataset.depth = String(editor.history.size);
     };
     editor.history.onChange(showUndo);
     showUndo();
+    const redo = $<HTMLButtonElement>("redo");
+    redo.addEventListener("click", () => void editor.redo());
+    const showRedo = () => {
+      const top = editor.history.peekRedo();
+      redo.disabled = !top;
+      redo.title = top ? `redo: ${top.label} (Ctrl+Shift+Z)` : "nothing to redo";
+      redo.dataset.depth = String(editor.history.redoSize);
+    };
+    editor.history.onChange(showRedo);
+    showRedo();
     $("export-stack").addEventListener("click", () => this.openExport());
     $("import-stack").addEventListener("click", () => this.openImport());
     this.wireExport();

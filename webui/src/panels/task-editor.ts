@@ -1,10 +1,13 @@
 /** The task editor under the stack: the palette of task types (GET /api/task-types), the form
  *  of a new task (generated from its type's JSON schema), or the parameters of the selected
- *  task. Add, apply and remove go through the REST API; the form shows what is in force. */
-import { api, type StackDocument, type TaskSpec, type TaskType } from "../api";
+ *  task. Add, apply and remove go through the REST API; the form shows what is in force. Frame
+ *  fields list the robot's frames and a pose target starts where its frame is now (GET
+ *  /api/robot/frames). */
+import { api, type FramePose, type StackDocument, type TaskSpec, type TaskType } from "../api";
 import { $, button, h } from "../dom";
 import type { Editor } from "../edits";
-import { buildForm, type FormView } from "../form";
+import { buildForm, isFrameField, type FormView } from "../form";
+import { POSE_TARGET, targetFromPose } from "../pose-target";
 import { changedValues, formFields, parseForm, type Field, type JsonSchema } from "../schema-form";
 import { findTask, taskSpec, uniqueTaskName } from "../stack";
 import type { Store } from "../store";
@@ -16,6 +19,9 @@ export class TaskEditor {
   private shownSel = "";
   /** a line for the next form built (the outcome of the last apply) */
   private note: { text: string; ok: boolean } | null = null;
+  /** the robot's frames (null until read), read again when the stack names another robot */
+  private frames: string[] | null = null;
+  private framesOf: string | null = null;
 
   constructor(
     private readonly store: Store,
@@ -23,6 +29,36 @@ export class TaskEditor {
   ) {
     store.on(["taskTypes"], (s) => this.palette(s.taskTypes));
     store.on(["selection", "view", "taskTypes"], () => this.render());
+    store.on(["view", "last"], (st) => {
+      const robot = `${st.view?.document.robot ?? ""}@${st.last?.generation ?? ""}`;
+      if (st.view && st.last && robot !== this.framesOf) {
+        this.framesOf = robot;
+        void api.robotFrames().then((r) => {
+          this.frames = r.frames.map((f) => f.name);
+          if (!this.form?.dirty()) this.rebuild();
+        }, () => (this.framesOf = null));
+      }
+    });
+  }
+
+  /** Fill field `key` ("target") of `form` from the current pose of its frame, unless typed. */
+  private async fillFromPose(form: FormView, type: string, force = false): Promise<void> {
+    if (!POSE_TARGET[type] || (!force && form.touched("target"))) return;
+    let poses: FramePose[];
+    try {
+      poses = (await api.robotFrames()).frames;
+    } catch {
+      return;
+    }
+    const frame = String(form.read().frame ?? "");
+    const target = targetFromPose(type, frame, poses);
+    if (target && this.form === form && (force || !form.touched("target"))) form.set("target", target);
+  }
+
+  /** "current pose": the target where the frame is now (pose targets only). */
+  private poseButton(form: FormView, type: string, testid: string): HTMLElement[] {
+    if (!POSE_TARGET[type]) return [];
+    return [button("⌖ current pose", "set the target to where the frame is now", testid, () => void this.fillFromPose(form, type, true))];
   }
 
   private palette(types: TaskType[] | null): void {
@@ -57,7 +93,10 @@ export class TaskEditor {
     // unless something was typed into it
     const spec = sel?.kind === "task" && d ? taskSpec(d, sel.name) : null;
     const selKey = JSON.stringify(sel);
-    const key = JSON.stringify([sel, spec, sel?.kind === "new" ? d?.levels.map((l) => l.name) : null, !!s.taskTypes]);
+    // the task's level too: after a move the form names the level it is in now
+    const at = sel?.kind === "task" && d ? findTask(d, sel.name) : null;
+    const where = at && d ? [at[0], d.levels[at[0]]?.name] : null;
+    const key = JSON.stringify([sel, spec, where, sel?.kind === "new" ? d?.levels.map((l) => l.name) : null, !!s.taskTypes, this.frames]);
     if (key === this.shown) return;
     if (selKey === this.shownSel && this.form?.dirty()) return; // keep what is being typed
     this.shown = key;
@@ -87,8 +126,13 @@ export class TaskEditor {
     const t = this.typeOf(type);
     const fields = this.fieldsOf(type);
     const defaults = t ? newTaskDefaults(type, t.json_schema as JsonSchema, d) : {};
-    const form = buildForm(fields, defaults, "param-", (k) => suggestions(d, k));
+    const form = buildForm(fields, defaults, "param-", (k) => suggestions(d, k), this.frames);
     this.form = form;
+    void this.fillFromPose(form, type);
+    form.el.addEventListener("change", (e) => {
+      const key = (e.target as HTMLElement).dataset.testid?.slice("param-".length) ?? "";
+      if (isFrameField(key)) void this.fillFromPose(form, type);
+    });
     const name = h("input", { type: "text", "data-testid": "new-task-name", value: uniqueTaskName(d, type) });
     const level = h(
       "select",
@@ -115,14 +159,14 @@ export class TaskEditor {
         h("label", { class: "field" }, h("span", { class: "field-name" }, "Level"), level)),
       form.el,
       msg,
-      h("div", { class: "form-actions" }, add),
+      h("div", { class: "form-actions" }, ...this.poseButton(form, type, "target-from-pose"), add),
     );
   }
 
   private paramsForm(spec: TaskSpec, d: StackDocument): HTMLElement {
     const fields = this.fieldsOf(spec.type);
     const values = spec as unknown as Record<string, unknown>;
-    const form = buildForm(fields, values, `param-${spec.name}-`, (k) => suggestions(d, k));
+    const form = buildForm(fields, values, `param-${spec.name}-`, (k) => suggestions(d, k), this.frames);
     this.form = form;
     const msg = h("div", { class: this.note?.ok ? "form-note" : "form-error", "data-testid": `params-note-${spec.name}` }, this.note?.text ?? "");
     this.note = null;
@@ -145,16 +189,17 @@ export class TaskEditor {
       this.rebuild();
     });
     const [li] = findTask(d, spec.name) ?? [0];
+    const levelName = d.levels[li]?.name ?? "";
     return h(
       "div",
       { class: "task-form", "data-testid": `task-params-${spec.name}` },
       h("div", { class: "form-head" },
         h("b", {}, spec.name),
-        h("span", { class: "hint" }, ` ${spec.type} · level ${li}${spec.enabled === false ? " · switched off" : ""}`),
+        h("span", { class: "hint", "data-testid": `task-level-${spec.name}` }, ` ${spec.type} · level ${li}${li === 0 ? " (hard)" : ""} · ${levelName}${spec.enabled === false ? " · switched off" : ""}`),
         button("×", "close", "close-editor", () => this.store.set({ selection: null }))),
       form.el,
       msg,
-      h("div", { class: "form-actions" }, apply),
+      h("div", { class: "form-actions" }, ...this.poseButton(form, spec.type, `target-from-pose-${spec.name}`), apply),
     );
   }
 }

@@ -16,17 +16,94 @@ export function levelColor(i: number): string {
   return PALETTE[((i % PALETTE.length) + PALETTE.length) % PALETTE.length];
 }
 
-const byName = new Map<string, number>();
+/** Where the level colours are kept between page loads (a Storage, or nothing). */
+export interface ColorStore {
+  getItem(key: string): string | null;
+  setItem(key: string, value: string): void;
+}
 
-/** The colour of a level, by its name: given when first seen and kept, so that a level keeps
- *  its colour when priorities change (the stack, the plots and the LP pattern agree). */
-export function levelColorOf(name: string): string {
-  let i = byName.get(name);
-  if (i === undefined) {
-    i = byName.size;
-    byName.set(name, i);
+const STORE_KEY = "taskstack.level-colors";
+
+/** A palette index per level name: a new name starts at its name's hash (the same on every page
+ *  and after every reload), moved to a free index when another level of the same stack has it;
+ *  kept (in the store, when there is one) so that a level keeps its colour by name. */
+export class LevelColors {
+  private readonly byName: Map<string, number>;
+
+  constructor(private readonly store: ColorStore | null) {
+    this.byName = new Map(Object.entries(readStore(store)));
   }
-  return levelColor(i);
+
+  /** The palette index of `name`. */
+  index(name: string): number {
+    return this.byName.get(name) ?? hashIndex(name);
+  }
+
+  /** Give the levels of one stack distinct colours, keeping those they already have. */
+  assign(names: readonly string[]): void {
+    const taken = new Set<number>();
+    let changed = false;
+    const fresh: string[] = [];
+    for (const n of names) {
+      const i = this.byName.get(n);
+      if (i !== undefined && !taken.has(i)) taken.add(i);
+      else fresh.push(n);
+    }
+    for (const n of fresh) {
+      let i = hashIndex(n);
+      for (let k = 0; k < PALETTE.length && taken.has(i); k++) i = (i + 1) % PALETTE.length;
+      taken.add(i);
+      if (this.byName.get(n) !== i) {
+        this.byName.set(n, i);
+        changed = true;
+      }
+    }
+    if (changed && this.store) {
+      try {
+        this.store.setItem(STORE_KEY, JSON.stringify(Object.fromEntries(this.byName)));
+      } catch {
+        /* a full or denied store: the colours still hold for this page */
+      }
+    }
+  }
+}
+
+function readStore(store: ColorStore | null): Record<string, number> {
+  try {
+    const raw = JSON.parse(store?.getItem(STORE_KEY) ?? "{}") as unknown;
+    if (!raw || typeof raw !== "object") return {};
+    return Object.fromEntries(
+      Object.entries(raw as Record<string, unknown>).filter(
+        (e): e is [string, number] => Number.isInteger(e[1]) && (e[1] as number) >= 0 && (e[1] as number) < PALETTE.length,
+      ),
+    );
+  } catch {
+    return {};
+  }
+}
+
+/** FNV-1a of the name → a palette index. */
+export function hashIndex(name: string): number {
+  let h = 0x811c9dc5;
+  for (let i = 0; i < name.length; i++) h = Math.imul(h ^ name.charCodeAt(i), 0x01000193);
+  return (h >>> 0) % PALETTE.length;
+}
+
+const browserStore = (): ColorStore | null => {
+  try {
+    return typeof localStorage === "undefined" ? null : localStorage;
+  } catch {
+    return null;
+  }
+};
+
+/** The page's level colours. */
+export const levelColors = new LevelColors(browserStore());
+
+/** The colour of a level, by its name: the same in the stack, the plots and the LP pattern,
+ *  when priorities change and after a reload. */
+export function levelColorOf(name: string): string {
+  return levelColor(levelColors.index(name));
 }
 
 /** |q̇| / scale → a fill colour: white exactly at 0 (a joint at rest: the sparsity shows),

@@ -60,6 +60,28 @@ export function tick(v: number | null): string {
   return String(Number(v.toPrecision(3)));
 }
 
+/** The labels of one axis: as short as `tick` makes them, but with the digits it takes for
+ *  every label to read its own value — so that no two labels repeat at any t (1025 stays
+ *  "1025", not 1.02e3 → "1020"). */
+export function tickLabels(vals: readonly (number | null)[]): string[] {
+  const nums = vals.filter((v): v is number => v !== null && Number.isFinite(v));
+  const step = nums.slice(1).reduce((m, v, i) => Math.min(m, Math.abs(v - nums[i])), Infinity);
+  const scale = Number.isFinite(step) && step > 0 ? step : Math.max(...nums.map(Math.abs), 1e-300);
+  const exact = (f: (v: number) => string) => nums.every((v) => Math.abs(Number(f(v)) - v) <= scale * 1e-6);
+  if (exact(tick)) return vals.map(tick);
+  const plain = nums.every((v) => v === 0 || (Math.abs(v) >= 1e-2 && Math.abs(v) < 1e5));
+  const label = (d: number) => (v: number) =>
+    v === 0 ? "0" : plain ? trimZeros(v.toFixed(d)) : v.toExponential(d).replace("e+", "e");
+  let d = 0;
+  while (d < 15 && !exact(label(d))) d++;
+  const f = label(d);
+  return vals.map((v) => (v === null ? "" : Number.isFinite(v) ? f(v) : String(v)));
+}
+
+function trimZeros(s: string): string {
+  return s.includes(".") ? s.replace(/\.?0+$/, "") : s;
+}
+
 /** Decade ticks of a log axis, thinned to one every k decades so labels stay `minGap` px apart. */
 export function logSplits(min: number, max: number, heightPx: number, minGap = 16): number[] {
   const lo = Math.ceil(Math.log10(min) - 1e-9);

@@ -2,7 +2,7 @@
  *  small cards), a fixed y range supplied by the caller, the x window supplied by the caller. */
 import uPlot from "uplot";
 import "uplot/dist/uPlot.min.css";
-import { logSplits, tick, type Range } from "./scales";
+import { logSplits, tickLabels, type Range } from "./scales";
 
 export interface SeriesSpec {
   label: string;
@@ -57,7 +57,7 @@ export class TimePlot {
         y: this.log ? { distr: 3, log: 10, range: () => this.yRange } : { range: () => this.yRange },
       },
       axes: [
-        { size: 26, font: "10px system-ui", ticks: { size: 3 }, values: (_u, vals) => vals.map((v) => tick(v)) },
+        { size: 26, font: "10px system-ui", ticks: { size: 3 }, values: (_u, vals) => tickLabels(vals) },
         {
           size: 46,
           space: 24,
@@ -70,7 +70,10 @@ export class TimePlot {
           font: "10px system-ui",
           ticks: { size: 3 },
           // log axes: the floor stands for "this small or smaller" (0 included)
-          values: (_u, vals) => vals.map((v) => (this.log && v !== null && v <= this.yRange[0] * 1.0001 ? `≤${tick(v)}` : tick(v))),
+          values: (_u, vals) => {
+            const labels = tickLabels(vals);
+            return vals.map((v, i) => (this.log && v !== null && v <= this.yRange[0] * 1.0001 ? `≤${labels[i]}` : labels[i]));
+          },
         },
       ],
       series: [{ label: "t [s]" }, ...series.map((s) => ({ label: s.label, stroke: s.stroke, width: s.width ?? 1.5, dash: s.dash }))],
