@@ -81,6 +81,25 @@ def read_json(path: str, what: str) -> tuple[Any, str | None]:
         return None, f"{what} {path}: invalid JSON: {err}"
 
 
+def write_metrics(metrics: dict[str, Any], dest: str | None, prog: str) -> bool:
+    """Write ``metrics`` as JSON to ``dest`` (``-``: stdout, None: nowhere); False after
+    printing why it could not be written (``prog`` names the command)."""
+    if dest == "-":
+        json.dump(metrics, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    elif dest:
+        from pathlib import Path
+
+        out = Path(dest)
+        try:
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+        except OSError as err:
+            print(f"{prog}: cannot write {out}: {err.strerror}", file=sys.stderr)
+            return False
+    return True
+
+
 def documents_or_report(
     prog: str, path: str, data: Any
 ) -> tuple[list[ProblemDocument], bool] | None:

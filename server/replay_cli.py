@@ -12,11 +12,9 @@ unreadable file, not JSON, a field of the wrong type: ``records.12.q: missing``)
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
 
-from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE
+from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, write_metrics
 
 
 def add_replay_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,17 +38,8 @@ def replay(args: argparse.Namespace) -> int:
         print(f"taskstack replay: {args.file}: {err}", file=sys.stderr)
         return EXIT_USAGE
     metrics = recording.metrics().to_json()
-    if args.metrics == "-":
-        json.dump(metrics, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    elif args.metrics:
-        out = Path(args.metrics)
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            out.write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
-        except OSError as err:
-            print(f"taskstack replay: cannot write {out}: {err.strerror}", file=sys.stderr)
-            return EXIT_USAGE
+    if not write_metrics(metrics, args.metrics, "taskstack replay"):
+        return EXIT_USAGE
     if args.plots:
         from taskstack.server.sim.plots import write_plots
 

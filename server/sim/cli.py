@@ -14,12 +14,10 @@ live, use ``taskstack serve --preset NAME``).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from pathlib import Path
 
 from taskstack.hlp.settings import Method, Regularization
-from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, positive_float
+from taskstack.server.cli_args import EXIT_OK, EXIT_USAGE, positive_float, write_metrics
 
 
 def add_run_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -95,17 +93,8 @@ def run_headless(args: argparse.Namespace) -> int:
         print(f"taskstack run: {err}", file=sys.stderr)
         return EXIT_USAGE
     metrics = run.metrics.to_json()
-    if args.metrics == "-":
-        json.dump(metrics, sys.stdout, indent=2)
-        sys.stdout.write("\n")
-    elif args.metrics:
-        out = Path(args.metrics)
-        try:
-            out.parent.mkdir(parents=True, exist_ok=True)
-            out.write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
-        except OSError as err:
-            print(f"taskstack run: cannot write {out}: {err.strerror}", file=sys.stderr)
-            return EXIT_USAGE
+    if not write_metrics(metrics, args.metrics, "taskstack run"):
+        return EXIT_USAGE
     if args.plots:
         from taskstack.server.sim.plots import write_plots
 
