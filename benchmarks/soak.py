@@ -155,7 +155,7 @@ def _clients(shared: sc.Shared, args: argparse.Namespace) -> list[threading.Thre
 
 def _soak(args: argparse.Namespace, workdir: Path) -> int:
     out = common.out_dir(args.out)
-    soak_solve.dense_body()  # built before the clock starts (~1 s)
+    soak_solve.dense_body()  # built before the clock starts (it is large)
     proc, api, viser = _start(workdir)
     try:
         options = httpx.get(api + "/api/solver/options", timeout=30).json()

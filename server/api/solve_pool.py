@@ -32,7 +32,7 @@ KILL_GRACE = 0.8  # [s] past its limit a request's worker is killed (504 within 
 SOLVE_TIME_LIMIT = 10.0  # [s] one request, all its documents
 RECYCLE_AFTER = 200  # requests a worker serves before it is replaced
 WORKER_NICE = 10  # solves yield the CPU to the simulation loop
-WORKER_START_LIMIT = 60.0  # [s] a new worker's imports (~1 s; more on a loaded machine)
+WORKER_START_LIMIT = 60.0  # [s] a new worker's imports, with room for a busy host
 
 
 @dataclass(frozen=True)

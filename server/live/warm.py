@@ -3,8 +3,8 @@
 The solver defers slow imports to their first use so that ``taskstack --help`` and one-shot
 solves stay light: SciPy's optimisation and LAPACK wrappers (the ℓ2 step's polish, hqp's
 repair, the kept-basis check) and the compiled kernels. In a live loop that first use falls
-between two steps — importing ``scipy.optimize`` takes ~0.25 s, well over 100 ms between two
-steps. :func:`warm_up` pays these costs at start-up instead, before the heap is settled.
+between two steps — importing ``scipy.optimize`` alone lasts dozens of control periods.
+:func:`warm_up` pays these costs at start-up instead, before the heap is settled.
 """
 
 from __future__ import annotations

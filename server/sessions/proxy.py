@@ -22,7 +22,7 @@ from websockets.exceptions import ConnectionClosed, InvalidHandshake, InvalidURI
 from websockets.typing import Subprotocol
 
 VISER_PREFIX = "viser"
-START_TIMEOUT_S = 60.0  # [s] a child's start on a loaded machine (it is usually a few seconds)
+START_TIMEOUT_S = 60.0  # [s] how long a request waits for its session's child to start
 UPSTREAM_TIMEOUT_S = 60.0  # [s] a reply of the child (its own deadlines are shorter)
 # Hop-by-hop headers (RFC 9110 §7.6.1) and those the proxy sets itself.
 _DROP = frozenset(

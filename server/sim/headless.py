@@ -106,7 +106,6 @@ def run_preset(
     on_step: Callable[[Session, int], None] | None = None,
     label: str | None = None,
     max_wall_s: float | None = None,
-    settle: Callable[[], object] | None = None,
 ) -> HeadlessRun:
     """Simulate ``preset`` for ``duration`` [s] back to back and compute its metrics.
 
@@ -119,8 +118,6 @@ def run_preset(
         label: the ``preset`` field of the metrics (default the preset's name).
         max_wall_s: stop (between steps) once the run took this long [s]; the metrics then
             say ``truncated`` and count the steps done. A single solve is not interrupted.
-        settle: called once the session is built (default: :func:`.heap.settle_heap`; a
-            sweep worker's skips counting the frozen heap, a walk of every frozen object).
 
     Raises:
         SessionError: the scene cannot be simulated.
@@ -130,7 +127,7 @@ def run_preset(
     steps = max(1, round(duration / session.ts))
     session.telemetry = type(session.telemetry)(steps)
     records: list[StepRecord] = []
-    (settle or settle_heap)()  # no full collection of the start-up heap inside a step (heap.py)
+    settle_heap()  # no full collection of the start-up heap inside a step (heap.py)
     t0 = time.perf_counter()
     for k in range(steps):
         if max_wall_s is not None and time.perf_counter() - t0 > max_wall_s:

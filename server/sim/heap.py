@@ -17,15 +17,14 @@ from __future__ import annotations
 import gc
 
 
-def settle_heap() -> int:
+def settle_heap() -> None:
     """Collect everything collectable, then exempt the survivors from later collections.
 
-    Returns:
-        How many objects are now frozen (``gc.get_freeze_count()``).
+    It does not count the frozen objects (``gc.get_freeze_count()`` walks every one of them):
+    a sweep worker settles its heap once per cell.
     """
     gc.collect()
     gc.freeze()
-    return gc.get_freeze_count()
 
 
 __all__ = ["settle_heap"]

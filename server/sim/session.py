@@ -54,7 +54,7 @@ DEFAULT_EXCLUDED_JOINTS = ("turntable",)  # not "arm joints" for the joints-actu
 SOLVE_BUDGET = 0.4  # real time: the whole solve of a step may take this fraction of Ts
 PRIME_BUDGET = 1.0  # real time: a new stack/solver is first solved cold within this × Ts
 # [s] the solve budget's floor: at Ts = 1 ms, 0.4·Ts is below a cold step's pivots; a step's
-# physics and telemetry take ~50 µs, so with the safe stop's share the step still fits in Ts
+# physics and telemetry are a small share of Ts, so with the safe stop's the step fits in Ts
 MIN_SOLVE_TIME = 5e-4
 # real time: a failed step's hard-level LP may take this × Ts more (with the solve's, within Ts)
 SAFE_STOP_BUDGET = 0.4

@@ -2,11 +2,11 @@
 
 A Ray task runs ``chunk`` cells (:func:`.worker.execute_many`) on one CPU, without Ray's retry:
 the runner retries a crashed or timed-out cell once, as on every engine. Chunks spread Ray's
-per-task cost (~1 ms at the driver) for clusters that finish more cells per second than one
-driver dispatches. Ray reuses its worker processes: imports and caches persist between cells.
-At most one task per cluster CPU is in flight, so a task's clock starts about when it runs;
-one past its hard deadline (``chunk`` cells' worth) is cancelled with ``force`` (Ray kills the
-worker) and each of its cells recorded as timed out.
+per-task cost at the driver (docs/ARCHITECTURE.md, Sweeps) for clusters that finish more
+cells per second than one driver dispatches. Ray reuses its worker processes: imports and
+caches persist between cells. At most one task per cluster CPU is in flight, so a task's clock
+starts about when it runs; one past its hard deadline (``chunk`` cells' worth) is cancelled
+with ``force`` (Ray kills the worker) and each of its cells recorded as timed out.
 
 ``local`` starts a Ray instance here with ``workers`` CPUs; ``auto`` joins the cluster of this
 node (``ray start`` ran here); anything else is a ``ray.init`` address (``HEAD:6379``,

@@ -9,7 +9,6 @@ solve-time p95. Column names: ``<metric>`` or ``<metric>.<level|task|status|vari
 
 from __future__ import annotations
 
-import gc
 from typing import Any
 
 import numpy as np
@@ -18,13 +17,6 @@ from taskstack.server.sim.session import EXCEPTION_STATUS, stack_settings
 from taskstack.server.sweep.perturb import cell_preset
 
 OVERRIDES = ("method", "regularization", "qp_backend", "gamma")  # solver axes (as the CLI's)
-
-
-def settle_without_count() -> None:
-    """:func:`taskstack.server.sim.heap.settle_heap` without its count of the frozen objects:
-    counting walks every one of them (~12 ms per cell once a worker holds ~150 000)."""
-    gc.collect()
-    gc.freeze()
 
 
 def _us(values: list[float], q: float) -> float | None:
@@ -83,8 +75,7 @@ def run_scene_cell(cell: dict[str, Any]) -> dict[str, Any]:
     preset = cell_preset(job, axes)
     solver = stack_settings(preset.stack, **{k: axes.get(k) for k in OVERRIDES})
     run = run_preset(preset, duration=axes.get("duration"), solver=solver,
-                     label=str(axes["target"]), max_wall_s=float(job["timeout_s"]),
-                     settle=settle_without_count)  # fmt: skip
+                     label=str(axes["target"]), max_wall_s=float(job["timeout_s"]))  # fmt: skip
     row = metrics_row(run)
     if run.metrics.truncated:
         row["status"] = "timeout"

@@ -459,7 +459,8 @@ _F64 = np.dtype(np.float64)
 
 def _spectral_norm(Q: np.ndarray, identity: bool) -> float:
     """``‖Q‖₂`` of a symmetric ``Q``: 1 for the identity, the largest ``|Q_ii|`` for a diagonal
-    one, else the largest ``|λ|`` (``eigvalsh``; ``norm(Q, 2)``'s SVD took seconds at n = 2000)."""
+    one, else the largest ``|λ|`` (``eigvalsh``, far cheaper than ``norm(Q, 2)``'s SVD at
+    large n)."""
     if identity:
         return 1.0
     d = np.abs(np.diagonal(Q))

@@ -64,7 +64,7 @@ class SolveResult:
     @classmethod
     def _of(cls, **fields: Any) -> SolveResult:
         """The result of ``fields`` (every field but ``extra`` named): what ``__init__`` makes,
-        without its one ``object.__setattr__`` per field (~2 µs of a ~25 µs control solve)."""
+        without its one ``object.__setattr__`` per field (paid on every control step)."""
         if fields.keys() != _FIELDS_BUT_EXTRA:
             raise TypeError(f"SolveResult fields: {sorted(_FIELDS_BUT_EXTRA ^ fields.keys())}")
         obj = object.__new__(cls)

@@ -32,9 +32,8 @@
 # the elbow angle: joint-7 frame at A, |W − S| = 0.4028 m → |q4| = 2.1157 rad > 2.094 (the hard
 # position rows would be infeasible at the start); flange at A, |W − S| = 0.4185 m →
 # |q4| = 2.0713 rad (inside). The authors' iiwa7 (d1 0.34, d3 0.40) and the iiwa14 flange are
-# nearly the same geometry: the re-solved pose is close to the letter's. (Until issue 10 the
-# site at this point was called *_tool and *_flange sat at the joint-7 frame; the tracked
-# point has not changed. *_tool is the tool centre point, = the flange: no tool is mounted.)
+# nearly the same geometry: the re-solved pose is close to the letter's. (*_tool is the tool
+# centre point, = the flange: no tool is mounted.)
 #
 # Start pose: re-solved for the iiwa14 kinematics of tasks/robot/models (the letter's numbers
 # are for iiwa7) by damped least squares from the letter's pose, θ = 0, q7 unchanged: both
@@ -71,9 +70,9 @@ stack:
   robot: dual_iiwa
   variables: [s_left, s_right]
   solver:
-    # The fixed-weight WLP (one LP a step): adaptive WLP's steps of the start transient (3 LPs)
-    # take 0.7–1 ms, over the live solve budget of 0.4·Ts = 0.4 ms (`taskstack bench step --ts
-    # 0.001`), and a step over it applies the safe stop instead: no longer the headless answers.
+    # The fixed-weight WLP (one LP a step): adaptive WLP's start transient solves 3 LPs a step,
+    # over the live solve budget at 1 ms (`taskstack bench step --ts 0.001`), and a step over
+    # it applies the safe stop instead: no longer the headless answers.
     method: wlp
     regularization: l1
     ts: 0.001  # [s] 1 kHz

@@ -1,8 +1,8 @@
 """Compiled row and bound writers of the control loop's task types (numba, cached on disk).
 
-Inside a control step a numpy call costs ~0.3–1 µs however small its arrays (a slice
-assignment ~0.9 µs), and a task's rows took 3–6 of them. Each kernel writes one task's rows
-(or bounds) into the stack's buffers in one call (~0.3 µs of dispatch), with the same
+Inside a control step a numpy call costs about the same however small its arrays, and a
+task's rows took 3–6 of them. Each kernel writes one task's rows (or bounds) into the stack's
+buffers in one call (figures: docs/BENCHMARKS.md, step), with the same
 floating-point operations in the same order as the task's numpy ``write_rows`` /
 ``compute_bounds``, which stay the reference (:class:`~taskstack.stack.build.CompiledStack`
 ``compiled=False``, or ``TASKSTACK_KERNELS=numpy`` as for the solver's kernels): the rows
@@ -44,7 +44,7 @@ def __getattr__(name: str) -> Any:
 
 def warm_up() -> float:
     """Load every kernel from the disk cache, compiling what is not cached yet (the first run
-    on a machine, ~1 s); returns the time it took [s]."""
+    on a machine); returns the time it took [s]."""
     t0 = time.perf_counter()
     from taskstack.stack import _row_kernels
 

@@ -22,8 +22,8 @@ TOL_HARD = 1e-7
 MOVE = np.array([0.1, 0.15, -0.1])  # [m] target moved in the document
 MOVE_LIVE = np.array([-0.15, -0.2, 0.1])  # [m] target moved by Session.set_stack mid-run
 LIVE_STEP = 40  # the new stack is set before this step (t = 0.2 s)
-FOLLOW_AFTER = 2.0  # [s] the tool has caught up with the moving target (measured ~0.5 s)
-FOLLOW_TOL = 2e-3  # [m] tool to the moving target (measured ≤ 3e-4 with feed-forward)
+FOLLOW_AFTER = 2.0  # [s] time the tool is given to catch up with the moving target
+FOLLOW_TOL = 2e-3  # [m] tool to the moving target, its velocity fed forward
 UNREACHABLE = np.array([0.9, 0.0, 0.0])  # [m] target moved out of reach
 UNREACHABLE_RUN = 8.0  # [s] simulated
 ARRIVED = 5e-3  # [m] the tool within this of where it ends: it stopped approaching

@@ -1,12 +1,13 @@
 """Compiled kernels of the solver's hot path, with the numpy code kept as their reference.
 
-A control step's solve is a few dozen short numpy calls of ~1–4 µs each; a kernel does the
+A control step's solve was a few dozen short numpy calls, each costing its dispatch more than
+its arithmetic (figures: docs/BENCHMARKS.md, step); a kernel does the
 same arithmetic in one compiled call (numba, ``@njit(cache=True)``). They compile on their
 first call, once per machine, into numba's disk cache (next to the package, or numba's user
-cache dir when that is read-only); a warm process loads them in ~0.5 s, numba's import
-included. So they load only once asked for — a solver's second call, :func:`warm_up` (the
-live loop, before its first step) — and a one-shot solve (or ``taskstack --help``) never
-imports numba.
+cache dir when that is read-only); a warm process loads them in well under a second,
+numba's import included. So they load only once asked for — a solver's second call,
+:func:`warm_up` (the live loop, before its first step) — and a one-shot solve (or
+``taskstack --help``) never imports numba.
 
 ``TASKSTACK_KERNELS=numpy`` in the environment (or :func:`set_enabled`) runs the numpy code
 instead: the reference ``tests/hlp/test_kernels.py`` holds the kernels against;
@@ -23,7 +24,7 @@ from types import ModuleType
 _CHOICE = os.environ.get("TASKSTACK_KERNELS", "auto").strip().lower()  # auto | numba | numpy
 _enabled = _CHOICE != "numpy"
 _module: ModuleType | None = None
-# Loading costs ~0.5 s (numba's import and the cache), more than a one-shot solve saves: the
+# Loading (numba's import and the cache) costs more than a one-shot solve saves: the
 # kernels are loaded once something asks for them (a Solver's second call, warm_up,
 # set_enabled), or from the first solve on with TASKSTACK_KERNELS=numba.
 _wanted = _CHOICE == "numba"

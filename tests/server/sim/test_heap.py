@@ -32,9 +32,9 @@ def test_cycles_are_collected_and_survivors_frozen(thawed: None) -> None:
     del a, b
     kept = Node()
     assert gone() is not None
-    frozen = settle_heap()
+    settle_heap()
     assert gone() is None  # collected before the freeze: no garbage made permanent
-    assert frozen == gc.get_freeze_count() > 0
+    assert gc.get_freeze_count() > 0
     tracked = {id(o) for o in gc.get_objects()}
     assert id(kept) not in tracked  # frozen: no later collection walks it
     later = Node()
@@ -42,14 +42,27 @@ def test_cycles_are_collected_and_survivors_frozen(thawed: None) -> None:
     assert kept.other is None
 
 
+def test_settling_does_not_count_the_frozen_heap(
+    thawed: None, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Counting walks every frozen object; a sweep worker settles once per cell, so it never
+    counts."""
+
+    def counting() -> int:
+        raise AssertionError("the heap is settled without counting it")
+
+    monkeypatch.setattr(gc, "get_freeze_count", counting)
+    settle_heap()
+
+
 def test_a_headless_run_settles_its_heap_before_the_first_step(
     thawed: None, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     calls: list[int] = []
 
-    def settle() -> int:
+    def settle() -> None:
         calls.append(len(steps))
-        return settle_heap()
+        settle_heap()
 
     steps: list[int] = []
     monkeypatch.setattr(headless, "settle_heap", settle)
