@@ -99,6 +99,7 @@ describe("the playground against a real taskstack serve", { timeout: 120000 }, (
     assert.deepEqual(levels(s3)[1], [other]);
 
     // keyboard alternative: ▼ takes the lone task of level 1 down; the server drops the empty level
+    await page.locator(`${tid("level-1")} ${tid(`task-${other}`)}`).waitFor(); // the page shows s3
     await page.locator(tid(`task-down-${other}`)).click();
     const s4 = await waitFor("the task moved down", async () => {
       const s = await srv.stack();
