@@ -35,6 +35,7 @@ BENCHMARKS: dict[str, Benchmark] = {
     "dt": Benchmark("dt_vs_slp", "letter Fig. 3: duality-trick LP vs SLP, time and LP size"),
     "hotstart": Benchmark("hotstart", "hot-started control loop on a dual-arm-sized stack"),
     "step": Benchmark("step", "one control step of every method on the same dual-arm sequence"),
+    "pivots": Benchmark("kept_pivots", "dual simplex pivots from a refused kept basis, on and off"),
     "highs": Benchmark(
         "highs_options", "HiGHS options for the control loop: run() time, hot-start errors"
     ),
@@ -54,6 +55,12 @@ BENCHMARKS: dict[str, Benchmark] = {
     "mink": Benchmark(
         "mink_levels",
         "mink.solve_ik (weighted) vs the strict mink adapter, dual iiwa",
+        requires=("mink", "qpsolvers"),
+        extra="mink",
+    ),
+    "mink-rows": Benchmark(
+        "mink_rows",
+        "the strict mink adapter's rows: compiled vs mink's own calls, in turns",
         requires=("mink", "qpsolvers"),
         extra="mink",
     ),

@@ -2,10 +2,11 @@
 
 The dual-arm preset's recorded states (:func:`taskstack.benchmarks.step.record_sequence`),
 each step's problem solved by two kept hqp solvers (ℓ2, DAQP) in one process: one as shipped,
-one with :func:`taskstack.hlp.methods.hqp_check.check_or_repair` bypassed for the duration of
-its turns, in alternating blocks of ``--block`` steps so both see the same machine load. Prints
-the median, p90 and max of ``Solver.solve`` and the ratio of the medians; the checked answers'
-verification counts.
+one with the level check bypassed for the duration of its turns
+(:func:`taskstack.hlp.methods.hqp_check.check_or_repair` and ``kkt_holds``; the gradient test
+inside the kernel that measures the answer stays), in alternating blocks of ``--block`` steps
+so both see the same machine load. Prints the median, p90 and max of ``Solver.solve`` and the
+ratio of the medians; the checked answers' verification counts.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 from taskstack.benchmarks import common
 from taskstack.benchmarks import step as step_bench
 from taskstack.hlp.elastic import ElasticLP
-from taskstack.hlp.methods import hqp
+from taskstack.hlp.methods import hqp, hqp_check
 from taskstack.hlp.methods.common import Outcome
 from taskstack.hlp.settings import SolverSettings
 from taskstack.hlp.solver import Solver
@@ -32,8 +33,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     common.add_common_arguments(p)
 
 
-def _unchecked(el: ElasticLP, out: Outcome, *, from_scratch: bool = False) -> Outcome:
+def _unchecked(el: ElasticLP, out: Outcome, **options: object) -> Outcome:
     return out
+
+
+def _holds(*args: object, **options: object) -> bool:
+    return True
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,11 +48,12 @@ def run(args: argparse.Namespace) -> int:
     solvers = {name: Solver(settings=SolverSettings("hqp", "l2")) for name in ("checked", "off")}
     times: dict[str, list[float]] = {name: [] for name in solvers}
     verdicts: Counter[str] = Counter()
-    shipped = hqp.check_or_repair
+    shipped, holds = hqp.check_or_repair, hqp_check.kkt_holds
     try:
         for k0 in range(0, len(states), max(1, args.block)):
             for name, solver in solvers.items():
                 hqp.check_or_repair = shipped if name == "checked" else _unchecked
+                hqp_check.kkt_holds = holds if name == "checked" else _holds
                 for q, qdot, s, t in states[k0 : k0 + args.block]:
                     session.set_state(q, qdot, s, t)
                     problem = stack.fill(session.stack_state())
@@ -57,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
                     if name == "checked":
                         verdicts[r.verification.value if r.verification else r.status.value] += 1
     finally:
-        hqp.check_or_repair = shipped
+        hqp.check_or_repair, hqp_check.kkt_holds = shipped, holds
     rows = []
     for name, ts in times.items():
         us = 1e6 * np.asarray(ts)

@@ -31,7 +31,9 @@ from taskstack.benchmarks.step_targets import (
     relative_rows,
     target_rows,
 )
+from taskstack.hlp import kernels
 from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.methods.wlp_fused import KeptWLPStep
 from taskstack.hlp.result import SolveResult
 from taskstack.hlp.settings import Method, QPBackend, Regularization, SolverSettings
 from taskstack.hlp.solver import Solver
@@ -87,6 +89,7 @@ CONFIGS = (
 )
 WLP_L1 = CONFIGS[0]  # the configuration the targets and the phase breakdown are about
 KEPT_PHASE = "HighsLP.solve, the kept basis answered"  # the phase timer's labels
+FUSED_PHASE = "fused step: refresh, check (pivots), report (KeptWLPStep.solve)"
 _STEP_RECORD = records.step_record
 
 
@@ -104,6 +107,7 @@ class Series:
     cpu: list[float] = field(default_factory=list)
     solves: list[int] = field(default_factory=list)
     statuses: dict[str, int] = field(default_factory=dict)
+    block: int = 1  # steps per turn: the first of each ran after the other configurations
 
     def add(self, rec: StepRecord, cpu_s: float = float("nan")) -> None:
         self.control.append(rec.control_time_s)
@@ -123,9 +127,13 @@ class Series:
                     f"{name}_p99_us": common.percentile(xs, 99) * us,
                     f"{name}_max_us": max(xs, default=float("nan")) * us}  # fmt: skip
 
+        in_turn = [c for i, c in enumerate(self.control) if i % self.block]
         return {
             "config": self.config.label,
             **stats("control", self.control),
+            # the p99 without each turn's first step (colder than any step of a control loop:
+            # the other configurations and mink ran in between)
+            "control_p99_in_turn_us": common.percentile(in_turn, 99) * us,
             **stats("solve", self.solve),
             **stats("solver", self.solver),
             **stats("step", self.step),
@@ -174,7 +182,8 @@ def replay(
                 s.compiled.fill(s.stack_state()), time_limit_s=budget
             )  # primed, as s was
         sessions.append(s)
-    series = [Series(c) for c in configs]
+    series = [Series(c, block=max(1, block)) for c in configs]
+    kernels.warm_up()  # loaded before the first step, as the live loop does (server/live/warm)
     settle_heap()  # as the live loop and the headless run do once they are built
     block = max(1, block)
     chunks = [states[k : k + block] for k in range(0, len(states), block)]
@@ -235,11 +244,13 @@ def phases(states: list, steps: int) -> dict[str, tuple[float, int]]:
     lp = solver.highs_lp
     assert lp is not None  # an LP method
     timers.wrap(stack.robot, "update", "kinematics")
-    timers.wrap(stack, "fill", "kinematics + task rows")
+    timers.wrap(stack, "fill_at", "kinematics + task rows")
     refresh = ElasticLP.refresh  # on the class: a plan the solver compiles anew is timed too
     timers.wrap(ElasticLP, "refresh", "LP refresh (compiled plan)")
     timers.wrap(lp, "load", "HighsLP.load (copies, range checks)")
     timers.wrap(lp, "solve", KEPT_PHASE)
+    fused_solve = KeptWLPStep.solve  # on the class: the solver makes its own on the first call
+    timers.wrap(KeptWLPStep, "solve", FUSED_PHASE)
     timers.wrap(solver, "solve", "Solver.solve (whole)")
     last: list[SolveResult] = []  # the step's result: did the kept basis answer?
     timed_solve = solver.solve
@@ -271,13 +282,18 @@ def phases(states: list, steps: int) -> dict[str, tuple[float, int]]:
         mujoco.mj_step = step_fn
         records.step_record = _STEP_RECORD
         ElasticLP.refresh = refresh  # type: ignore[method-assign]
+        KeptWLPStep.solve = fused_solve  # type: ignore[method-assign]
     n = len(control)
     med = {k: (common.median(v) * 1e6, len(v)) for k, v in timers.samples.items()}
     med["task rows"] = (med["kinematics + task rows"][0] - med["kinematics"][0], n)
     solve = med["Solver.solve (whole)"][0]
-    parts = ("LP refresh (compiled plan)", "HighsLP.load (copies, range checks)", KEPT_PHASE)
-    rest = solve - sum(med[k][0] for k in parts if k in med)
-    med["solve: weights, extraction, result (check answered)"] = (rest, n)
+    fused = med.get(FUSED_PHASE)
+    if fused is not None:
+        med["solve: around the fused step"] = (solve - fused[0], n)
+    else:
+        parts = ("LP refresh (compiled plan)", "HighsLP.load (copies, range checks)", KEPT_PHASE)
+        rest = solve - sum(med[k][0] for k in parts if k in med)
+        med["solve: weights, extraction, result (check answered)"] = (rest, n)
     med["control step (read q → command)"] = (common.median(control) * 1e6, n)
     return med
 

@@ -45,6 +45,8 @@ def relative_rows(by: dict[str, dict[str, Any]], mink_us: float) -> list[dict[st
     wlp, hqp = "wlp-l1", "hqp-l2 (daqp)"
     figures = [(wlp, "control_median_us", "wlp-ℓ1 control step median", TARGET_CONTROL_MEDIAN_X),
                (wlp, "control_p99_us", "wlp-ℓ1 control step p99", TARGET_CONTROL_P99_X),
+               (wlp, "control_p99_in_turn_us", "... p99 of the steps after each turn's first",
+                TARGET_CONTROL_P99_X),
                (wlp, "solve_median_us", "wlp-ℓ1 Solver.solve median", TARGET_SOLVE_MEDIAN_X),
                (hqp, "solve_median_us", "hqp (daqp) Solver.solve median",
                 TARGET_HQP_MEDIAN_X)]  # fmt: skip

@@ -11,6 +11,21 @@ LP_ITERATION_LIMIT = 100_000  # simplex iterations of one HiGHS run
 # The last optimal basis is checked in numpy, densely, for LPs up to this many matrix entries
 # (rows × columns): the control-loop LPs (35 × 76 for the dual arm), not DT's folded LP.
 KEPT_BASIS_MAX_ENTRIES = 20_000
+# A kept basis' basic reduced costs vanish by construction; their residual after the solve
+# may be this much of the largest basic cost (and at least LP_DUAL_FEASIBILITY). Absolute 1e-9
+# refused optimal WLP bases at basic costs ~3e10 (weights) on rounding alone (|g_B| 2e-9–3e-8,
+# ~1e-18 relative; HiGHS confirmed them in 0 iterations).
+KEPT_BASIS_RESIDUAL_REL = 1e-14
+# Dual simplex pivots from a kept basis the check refused (tasks/hlp/kernels/_pivots.py): the
+# Harris ratio test lets a reduced cost cross its sign by at most this (half the dual
+# feasibility tolerance, so no pivot leaves a sign the check refuses); a smaller |pivot| never
+# enters; at most this many pivots per row of the LP before HiGHS takes over
+KEPT_PIVOT_HARRIS = 0.5 * LP_DUAL_FEASIBILITY
+KEPT_PIVOT_MIN = 1e-9
+KEPT_PIVOTS_PER_ROW = 2
+# A pivoted answer's objective against a cold HiGHS solve's, relative to 1 + |f| (two optimal
+# vertices of one LP, rounding apart)
+KEPT_PIVOT_OBJECTIVE = 1e-7
 LP_UNSCALED_MAX = 1e3  # HiGHS runs unscaled when no |coefficient| or finite |bound| is larger
 QP_EPS_ABS = 1e-9  # ProxSuite eps_abs (measured: at 1e-6 it drifted to wrong priorities)
 QP_EPS_REL = 0.0  # ProxSuite eps_rel
@@ -168,6 +183,10 @@ HQP_CHECK_STATIONARITY = 1e-9
 # ... plus the gradient a residual error of this distance [x units] leaves (levels met to
 # rounding have no relative gradient to speak of); 1e-8 let two wrong answers pass
 HQP_CHECK_FLOOR = 1e-11
+# The compiled check's search for signed multipliers solves its subsets by a Cholesky factor of
+# the Gram matrix; a pivot under this × the largest diagonal (dependent rows) takes the SVD
+# instead. It only steers the search: a verdict is the λ found, checked on the slack above.
+HQP_CHECK_PIVOT = 1e-12
 # The second judge (tasks/hlp/lexls_judge.py): a candidate point dominates an answer only if it
 # meets the hard level to this (unit rows; box in x units)
 HQP_JUDGE_HARD = 1e-7
@@ -183,3 +202,8 @@ STACK_KERNEL_ROWS = 1e-14
 # and products, and the reported violations, sum in another order than LAPACK and BLAS, so x,
 # duals and violations agree to this, relative to 1 + the largest magnitude
 KERNEL_MATCH_RELATIVE = 1e-9
+# The strict mink adapter's compiled rows (tasks/integrations/_mink_kernels.py) against mink's
+# compute_jacobian and collision rows, per entry, relative to 1 + the largest |entry|: the
+# errors, limit bounds and posture and joint-limit rows are bit for bit, the frame and collision
+# Jacobians' products sum in another order than numpy's matmul
+MINK_ROWS_RELATIVE = 1e-12

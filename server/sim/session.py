@@ -407,7 +407,7 @@ class Session:
         v.setflags(write=False)
         problem, res, message = None, None, ""
         try:
-            problem = plan.stack.fill(StackState(q, self._qdot_prev, self._s, self._t))
+            problem = plan.stack.fill_at(q, self._qdot_prev, self._s, self._t)
             res = self.solver.solve(problem)
         except Exception as err:  # never let the loop die
             message = f"{type(err).__name__}: {err}"

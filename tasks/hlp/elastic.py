@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 from taskstack.hlp import kernels
+from taskstack.hlp.elastic_compiled import refresh_compiled
+from taskstack.hlp.elastic_fused import FusedRefresh, kernel_layout
 from taskstack.hlp.elastic_structure import REGULARIZATION_LEVEL, ElasticStructure, LevelBlock
 from taskstack.hlp.hard import HardInfeasible, crossing, zero_row_conflict
 from taskstack.hlp.model import LinearModel, RowwiseLP
@@ -24,7 +26,7 @@ from taskstack.tolerances import ZERO_ROW_NORM
 __all__ = ["REGULARIZATION_LEVEL", "ElasticLP", "HardInfeasible", "LevelBlock", "kernel_layout"]
 
 
-class ElasticLP(ElasticStructure):
+class ElasticLP(FusedRefresh, ElasticStructure):
     """The compiled elastic LP of a hierarchical problem, refreshed in place per step.
 
     The LP's layout is :mod:`taskstack.hlp.elastic_structure`'s. :meth:`refresh` returns
@@ -70,6 +72,7 @@ class ElasticLP(ElasticStructure):
         self._Q_identity = self.Q is not None and l2_Q is None  # ½xᵀQx is ½‖x‖²: one dot
         # ‖Q‖₂: the ℓ2 term's gradient bound per unit of x, fixed with the plan.
         self.Q_norm = 0.0 if self.Q is None else _spectral_norm(self.Q, self._Q_identity)
+        self._fused = None  # FusedRefresh's arrays, made on first use
         self._compile(problem, grow_from)
         if not self.refresh(problem, rate_bounds):  # pragma: no cover - compiled from it
             raise AssertionError("a problem does not fit the structure compiled from it")
@@ -93,8 +96,6 @@ class ElasticLP(ElasticStructure):
             or tuple(lv.rows.A.shape[0] for lv in levels) != self.level_sizes
         ):  # fmt: skip
             return False
-        if self._off_h.size and np.count_nonzero(A_h.reshape(-1).take(self._off_h)):
-            return False
         mp = self._mp
         soft = problem.stacked
         if soft is None or soft.m != mp:
@@ -103,6 +104,13 @@ class ElasticLP(ElasticStructure):
                 np.concatenate([lv.rows.A for lv in levels], axis=0, out=soft.A)
                 np.concatenate([lv.rows.lb for lv in levels], out=soft.lb)
                 np.concatenate([lv.rows.ub for lv in levels], out=soft.ub)
+        # Without the LP's numbers (hqp): one compiled call where nothing unusual happens.
+        if not self.lp_values and mp and refresh_compiled(self, problem, soft, rate_bounds):
+            self._soft = soft
+            self._refreshed(problem)
+            return True
+        if self._off_h.size and np.count_nonzero(A_h.reshape(-1).take(self._off_h)):
+            return False
         # Without the LP's numbers (hqp) the soft rows' pattern is never read: not checked.
         kern = kernels.compiled() if mp and self.lp_values and kernel_layout(soft) else None
         fit = 0
@@ -130,13 +138,17 @@ class ElasticLP(ElasticStructure):
             self._soft_stats(nrm, np.add.reduceat(nrm, self._seg_start).tolist(), mins.tolist())
         elif mp:
             self._refresh_soft(soft)
+        self._refreshed(problem)
+        return True
+
+    def _refreshed(self, problem: HierarchicalProblem) -> None:
+        """What a refresh keeps besides the numbers: the problem, its level names and γ."""
         if problem is not self.problem:
-            for b, lv in zip(self.blocks, levels, strict=False):
+            for b, lv in zip(self.blocks, problem.levels, strict=False):
                 b.name, b.gamma = lv.name, lv.gamma
             self.problem = problem
         self._dense: LinearModel | None = None
         self._hard_dense: Rows | None = None
-        return True
 
     def _fold(self, problem: HierarchicalProblem, rate_bounds: RateBounds | None) -> None:
         """Box ∩ rate box ∩ singleton hard rows: the column bounds of x."""
@@ -311,6 +323,10 @@ class ElasticLP(ElasticStructure):
         return RowwiseLP(c, self._col_lb, self._col_ub, self._row_lb, self._row_ub,
                          self._starts, self._index, self._values)  # fmt: skip
 
+    def csr(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(starts, index, values)`` of the row-wise matrix (shared arrays: do not write)."""
+        return self._starts, self._index, self._values
+
     def entries(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(values, row, column)`` of every stored entry (shared arrays: do not write)."""
         return self._values, self._entry_row, self._index
@@ -444,17 +460,6 @@ class ElasticLP(ElasticStructure):
 
 
 _ALL = np.ones(0, dtype=np.bool_)  # the kernel's ``keep`` when every row is kept (unread)
-
-
-def kernel_layout(rows: Rows) -> bool:
-    """``rows`` in the layout the kernels were compiled for (C-contiguous float64): another
-    one would compile anew, seconds in the middle of a loop, so it takes the numpy path."""
-    A, lb, ub = rows
-    return (A.flags.c_contiguous and lb.flags.c_contiguous and ub.flags.c_contiguous
-            and A.dtype == _F64 and lb.dtype == _F64 and ub.dtype == _F64)  # fmt: skip
-
-
-_F64 = np.dtype(np.float64)
 
 
 def _spectral_norm(Q: np.ndarray, identity: bool) -> float:

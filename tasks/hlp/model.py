@@ -100,3 +100,6 @@ class BackendSolution(NamedTuple):
     solver_time_s: float  # [s] time inside the solver's run call (or the kept-basis check)
     message: str = ""
     kept_basis: bool = False  # answered by the last basis, checked optimal (no HiGHS run)
+    # answered by dual simplex pivots from the last basis, then checked optimal (no HiGHS run;
+    # kept_basis is True too, iterations counts the pivots)
+    kept_pivots: bool = False

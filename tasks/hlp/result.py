@@ -71,6 +71,67 @@ class SolveResult:
         obj.__dict__.update(fields, extra={})
         return obj
 
+    @classmethod
+    def _kept_basis_answer(
+        cls,
+        labels: tuple[str, str],
+        x: np.ndarray | None,
+        level_names: tuple[str, ...],
+        violations: tuple[float, ...],
+        hard_violation: float,
+        solver_time_s: float,
+        wall_time_s: float,
+        weights: tuple[float, ...],
+        gammas: tuple[float, ...],
+        lp_size: tuple[int, int, int],
+        verification: Verification | None = None,
+        iterations: int = 0,
+    ) -> SolveResult:
+        """An optimal result of one weighted LP solve answered by the kept basis (``labels``:
+        method, regularisation; ``verification``: adaptive WLP's, its checks proved by that
+        basis; ``iterations``: pivots from it): what :meth:`_of` makes of it, without its
+        keyword dict."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(
+            status=Status.OPTIMAL, method=labels[0], regularization=labels[1], x=x,
+            level_names=level_names, violations=violations, hard_violation=hard_violation,
+            solves=1, iterations=iterations, solver_time_s=solver_time_s, wall_time_s=wall_time_s,
+            weights=weights, gammas=gammas, verification=verification, infeasible_rows=(),
+            lp_size=lp_size, message="", kept_basis_solves=1, extra={},
+        )  # fmt: skip
+        return obj
+
+    @classmethod
+    def _measured_answer(
+        cls,
+        labels: tuple[str, str],
+        x: np.ndarray,
+        level_names: tuple[str, ...],
+        violations: tuple[float, ...],
+        hard_violation: float,
+        solves: int,
+        iterations: int,
+        solver_time_s: float,
+        wall_time_s: float,
+        verification: Verification | None,
+        lp_size: tuple[int, int, int] | None,
+        message: str,
+        kept_basis_solves: int,
+    ) -> SolveResult:
+        """An optimal result whose violations the method measured at ``x`` itself (hqp's
+        kernel; ``labels``: method, regularisation): what :meth:`_of` makes of it, without
+        its keyword dict."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(
+            status=Status.OPTIMAL, method=labels[0], regularization=labels[1], x=x,
+            level_names=level_names, violations=violations, hard_violation=hard_violation,
+            solves=solves, iterations=iterations, solver_time_s=solver_time_s,
+            wall_time_s=wall_time_s, weights=None, gammas=None, verification=verification,
+            infeasible_rows=(), lp_size=lp_size, message=message,
+            kept_basis_solves=kept_basis_solves, extra={},
+        )  # fmt: skip
+        return obj
+
     @property
     def ok(self) -> bool:
         return self.status == Status.OPTIMAL

@@ -31,9 +31,10 @@ from taskstack.hlp.methods.dt import DualityTrickLP
 from taskstack.hlp.methods.hqp import LexLeastSquares
 from taskstack.hlp.methods.slp import SequentialLP
 from taskstack.hlp.methods.wlp import WeightedLP
+from taskstack.hlp.methods.wlp_fused import ANSWERED, REFRESHED, UNTOUCHED, KeptWLPStep
 from taskstack.hlp.model import BackendStatus
 from taskstack.hlp.problem import HierarchicalProblem
-from taskstack.hlp.result import SolveResult, Status
+from taskstack.hlp.result import SolveResult, Status, Verification
 from taskstack.hlp.rows import RowRef
 from taskstack.hlp.settings import Method, QPBackend, RateBounds, Regularization, SolverSettings
 from taskstack.hlp.weights import DEFAULT_ADAPTIVE_GAMMA0, DEFAULT_GAMMA
@@ -156,6 +157,14 @@ class Solver:
         self._impl: MethodImplementation = (
             build(settings, adaptive_pin, kept_basis) if implementation is None else implementation
         )
+        self._fused: KeptWLPStep | None = None
+        # A fixed-γ WLP without ℓ2 takes the fused kept-basis step when it applies; so does
+        # adaptive WLP, when that basis also proves every level check.
+        self._fusable = (
+            isinstance(self._impl, (WeightedLP, AdaptiveWLP))
+            and self.l2_Q is None
+            and (self.regularization != Regularization.L2)
+        )
 
     @classmethod
     def from_settings(cls, settings: SolverSettings, **options: Any) -> Solver:
@@ -200,10 +209,19 @@ class Solver:
             if self._calls == 2:
                 kernels.want()
         budget = self.time_limit_s if time_limit_s is None else time_limit_s
-        tally = Tally(deadline=None if budget is None else t0 + budget)
         names = self._level_names(problem)
+        el = None
+        if self._fusable and (budget is None or budget > 0.0) and kernels.compiled() is not None:
+            deadline = None if budget is None else t0 + budget
+            done = self._kept_step(problem, rate_bounds, deadline)
+            if done == ANSWERED:
+                return self._kept_report(names, t0)
+            if done == REFRESHED:
+                el = self._plan
+        tally = Tally(deadline=None if budget is None else t0 + budget)
         try:
-            el = self._refresh(problem, rate_bounds)
+            if el is None:
+                el = self._refresh(problem, rate_bounds)
         except HardInfeasible as err:
             out = Outcome(BackendStatus.INFEASIBLE, None, str(err))
             return self._report(problem, names, out, tally, t0, rows=err.rows)
@@ -227,6 +245,37 @@ class Solver:
                 note = "the hard level is feasible: numerical failure"
                 out = out._replace(status=BackendStatus.ERROR, message=f"{out.message} ({note})")
         return self._report(problem, names, out, tally, t0, rows=rows, el=el)
+
+    def _kept_step(
+        self, problem: HierarchicalProblem, rate_bounds: RateBounds | None, deadline: float | None
+    ) -> int:
+        """The fused kept-basis step of a fixed-γ WLP (:mod:`.methods.wlp_fused`): what it did."""
+        plan, impl = self._plan, self._impl
+        if plan is None or not isinstance(impl, (WeightedLP, AdaptiveWLP)):
+            return UNTOUCHED
+        fused = self._fused
+        if fused is None or fused.el is not plan:
+            fused = self._fused = KeptWLPStep(plan, impl.lp,
+                                              proofs=isinstance(impl, AdaptiveWLP))  # fmt: skip
+        try:
+            done = fused.solve(impl.level_gammas(plan), problem, rate_bounds, deadline)
+        except Exception:  # (HardInfeasible, a kernel raising): the unfused path reports it
+            return UNTOUCHED
+        if done == ANSWERED and isinstance(impl, AdaptiveWLP):  # its checks proved there
+            impl.basis_proofs += fused.proved
+        return done
+
+    def _kept_report(self, names: tuple[str, ...], t0: float) -> SolveResult:
+        """:meth:`_report` of a step the fused kernel answered (its figures computed there)."""
+        plan, impl, fused = self._plan, self._impl, self._fused
+        assert plan is not None and isinstance(impl, (WeightedLP, AdaptiveWLP))
+        assert fused is not None
+        verified = Verification.VERIFIED if isinstance(impl, AdaptiveWLP) else None
+        return SolveResult._kept_basis_answer(
+            self._labels, fused.x, names, tuple(fused.violations), fused.hard_violation,
+            fused.solver_time_s, time.perf_counter() - t0, fused.weights,
+            tuple(impl.level_gammas(plan).tolist()), plan.lp_size, verified, fused.iterations,
+        )  # fmt: skip
 
     def _level_names(self, problem: HierarchicalProblem) -> tuple[str, ...]:
         """The result's level names (regularisation last), kept for the last problem object
@@ -264,6 +313,14 @@ class Solver:
         el: ElasticLP | None = None,
     ) -> SolveResult:
         x = out.x if out.status == BackendStatus.OPTIMAL else None
+        if (x is not None and out.violations is not None and out.hard_violation is not None
+                and out.weights is None and out.gammas is None):  # fmt: skip
+            # the method measured the report at its (finite) x already (hqp's kernel)
+            return SolveResult._measured_answer(
+                self._labels, x, names, out.violations, out.hard_violation, tally.solves,
+                tally.iterations, tally.solver_time_s, time.perf_counter() - t0,
+                out.verification, tally.lp_size, out.message, tally.kept_basis,
+            )  # fmt: skip
         # The elastic LP holds every level's rows already: one pass (one compiled call).
         kept = None if x is None or el is None else el.report_values(x, out.hard_violation is None)
         if x is not None and (

@@ -172,6 +172,9 @@ class LevelStack(abc.ABC):
         self._plans: dict[int, _Plan] = {}  # id(task) → its row plan (the stack holds the task)
         self._frame: _Frame | None = None  # solve's kept buffers, for the last block sizes
         self._terms: dict[Hashable, tuple[Any, Any]] = {}  # this call's, by _share_key
+        self._tasks: tuple[Any, ...] = tuple(t for lv in self.levels for t in lv)  # flat
+        # id(limit) → (what its rows depend on, the rows) for limits a subclass keeps
+        self._kept_rows: dict[int, tuple[tuple[Any, ...], tuple[np.ndarray, np.ndarray]]] = {}
 
     # --------------------------------------------------------- what a subclass reads
     @abc.abstractmethod
@@ -303,9 +306,19 @@ class LevelStack(abc.ABC):
 
     # ----------------------------------------------------------------------- rows
     def _soft_blocks(self, configuration: Any) -> list[_TaskRows]:
-        """Every task's rows, level after level."""
+        """Every task's ``(J, −αe)`` with the rows to keep and their scale (the weighting's),
+        level after level."""
         self._terms.clear()  # a new call: errors and Jacobians at this configuration
-        return [self._task_rows(task, configuration) for lv in self.levels for task in lv]
+        plans, term = self._plans, self._task_term
+        out: list[_TaskRows] = []
+        for task in self._tasks:
+            J, b, c, weighted = term(task, configuration)
+            plan = plans.get(id(task))
+            if plan is None or plan[1] != weighted or plan[0] != c.tobytes():
+                plan = self._plan(task, c, weighted)
+            m = plan[4]
+            out.append((J, b, plan[2], plan[3], b.shape[0] if m is None else m))
+        return out
 
     def _error_and_jacobian(self, task: Any, configuration: Any) -> tuple[Any, Any]:
         """``task.compute_error`` and ``task.compute_jacobian`` at ``configuration``, computed
@@ -319,12 +332,6 @@ class LevelStack(abc.ABC):
             if key is not None:
                 self._terms[key] = terms
         return terms
-
-    def _task_rows(self, task: Any, configuration: Any) -> _TaskRows:
-        """A task's ``(J, −αe)`` with the rows to keep and their scale (the weighting's)."""
-        J, b, c, weighted = self._task_term(task, configuration)
-        _, _, keep, scale, m = self._plan(task, c, weighted)
-        return J, b, keep, scale, b.shape[0] if m is None else m
 
     def _fill(self, configuration: Any, dt: float) -> HierarchicalProblem:
         """:meth:`build` written into kept buffers: the same problem object every call while

@@ -17,7 +17,7 @@ Decision variable, rows, units and refused tasks: :class:`StrictIK`.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +30,7 @@ except ImportError as err:  # pragma: no cover - exercised without the extra onl
     ) from err
 
 from taskstack import Method, Regularization, Solver
+from taskstack.hlp import kernels
 from taskstack.integrations._levels import (
     IKSolution,
     LevelStack,
@@ -39,7 +40,19 @@ from taskstack.integrations._levels import (
     cost_vector,
 )
 
+if TYPE_CHECKING:
+    from taskstack.integrations._mink_rows import FastRows
+
 __all__ = ["IKSolution", "StrictIK", "build_ik_levels", "solve_ik_levels"]
+
+
+def _fast_rows(stack: LevelStack, configuration: Any) -> FastRows | None:
+    """The compiled rows of the stack's covered tasks and limits, or None (none covered)."""
+    from taskstack.integrations._mink_rows import FastRows
+
+    fast = FastRows(stack, configuration)
+    return fast if fast.covered else None
+
 
 # mink tasks whose compute_qp_residual (diag(c)·J, −diag(c)·α·e) shares the frame transform
 # between error and Jacobian and is faster than calling both (measured: AxisAlignTask 19 vs
@@ -72,8 +85,14 @@ class StrictIK(LevelStack):
     Tasks that are not :class:`mink.Task` (e.g. ``KineticEnergyRegularizationTask``, only a
     quadratic objective) have no rows and are refused.
 
-    Keep one per task stack in a control loop (targets and costs may change between calls;
-    the tasks, levels and limits should not).
+    From the second call on one configuration (with the solver's compiled kernels on, the
+    default), the rows of the exact types ``FrameTask``, ``PostureTask``, ``ConfigurationLimit``,
+    ``VelocityLimit`` and ``CollisionAvoidanceLimit`` (hinge and slide joints) and the limit check
+    are computed in one compiled call from the same MuJoCo data, the same maths
+    (:mod:`taskstack.integrations._mink_rows`); every other task and limit goes through mink's
+    calls. The model and the limits' constants are read once: keep one per task stack in a
+    control loop (targets, gains and costs may change between calls; the tasks, levels and limits
+    should not).
 
     Args:
         levels: lists of mink ``Task`` objects, highest priority first.
@@ -96,6 +115,41 @@ class StrictIK(LevelStack):
             sol = ik.solve(configuration, dt)
             configuration.integrate_inplace(sol.v, dt)
     """
+
+    # (the configuration's MjData, its FastRows: False until the second call — a one-shot
+    # solve loads no numba —, None when none of the tasks and limits is covered)
+    _fast: tuple[Any, FastRows | bool | None] | None = None
+    _rows: FastRows | None = None  # the fast rows of this solve (set by its limit check)
+    _safety_break: bool = False
+
+    def _rows_for(self, configuration: Any) -> FastRows | None:
+        """The compiled rows for ``configuration`` (None: mink's path), from the second call
+        on one ``MjData``, with the solver's kernels on."""
+        data = configuration.data
+        fast = self._fast
+        if fast is None or fast[0] is not data:
+            self._fast = (data, False)
+            return None
+        if not kernels.enabled():
+            return None
+        rows = fast[1]
+        if rows is False:
+            rows = _fast_rows(self, configuration)
+            self._fast = (data, rows)
+        return rows or None  # type: ignore[return-value]
+
+    def _check_limits(self, configuration: Any, safety_break: bool) -> None:
+        # solve checks the limits, then fills the rows: the fast rows check in their kernel
+        self._rows = self._rows_for(configuration)
+        if self._rows is None:
+            configuration.check_limits(safety_break=safety_break)
+        self._safety_break = safety_break
+
+    def _fill(self, configuration: Any, dt: float) -> Any:
+        rows, self._rows = self._rows, None
+        if rows is None:
+            return super()._fill(configuration, dt)
+        return rows.fill(configuration, dt, self._safety_break)
 
     def _check_task(self, task: Any, where: str) -> None:
         if not isinstance(task, mink.Task):
@@ -124,6 +178,26 @@ class StrictIK(LevelStack):
     def _limit_rows(
         self, limit: Any, configuration: Any, dt: float
     ) -> tuple[np.ndarray, np.ndarray] | None:
+        if type(limit) is mink.VelocityLimit:
+            # Its rows depend on dt and its limits only (not on the configuration): mink's,
+            # kept while those hold (the arrays are read, never written).
+            P, limits = limit.projection_matrix, limit.limit.tobytes()
+            hit = self._kept_rows.get(id(limit))
+            if hit is not None:
+                (P0, dt0, limits0), rows = hit
+                if P0 is P and dt0 == dt and limits0 == limits:
+                    return rows
+            rows = self._mink_rows(limit, configuration, dt)
+            if rows is not None:
+                self._kept_rows[id(limit)] = ((P, dt, limits), rows)
+            return rows
+        return self._mink_rows(limit, configuration, dt)
+
+    @staticmethod
+    def _mink_rows(
+        limit: Any, configuration: Any, dt: float
+    ) -> tuple[np.ndarray, np.ndarray] | None:
+        """The limit's own ``compute_qp_inequalities`` as ``(G, h)``, or None if inactive."""
         c = limit.compute_qp_inequalities(configuration, dt)
         if c.inactive:
             return None
@@ -135,9 +209,6 @@ class StrictIK(LevelStack):
 
     def _nv(self, configuration: Any) -> int:
         return int(configuration.model.nv)
-
-    def _check_limits(self, configuration: Any, safety_break: bool) -> None:
-        configuration.check_limits(safety_break=safety_break)
 
 
 def build_ik_levels(

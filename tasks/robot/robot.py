@@ -128,6 +128,7 @@ class Robot:
         self._jac_cache: dict[int, np.ndarray] = {}
         self._pos_cache: dict[int, np.ndarray] = {}
         self._oMf = self.data.oMf  # the placements' vector, kept (its lookup is a bound call)
+        self._q_shape = (int(model.nq),)
         self.q: np.ndarray = pin.neutral(model)
         self.update(self.q)
 
@@ -232,17 +233,18 @@ class Robot:
     def update(self, q: np.ndarray) -> None:
         """Forward kinematics, joint Jacobians and frame placements at ``q`` (once per step)."""
         q = np.asarray(q, dtype=float)
-        if q.shape != (self.model.nq,):
+        if q.shape != self._q_shape:  # (kept: the model's nq is a bound attribute)
             raise ValueError(f"q has shape {q.shape}, expected ({self.model.nq},)")
-        self.q = q.copy()
+        self.q = q = q.copy()
         # The same bits: the data already hold this configuration (only update writes them).
         # (A bytes comparison: np.array_equal costs 2.6 µs, twice a step.)
         bits = q.tobytes()
         if bits == self._q_data:
             return
         self._q_data = bits  # private: robot.q may be written by a caller
-        pin.computeJointJacobians(self.model, self.data, self.q)  # includes forward kinematics
-        pin.updateFramePlacements(self.model, self.data)
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, q)  # includes forward kinematics
+        pin.updateFramePlacements(model, data)
         self._jac_cache.clear()
         self._pos_cache.clear()
 
@@ -256,6 +258,32 @@ class Robot:
             p.setflags(write=False)
             self._pos_cache[fid] = p
         return p
+
+    def frame_position_view(self, name: str | int) -> np.ndarray:
+        """Origin of a frame [m] as a read-only view into Pinocchio's data: it follows every
+        :meth:`update` with no copy (what a compiled fill keeps and reads each step)."""
+        fid = name if isinstance(name, int) else self.frame_id(name)
+        view = self._oMf[fid].translation.view()  # data.oMf is never reallocated
+        view.setflags(write=False)
+        return view
+
+    def joint_jacobians_view(self) -> np.ndarray:
+        """Pinocchio's joint Jacobians (6×nv, world frame at the origin, linear rows first) as
+        a read-only view into its data: they follow every :meth:`update` with no copy."""
+        view = self.data.J.view()
+        view.setflags(write=False)
+        return view
+
+    def frame_support(self, name: str | int) -> np.ndarray:
+        """1 on the velocity columns that move a frame (its parent joint and the joints
+        before it), 0 on the others (nv,)."""
+        fid = name if isinstance(name, int) else self.frame_id(name)
+        mask = np.zeros(self.nv, dtype=np.intp)
+        for jid in self.model.supports[self.model.frames[fid].parentJoint]:
+            joint = self.model.joints[jid]
+            if jid > 0:
+                mask[joint.idx_v : joint.idx_v + joint.nv] = 1
+        return mask
 
     def frame_rotation(self, name: str | int) -> np.ndarray:
         """Rotation world ← frame (3×3), at the last :meth:`update`."""

@@ -17,6 +17,7 @@ units; pass ``normalize=True`` to :meth:`CompiledStack.problem` for the letter's
 from __future__ import annotations
 
 import itertools
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -24,8 +25,9 @@ import numpy as np
 from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
 from taskstack.robot.robot import Robot
 from taskstack.stack import kernels
-from taskstack.stack.context import Context, Pose, StackState, VariableLayout
+from taskstack.stack.context import Context, Pose, StackState, VariableLayout, step_values
 from taskstack.stack.document import StackDocument
+from taskstack.stack.fused import FusedFill
 from taskstack.stack.joint_acceleration_limit import JointAccelerationLimitTask
 from taskstack.stack.normalize import normalize_problem
 from taskstack.stack.task import Task
@@ -156,16 +158,44 @@ class CompiledStack:
         for t, sl in zip(self._bound_tasks, self._bound_slices, strict=True):
             for k, pos in enumerate(range(sl.start, sl.stop)):
                 self._column_entries[int(self._bound_cols[pos])].append((t, k, pos))
-        self.last_state: StackState | None = None  # the state of the last problem built
+        # the state of the last problem built (or its fields, from fill_at: made on demand)
+        self._last_state: StackState | tuple | None = None
         levels, start = [], 0
         for lvl in self.levels:
             sl = slice(start, start + lvl.m)
             levels.append(Level(lvl.name, self._soft.view(sl), lvl.gamma))
             start += lvl.m
+        self.refresh()
         self._filled = HierarchicalProblem(
             n=n, levels=tuple(levels), hard=self._hard_rows.rows, x_lb=self._lo, x_ub=self._hi,
             stacked=self._soft.rows,
         )  # fmt: skip
+
+    def refresh(self) -> None:
+        """Read the tasks' parameters again into the fused fill's tables (built at compile):
+        needed only after changing a compiled task in place, which no edit does (an edit
+        compiles a new stack)."""
+        self._fused: FusedFill | None = None
+        if self.compiled:  # the common task types in one kernel call, the others by their own
+            soft = [(t, sl.start) for t, sl in zip(self._soft.tasks, self._soft.slices,
+                                                   strict=True)]  # fmt: skip
+            self._fused = FusedFill.build(self.robot, self.layout.nv, self.ts, self._bound_tasks,
+                                          soft)  # fmt: skip
+            if self._fused is not None:
+                self._fused.bind(self._bound_cols, self._bound_lo, self._bound_hi, self._lo,
+                                 self._hi, *self._soft.rows)  # fmt: skip
+        rest = {id(t) for t in self._fused.rest} if self._fused is not None else set()
+        self._rest_writes = [w for t, w in zip(self._soft.tasks, self._soft._writes, strict=True)
+                             if id(t) in rest]  # fmt: skip
+        self._with_context = bool(self._rest_writes or self._hard_rows.tasks)
+
+    @property
+    def last_state(self) -> StackState | None:
+        """The state of the last problem built (None before the first)."""
+        state = self._last_state
+        if isinstance(state, tuple):
+            state = self._last_state = StackState(*state)
+        return state
 
     @property
     def n(self) -> int:
@@ -217,7 +247,7 @@ class CompiledStack:
 
     def context(self, state: StackState, anchors: dict[str, Pose] | None = None) -> Context:
         """Update the robot at ``state.q`` (once) and return the step's context."""
-        self.last_state = state
+        self._last_state = state
         return Context.create(self.robot, self.layout, state, self.ts, anchors)
 
     def rows_at(self, ctx: Context) -> tuple[Rows, list[Rows]]:
@@ -245,6 +275,10 @@ class CompiledStack:
 
         The same object every call, valid until the next call: hand it to a kept ``Solver``.
         """
+        if self._fused is not None:
+            problem = self.fill_at(state.q, state.qdot_prev, state.s, state.t)
+            self._last_state = state
+            return problem
         ctx = self.context(state)
         lo, hi, b_lo, b_hi = self._lo, self._hi, self._bound_lo, self._bound_hi
         for write, task_lo, task_hi in self._bound_writes:
@@ -258,6 +292,27 @@ class CompiledStack:
             np.minimum.at(hi, self._bound_cols, b_hi)
         self._hard_rows.fill(ctx)
         self._soft.fill(ctx)
+        return self._filled
+
+    def fill_at(self, q: np.ndarray, qdot_prev: np.ndarray | None, s: Mapping[str, float],
+                t: float) -> HierarchicalProblem:  # fmt: skip
+        """:meth:`fill` at ``StackState(q, qdot_prev, s, t)``, without making the state object
+        on the control loop's path (:attr:`last_state` makes it when asked)."""
+        fused = self._fused
+        if fused is None:
+            return self.fill(StackState(q, qdot_prev, s, t))
+        self._last_state = (q, qdot_prev, s, t)
+        robot, layout = self.robot, self.layout
+        robot.update(q)
+        qdot, s_values = step_values(layout, qdot_prev, s)
+        t = float(t)
+        fused.run(robot.q, qdot, s_values, t)
+        if self._with_context:
+            # the tasks the kernel leaves to their writers see the step's context
+            ctx = Context(robot, robot.q, qdot, s_values, float(self.ts), layout, {}, t)
+            for write, A, lb, ub in self._rest_writes:
+                write(ctx, A, lb, ub)
+            self._hard_rows.fill(ctx)
         return self._filled
 
     def hard_violation(self, x: np.ndarray) -> float:

@@ -10,6 +10,7 @@ returns their rates ``ṡ_i`` and the caller integrates ``s ← s + ṡ·Ts`` li
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import NamedTuple
@@ -41,6 +42,11 @@ class VariableLayout:
     def n(self) -> int:
         """Length of the decision vector."""
         return self.nv + len(self.extra)
+
+    @functools.cached_property
+    def extra_names(self) -> frozenset[str]:
+        """The extra variables' names as a set."""
+        return frozenset(self.extra)
 
     @property
     def joints(self) -> slice:
@@ -122,16 +128,7 @@ class Context:
     ) -> Context:
         """Update ``robot`` at ``state.q`` and wrap the step's state."""
         robot.update(state.q)
-        nv = layout.nv
-        qdot_prev = (
-            np.zeros(nv) if state.qdot_prev is None else np.asarray(state.qdot_prev, dtype=float)
-        )
-        if qdot_prev.shape != (nv,):
-            raise ValueError(f"qdot_prev has shape {qdot_prev.shape}, expected ({nv},)")
-        unknown = state.s.keys() - layout.extra
-        if unknown:
-            raise UnknownVariableError(sorted(unknown)[0], layout.extra)
-        s = np.array([float(state.s.get(k, 0.0)) for k in layout.extra])
+        qdot_prev, s = step_values(layout, state.qdot_prev, state.s)
         return Context(robot, robot.q, qdot_prev, s, float(ts), layout, dict(anchors or {}),
                        float(state.t))  # fmt: skip
 
@@ -147,3 +144,25 @@ class Context:
         """Anchor pose of a frame for velocity tasks (default: its current pose)."""
         a = self.anchors.get(frame)
         return self.pose(frame) if a is None else a
+
+
+def step_values(
+    layout: VariableLayout, qdot_prev: np.ndarray | None, s: Mapping[str, float]
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(q̇_prev [rad/s], s [–] in layout order)`` of a step (a :class:`StackState`'s
+    ``qdot_prev`` and ``s``), checked against ``layout``.
+
+    Raises:
+        ValueError: ``qdot_prev`` of the wrong shape.
+        UnknownVariableError: a progress value the layout does not declare.
+    """
+    nv, extra = layout.nv, layout.extra
+    qdot_prev = np.zeros(nv) if qdot_prev is None else np.asarray(qdot_prev, dtype=float)
+    if qdot_prev.shape != (nv,):
+        raise ValueError(f"qdot_prev has shape {qdot_prev.shape}, expected ({nv},)")
+    if s.keys() != layout.extra_names:  # (the usual case: every name, no other)
+        unknown = s.keys() - layout.extra_names
+        if unknown:
+            raise UnknownVariableError(sorted(unknown)[0], extra)
+    get = s.get
+    return qdot_prev, np.array([float(get(k, 0.0)) for k in extra])

@@ -7,7 +7,8 @@ floating-point operations in the same order as the task's numpy ``write_rows`` /
 ``compute_bounds``, which stay the reference (:class:`~taskstack.stack.build.CompiledStack`
 ``compiled=False``, or ``TASKSTACK_KERNELS=numpy`` as for the solver's kernels): the rows
 agree to the last bit, except where numpy's dot products go through BLAS (within
-``STACK_KERNEL_ROWS``; tests/stack/test_stack_kernels.py). The kernels (``_row_kernels``)
+``STACK_KERNEL_ROWS``; tests/stack/test_stack_kernels.py). ``stack_fill`` runs them for a
+whole stack in one call (:mod:`taskstack.stack.fused`). The kernels (``_row_kernels``)
 and numba are imported on first use, compiled once per machine and loaded from the disk
 cache afterwards; :func:`warm_up` does it ahead of a live loop.
 """
@@ -19,7 +20,7 @@ import time
 from typing import Any
 
 _NAMES = ("jacobian_rows", "path_rows", "collision_row", "symmetric_bounds", "position_bounds",
-          "box_of_entries")  # fmt: skip
+          "box_of_entries", "stack_fill", "frame_jacobians")  # fmt: skip
 
 
 def enabled() -> bool:

@@ -101,12 +101,13 @@ def test_targets_relative_to_mink_scale_with_the_machine() -> None:
     inside = 0.99  # every figure 1 % under its multiple of mink
     by = {"wlp-l1": {"control_median_us": TARGET_CONTROL_MEDIAN_X * mink_us * inside,
                      "control_p99_us": TARGET_CONTROL_P99_X * mink_us * inside,
+                     "control_p99_in_turn_us": TARGET_CONTROL_P99_X * mink_us * inside,
                      "solve_median_us": TARGET_SOLVE_MEDIAN_X * mink_us * inside},
           "hqp-l2 (daqp)": {"solve_median_us": TARGET_HQP_MEDIAN_X * mink_us * inside}}  # fmt: skip
     for speed in (1.0, 1.6):  # mink and every figure as measured, then 1.6× slower
         scaled = {k: {q: v * speed for q, v in r.items()} for k, r in by.items()}
         rows = relative_rows(scaled, mink_us * speed)
-        assert len(rows) == 4 and all(r["met"] for r in rows), rows
+        assert len(rows) == 5 and all(r["met"] for r in rows), rows
         # the same figures against a mink 2 % faster than that: every ratio over its bound
         rows = relative_rows(scaled, mink_us * speed * 0.98)
         assert not any(r["met"] for r in rows), rows

@@ -10,6 +10,7 @@ runs).
 
 from __future__ import annotations
 
+import functools
 from collections import Counter
 
 import numpy as np
@@ -19,6 +20,7 @@ from taskstack.hlp.elastic import ElasticLP
 from taskstack.hlp.methods import adaptive
 from taskstack.hlp.methods.basis_proof import _roomiest_lambda, basis_proves_level
 from taskstack.hlp.methods.common import kept_bound, level_scales
+from taskstack.hlp.methods.highs_basis import highs_basis_proves_levels
 from taskstack.hlp.methods.wlp import level_weights
 from taskstack.hlp.problem import HierarchicalProblem, Level, Rows
 from taskstack.hlp.random_family import feasible_hierarchy, random_problem
@@ -64,6 +66,8 @@ def proofs(monkeypatch: pytest.MonkeyPatch) -> Counter:
     monkeypatch.setattr(adaptive, "basis_proves_level", confirmed)
     # every level through basis_proves_level (its kernel, one level at a time), confirmed
     monkeypatch.setattr(adaptive, "kept_basis_proves_levels", lambda *args: None)
+    monkeypatch.setattr(adaptive, "highs_basis_proves_levels",
+                        functools.partial(highs_basis_proves_levels, batched=False))  # fmt: skip
     return seen
 
 

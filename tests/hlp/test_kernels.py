@@ -343,10 +343,12 @@ def test_a_control_loop_calls_each_kernel_with_warm_ups_signature_only() -> None
 
     code = (
         "from dataclasses import replace\nfrom taskstack.hlp import kernels\n"
-        "from taskstack.hlp.kernels import _lp\nfrom taskstack.hlp.solver import Solver\n"
+        "from taskstack.hlp.kernels import _hqp_refresh, _lp, _wlp\n"
+        "from taskstack.hlp.solver import Solver\n"
         "from taskstack.presets import load_preset\n"
         "from taskstack.stack.build import compile_stack\n"
-        "kernels.warm_up()\nwarm = {k.__name__: len(k.signatures) for k in _lp.KERNELS}\n"
+        "kernels.warm_up()\nall_ = (*_lp.KERNELS, *_wlp.KERNELS, *_hqp_refresh.KERNELS)\n"
+        "warm = {k.__name__: len(k.signatures) for k in all_}\n"
         "preset = load_preset('dual_arm_assembly')\nrobot = preset.make_robot()\n"
         "stack = compile_stack(preset.stack, robot)\n"
         "for m, r in (('wlp', 'l1'), ('wlp-adaptive', 'l1'), ('hqp', 'l2'), ('wlp', 'l2')):\n"
@@ -354,7 +356,7 @@ def test_a_control_loop_calls_each_kernel_with_warm_ups_signature_only() -> None
         "    for _ in range(40):\n"
         "        x = s.solve(stack.fill(state)).x[: robot.nv]\n"
         "        state = replace(state, q=state.q + 0.005 * x, qdot_prev=x)\n"
-        "print(warm == {k.__name__: len(k.signatures) for k in _lp.KERNELS}, set(warm.values()))"
+        "print(warm == {k.__name__: len(k.signatures) for k in all_}, set(warm.values()))"
     )
     env = {**os.environ, "TASKSTACK_KERNELS": "numba"}
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -45,8 +45,6 @@ def test_the_family_holds_every_hard_case() -> None:
 def test_the_judge_finds_the_unchecked_answers_wrong(monkeypatch: pytest.MonkeyPatch) -> None:
     """With hqp's level check switched off, DAQP's raw answers are shown wrong on some stacks
     (the judge can fail an answer; the check is what makes them right)."""
-    monkeypatch.setattr(
-        hqp, "check_or_repair", lambda el, out, from_scratch=False, deadline=None: out
-    )
+    monkeypatch.setattr(hqp, "check_or_repair", lambda el, out, **options: out)
     verdicts = Counter(judge_case(mink_case(s), "daqp").verdict for s in SEEDS[:20])
     assert verdicts["wrong"] >= 1, verdicts

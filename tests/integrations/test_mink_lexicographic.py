@@ -248,20 +248,32 @@ def test_weighted_mink_is_not_lexicographically_optimal_here() -> None:
             check_step(problem, dq)
 
 
+@pytest.mark.parametrize("factor", ["highs", "refactored"])
 @pytest.mark.parametrize(
     ("seed", "n_levels"), [(18, 2), (1, 4), (9, 3), (1830, 2), (1722, 3), (1779, 4)]
 )
 def test_basis_proofs_with_a_violated_level_above_stay_exact(
-    seed: int, n_levels: int, monkeypatch: pytest.MonkeyPatch
+    seed: int, n_levels: int, factor: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """Stacks where adaptive WLP proves a level from its basis with a violated level above
-    (tasks/hlp/methods/basis_proof.py); every proof is confirmed by its check LP. Two false
-    proofs were found here: a tolerance scaled by that level's multiplier λ (level 2 left 8e-7
-    above its optimum at seed 18), and the duals of c_i + λ c_k combined from the two levels'
-    instead of solved afresh (λ ≈ 2e14 magnified their rounding: 1.6e-4 at seed 1830)."""
-    from taskstack.hlp.methods import adaptive, basis_proof
+    (tasks/hlp/methods/basis_proof.py); every proof is confirmed by its check LP, after a HiGHS
+    run on HiGHS's own factor or on its basis refactored as a kept one (each level one at a
+    time). Two false proofs were found here: a tolerance scaled by that level's multiplier λ
+    (level 2 left 8e-7 above its optimum at seed 18), and the duals of c_i + λ c_k combined
+    from the two levels' instead of solved afresh (λ ≈ 2e14 magnified their rounding: 1.6e-4
+    at seed 1830)."""
+    import functools
+
+    from taskstack.hlp.methods import adaptive, basis_proof, highs_basis
 
     from tests.hlp.test_basis_proof import check_lp_optimum
+
+    monkeypatch.setattr(
+        adaptive,
+        "highs_basis_proves_levels",
+        (lambda *args: None) if factor == "highs"
+        else functools.partial(highs_basis.highs_basis_proves_levels, batched=False),
+    )  # fmt: skip
 
     proved = []
 

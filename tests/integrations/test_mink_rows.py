@@ -260,3 +260,26 @@ def test_solve_fills_kept_buffers_with_builds_rows(weighting: str) -> None:
     assert ik.solver.plan_builds == 1
     ik.constraints = (_frame(rng, cfg),)
     assert ik._fill(cfg, DT) is not first
+
+
+def test_velocity_limit_rows_are_kept_while_dt_and_limits_hold() -> None:
+    """A ``VelocityLimit``'s rows are mink's at every call: kept across configurations, made
+    anew for another dt or a replaced limit vector (its arrays are read-only in mink)."""
+    rng = np.random.default_rng(6)
+    cfg = configuration(random_q(rng))
+    vel = mink.VelocityLimit(model(), dict.fromkeys(joint_names(), 1.0))
+    post = mink.PostureTask(model(), cost=1.0)
+    post.set_target(random_q(rng))
+    ik = StrictIK([[post]], limits=[vel])
+    first = ik._limit_rows(vel, cfg, DT)
+    assert first is not None
+    cfg.update(random_q(rng))
+    assert ik._limit_rows(vel, cfg, DT) is first  # the configuration plays no part
+    for dt, scale in [(2 * DT, 1.0), (DT, 1.5)]:
+        vel.limit = np.array(scale * np.ones(model().nv))
+        rows = ik._limit_rows(vel, cfg, dt)
+        want = vel.compute_qp_inequalities(cfg, dt)
+        assert rows is not None and rows is not first
+        np.testing.assert_array_equal(rows[0], want.G)
+        np.testing.assert_array_equal(rows[1], want.h)
+        np.testing.assert_array_equal(ik.build(cfg, dt).hard.ub, want.h)

@@ -98,3 +98,27 @@ def test_model_names() -> None:
     assert Robot.from_model_name("iiwa").nv == 7
     with pytest.raises(KeyError, match="unknown model"):
         models.model_path("triple_iiwa")
+
+
+def test_data_views_follow_every_update_and_are_read_only(dual: Robot) -> None:
+    """A frame's origin view and the joint Jacobians' view show each update's kinematics and
+    refuse writes."""
+    origin, joints = dual.frame_position_view("left_tool"), dual.joint_jacobians_view()
+    for value in (0.1, -0.3):
+        dual.update(np.full(15, value))
+        assert np.array_equal(origin, dual.frame_position("left_tool"))
+        assert np.array_equal(joints, dual.data.J)
+    with pytest.raises(ValueError):
+        origin[0] = 1.0
+
+
+def test_frame_support_marks_the_columns_that_move_the_frame(dual: Robot) -> None:
+    """The support of a tool frame is the columns where its Jacobian can be non-zero: its arm
+    and whatever carries it, none of the other arm."""
+    dual.update(np.full(15, 0.2))
+    support = dual.frame_support("left_tool")
+    J = dual.frame_jacobian("left_tool")
+    assert set(np.flatnonzero(np.abs(J).sum(axis=0))) <= set(np.flatnonzero(support))
+    right = [dual.joint_velocity_index(j) for j in dual.joint_names if j.startswith("right_")]
+    assert right and not support[right].any()
+    assert support[dual.joint_velocity_index("left_joint1")] == 1

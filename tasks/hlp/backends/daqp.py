@@ -204,4 +204,5 @@ def solve_hierarchy(
     if status != BackendStatus.OPTIMAL:
         msg = f"DAQP hierarchy exitflag {flag}: {_MESSAGE.get(flag, 'unknown')}"
         return BackendSolution(status, None, float("nan"), iters, elapsed, msg)
-    return BackendSolution(status, np.array(x), float(fval), iters, elapsed)
+    # (x is this call's own array, over a buffer DAQP allocated for it: no copy)
+    return BackendSolution(status, np.asarray(x), float(fval), iters, elapsed)

@@ -23,6 +23,9 @@ import time
 import highspy
 import numpy as np
 from taskstack.hlp import kernels
+from taskstack.hlp.backends import kept_pivots
+from taskstack.hlp.backends.check_pause import CheckPause
+from taskstack.hlp.backends.highs_fused import FusedLoad
 from taskstack.hlp.backends.kept_basis import CheckedBasis, KeptBasis, KeptDuals
 from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel, RowwiseLP, to_rowwise
 from taskstack.tolerances import (
@@ -45,7 +48,6 @@ _STATUS = {
 }
 _RETRYABLE = (BackendStatus.ERROR,)
 _KEPT_FORMS = 16  # numpy forms of bases remembered (HighsLP._kept_form)
-KEPT_BASIS_RESUME_AFTER = 3  # calls in a row that start at an optimal basis end a pause
 
 HIGHS_LARGE_MATRIX = 1e15  # HiGHS's large_matrix_value: larger coefficients are rejected
 
@@ -90,45 +92,7 @@ def _silence_banner() -> None:
 _silence_banner()
 
 
-class CheckPause:
-    """When :class:`HighsLP` skips its kept-basis check (see its docstring): after a call whose
-    counted check failed, until ``resume_after`` calls in a row had their counted HiGHS runs
-    take 0 iterations. A solve counts when it is the first of its call, or always with
-    ``any_solve``."""
-
-    def __init__(self, *, any_solve: bool = False) -> None:
-        self.any_solve = any_solve
-        self.resume_after = KEPT_BASIS_RESUME_AFTER
-        self.paused = False
-        self._first = True  # the next solve is the first of this call
-        self._missed = False  # a counted check failed this call
-        self._runs = self._pivots = 0  # counted HiGHS runs of this call, their iterations
-        self._calm = 0  # calls in a row at an optimal basis, while paused
-
-    def new_call(self) -> bool:
-        """Start a call (a load); True when its solves skip the check."""
-        if self.paused:  # the previous calls decide
-            self._calm = self._calm + 1 if self._runs and not self._pivots else 0
-            self.paused = self._calm < self.resume_after
-        else:
-            self.paused = self._missed
-        self._first, self._missed, self._runs, self._pivots = True, False, 0, 0
-        return self.paused
-
-    def counts(self) -> bool:
-        """Start a solve; True when it counts."""
-        counts, self._first = self._first or self.any_solve, False
-        return counts
-
-    def missed(self, counts: bool) -> None:
-        self._missed = self._missed or counts
-
-    def ran(self, iterations: int) -> None:
-        self._runs += 1
-        self._pivots += iterations
-
-
-class HighsLP:
+class HighsLP(FusedLoad):
     """A kept HiGHS LP: load a model, change costs/bounds, solve hot-started.
 
     Before HiGHS runs, the current basis is checked against the loaded numbers
@@ -168,6 +132,9 @@ class HighsLP:
         self.pause = CheckPause(any_solve=pause_on_any_miss)
         self._auto_scale = options is None or "simplex_scale_strategy" not in options
         self.first_run_errors = 0  # solves whose first HiGHS run ended in an error status
+        # how the pivots from a refused kept basis ended, by code (kept_pivots.PIVOT_OUTCOMES)
+        self._call_open = False  # FusedLoad.adopt_refused started this call (load goes on)
+        self.pivot_outcomes = [0] * kept_pivots.PIVOT_OUTCOMES
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
         self._rejected = False
@@ -245,7 +212,9 @@ class HighsLP:
         self._rejected = False
         self._factor = None
         self._A = None
-        paused = self.pause.new_call()
+        # A call the fused step opened (its check and pivots failed) goes on straight to HiGHS.
+        paused = True if self._call_open else self.pause.new_call()
+        self._call_open = False
         self._try_check = (self.check_basis and not paused
                            and shape[0] * shape[1] <= KEPT_BASIS_MAX_ENTRIES)  # fmt: skip
         if basis is not None and basis.valid and same:
@@ -380,6 +349,9 @@ class HighsLP:
                 self._factor = checked
                 return BackendSolution(BackendStatus.OPTIMAL, checked.z, checked.objective, 0,
                                        time.perf_counter() - t0, kept_basis=True)  # fmt: skip
+            pivoted = self._pivot(t0, budget)  # dual simplex pivots from it, checked alike
+            if pivoted is not None:
+                return pivoted
             # The LP moved off its basis: its next solves (until the next load) are HiGHS's,
             # whose hot start is then one pass of the model away (measured: SLP in transients).
             self._try_check = False
@@ -408,6 +380,30 @@ class HighsLP:
         if counts:
             self.pause.ran(sol.iterations if sol.status == BackendStatus.OPTIMAL else 1)
         return sol
+
+    def _pivot(self, t0: float, budget: float) -> BackendSolution | None:
+        """The optimum by dual simplex pivots from the kept basis the check refused
+        (:mod:`taskstack.hlp.backends.kept_pivots`), accepted only by the same check, as many
+        as ``budget`` [s] affords; None when they do not end there (then HiGHS runs from the
+        kept basis, as without them)."""
+        kern = kernels.compiled() if kept_pivots.enabled() else None
+        lp, kept = self._model, self._kept
+        if kern is None or lp is None or kept is None or not kept.usable or not self._in_range:
+            return None
+        cap = kept_pivots.pivot_cap(lp.shape[0], budget - (time.perf_counter() - t0))
+        if cap < 1:
+            return None
+        code, _, done = kept_pivots.pivot_kept(kern, lp, kept, self._lbub, cap)
+        self.pivot_outcomes[code] += 1
+        if done is None:
+            return None
+        if len(self._kept_forms) >= _KEPT_FORMS:
+            del self._kept_forms[next(iter(self._kept_forms))]
+        self._kept_forms[id(done.basis)] = (done.basis, done.kept)
+        self._basis, self._kept, self._factor = done.basis, done.kept, done.factor
+        return BackendSolution(BackendStatus.OPTIMAL, done.factor.z, done.factor.objective,
+                               done.pivots, time.perf_counter() - t0, kept_basis=True,
+                               kept_pivots=True)  # fmt: skip
 
     def _bounded_below(self) -> bool:
         """The loaded objective is bounded below by the column bounds alone (every positive

@@ -11,11 +11,17 @@ The conditions checked and why they suffice: :class:`KeptBasis`.
 
 from __future__ import annotations
 
+from functools import cached_property
 from typing import NamedTuple
 
 import numpy as np
 from taskstack.hlp import kernels
-from taskstack.tolerances import KEPT_BASIS_MAX_ENTRIES, LP_DUAL_FEASIBILITY, LP_PRIMAL_FEASIBILITY
+from taskstack.tolerances import (
+    KEPT_BASIS_MAX_ENTRIES,
+    KEPT_BASIS_RESIDUAL_REL,
+    LP_DUAL_FEASIBILITY,
+    LP_PRIMAL_FEASIBILITY,
+)
 
 # HiGHS's basis statuses (highspy.HighsBasisStatus).
 LOWER, BASIC, UPPER, ZERO = 0, 1, 2, 3
@@ -129,6 +135,31 @@ class KeptBasis:
         # The basis in HiGHS's order for a BTRAN: columns as j, rows as −1 − r.
         self.basic_variables = np.concatenate([self.basic_cols, -1 - self.basic_rows])
 
+    @classmethod
+    def of_sets(cls, status: np.ndarray, ncol: int, sets: tuple[np.ndarray, ...]) -> KeptBasis:
+        """The basis of the statuses ``status`` over ``[columns | rows]`` from the index sets
+        a kernel made of them (:mod:`taskstack.hlp.kernels._pivots`; ``sets`` in
+        :meth:`check_arrays`' order); the sets only the numpy path and the proofs read are made
+        on first use. The constructor's ~25 numpy calls cost ~50 µs inside a control step."""
+        kept = _SetsBasis.__new__(_SetsBasis)
+        kept._src, kept.rows, kept.basic_cols, kept._col_pos, kept.sign, kept.free = sets
+        nrow, k = status.size - ncol, kept.basic_cols.size
+        kept.shape = (nrow, ncol)
+        kept.usable = k == kept.rows.size and k > 0 and nrow * ncol <= KEPT_BASIS_MAX_ENTRIES
+        kept.__dict__["status"] = status
+        return kept
+
+    @cached_property
+    def status(self) -> np.ndarray:
+        """The statuses over ``[columns | rows]`` (int8, HiGHS's codes), as the pivots read
+        them."""
+        nvar = self._src.size
+        at = np.arange(nvar)
+        out = np.where(self._src == at, LOWER, np.where(self._src == at + nvar, UPPER, BASIC))
+        out = out.astype(np.int8)
+        out[self.free] = ZERO
+        return out
+
     def check(
         self,
         A: np.ndarray | None,
@@ -160,7 +191,7 @@ class KeptBasis:
             starts, index, values = _csr(A) if csr is None else csr
             ok, u, y, lu, piv, open_sign, obj = kern.check_basis(
                 starts, index, values, c, bounds, self._src, rows, bc, self._col_pos, self.sign,
-                self.free, ptol, dtol, _HUGE,
+                self.free, ptol, dtol, _HUGE, KEPT_BASIS_RESIDUAL_REL,
             )  # fmt: skip
             return CheckedBasis(u[:ncol], y, obj, lu, piv, open_sign) if ok else None
         from scipy.linalg import lapack  # on first use: a slow import the CLI skips
@@ -203,7 +234,9 @@ class KeptBasis:
         open_sign = np.where(lb == ub, 0.0, self.sign)
         w = open_sign * g
         gb = np.abs(g.take(bc))  # basic reduced costs: 0 up to the solve's residual
-        if w[w.argmin()] < -dtol or gb[gb.argmax()] > dtol:
+        cb = np.abs(c.take(bc))
+        btol = max(dtol, KEPT_BASIS_RESIDUAL_REL * float(cb[cb.argmax()]))
+        if w[w.argmin()] < -dtol or gb[gb.argmax()] > btol:
             return None
         if self.free.size and np.abs(g.take(self.free)).max() > dtol:
             return None
@@ -245,6 +278,12 @@ class KeptBasis:
         gb = np.abs(gc.take(bc))
         return np.concatenate([gc, y]) if gb[gb.argmax()] <= tol else None
 
+    def check_arrays(self) -> tuple[np.ndarray, ...]:
+        """What the compiled check reads of this basis, in its argument order: where each
+        variable's value comes from, the nonbasic rows, the basic columns, each column's place
+        among them, the sign the reduced costs must have, the free nonbasic variables."""
+        return self._src, self.rows, self.basic_cols, self._col_pos, self.sign, self.free
+
     def btran(self, A: np.ndarray, factor: CheckedBasis, rhs: np.ndarray) -> np.ndarray:
         """``y`` with ``Bᵀy = rhs`` for ``B = [A[:, B_c] | I[:, B_r]]`` (``rhs`` in the order
         of :attr:`basic_variables`): the row duals of an objective with these basic costs."""
@@ -258,6 +297,35 @@ class KeptBasis:
         b = rc - A[self.basic_rows][:, self.basic_cols].T @ rr
         y[self.rows], _ = lapack.dgetrs(factor.lu, factor.piv, b, trans=1)
         return y
+
+
+class _SetsBasis(KeptBasis):
+    """A :class:`KeptBasis` made by :meth:`KeptBasis.of_sets`: what the compiled check reads
+    set, the rest made from its statuses when first read."""
+
+    @cached_property
+    def basic_rows(self) -> np.ndarray:  # type: ignore[override]
+        return np.flatnonzero(self.status[self.shape[1] :] == BASIC)
+
+    @cached_property
+    def _row_vars(self) -> np.ndarray:  # type: ignore[override]
+        return self.shape[1] + self.rows
+
+    @cached_property
+    def at_lower(self) -> np.ndarray:  # type: ignore[override]
+        return (self.status == LOWER) | (self.status == ZERO)
+
+    @cached_property
+    def at_upper(self) -> np.ndarray:  # type: ignore[override]
+        return (self.status == UPPER) | (self.status == ZERO)
+
+    @cached_property
+    def _square(self) -> np.ndarray:  # type: ignore[override]
+        return (self.rows[:, None] * self.shape[1] + self.basic_cols).ravel()
+
+    @cached_property
+    def basic_variables(self) -> np.ndarray:  # type: ignore[override]
+        return np.concatenate([self.basic_cols, -1 - self.basic_rows])
 
 
 _ZERO = np.zeros(1)

@@ -55,18 +55,37 @@ def compiled() -> ModuleType | None:
     if not _enabled or not _wanted:
         return None
     if _module is None:
-        from taskstack.hlp.kernels import _lp
-
-        _module = _lp
+        _module = _load()
     return _module
+
+
+def _load() -> ModuleType:
+    """Import the kernels' modules, their disk cache dropped first if their sources changed
+    (:mod:`._stale`)."""
+    import sys
+    from pathlib import Path
+
+    from taskstack.hlp.kernels import (  # noqa: F401 - imported for their kernels
+        _hqp_refresh,
+        _lp,
+        _stale,
+        _wlp,
+    )
+
+    here = Path(__file__).parent
+    mods = [m for name, m in sorted(sys.modules.items()) if name.startswith(f"{__name__}._")]
+    _stale.drop_if_changed(mods, here.glob("*.py"), "hlp_kernels")
+    return _lp
 
 
 def cached() -> bool:
     """True when every kernel has its index in numba's disk cache (a warm start loads them in
     well under a second; False: the next :func:`warm_up` compiles, seconds). Imports numba."""
-    from taskstack.hlp.kernels import _lp
+    _load()
+    from taskstack.hlp.kernels import _hqp_refresh, _lp, _wlp
 
-    return all(os.path.exists(k._cache._cache_file._index_path) for k in _lp.KERNELS)
+    kernels = (*_lp.KERNELS, *_wlp.KERNELS, *_hqp_refresh.KERNELS)
+    return all(os.path.exists(k._cache._cache_file._index_path) for k in kernels)
 
 
 def warm_up() -> float:
@@ -76,5 +95,8 @@ def warm_up() -> float:
     want()
     mod = compiled()
     if mod is not None:
+        from taskstack.hlp.kernels import _wlp
+
         mod.warm_up()
+        _wlp.warm_up()
     return time.perf_counter() - t0

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from taskstack.hlp.kernels._rows import hqp_fill, refresh_soft, report_values
+from taskstack.hlp.kernels import _hqp, _hqp_check
+from taskstack.hlp.kernels._rows import refresh_soft, report_values
 
 
 @njit(cache=True, nogil=True)
@@ -120,6 +121,7 @@ def check_basis(
     ptol: float,
     dtol: float,
     huge: float,
+    rtol: float,
 ):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
     """:meth:`KeptBasis.check` in one call on the LP's row-wise matrix (``starts``, ``index``,
     ``values``; ``col_pos[j]``: column ``j``'s place among the basic ones, −1 if nonbasic):
@@ -184,8 +186,12 @@ def check_basis(
         open_sign[i] = 0.0 if lb[i] == ub[i] else sign[i]
         if open_sign[i] * g[i] < -dtol:
             return fail
+    cmax = 0.0
     for j in range(k):
-        if abs(g[bc[j]]) > dtol:
+        cmax = max(cmax, abs(c[bc[j]]))
+    btol = max(dtol, rtol * cmax)  # the basic reduced costs' residual (KEPT_BASIS_RESIDUAL_REL)
+    for j in range(k):
+        if abs(g[bc[j]]) > btol:
             return fail
     for i in free:
         if abs(g[i]) > dtol:
@@ -367,7 +373,7 @@ def warm_up() -> None:
     sign = np.array([1.0, 0.0, -1.0])
     c = np.array([1.0, 1.0])
     _, _, _, lu, piv, _, _ = check_basis(starts, index, values, c, bounds, src, i1, i1 + 1,
-                                         col_pos, sign, f0, 1e-7, 1e-7, 1e20)  # fmt: skip
+                                         col_pos, sign, f0, 1e-7, 1e-7, 1e20, 1e-14)  # fmt: skip
     column_duals(starts, index, values, lu, piv, i1, i1 + 1, c.copy(), 1e-7)
     x = np.zeros(2)
     keep = np.ones(1, dtype=np.bool_)
@@ -376,14 +382,22 @@ def warm_up() -> None:
                      keep, c, c, 1e-10, 1e-9)  # fmt: skip
     adaptive_proofs(starts, index, values, lu, piv, i1, i1 + 1, sign, f0, 1, lv[:1], c[:1],
                     c.copy(), c.copy(), c.copy(), 1e-9, 1e-9, 1e-10)  # fmt: skip
-    M = np.zeros((3, 4))
-    hqp_fill(A, bounds[:1], bounds[3:4], c[:1], c[:1], A[:0], c[:0], A[:0], c[:0], c[:0], x, x,
-             M, np.zeros(7), np.zeros(7), np.zeros(7, dtype=np.intc), f0, f0, 0, 4, 5)  # fmt: skip
+    _hqp.warm_up()
     report_values(x, A, bounds[:1], bounds[3:4], i1, keep, False, 2, True, x, True, x, x, A,
                   bounds[:1], bounds[3:4])  # fmt: skip
     refresh_soft(A, bounds[:1], bounds[3:4], x[:1], f0, keep, keep, x[:1], x[1:], x.copy(), f0,
                  f0, f0, x[:0].copy(), f0, f0, i1, 1e-12)  # fmt: skip
+    basic = np.array([1], dtype=np.int32)  # HiGHS's basic variables (getBasicVariables)
+    highs_basis_proofs(starts, index, values, c, bounds, basic, x, 1, lv[:1], c[:1], c.copy(),
+                       c.copy(), c.copy(), 1e-9, 1e20, 1e-9, 1e-9, 1e-10, True)  # fmt: skip
+    warm_pivots()
 
+
+# The pivots and the proofs after HiGHS read the kernels above (they import this module):
+# imported once those exist.
+from taskstack.hlp.kernels._pivots import dual_pivots  # noqa: E402
+from taskstack.hlp.kernels._pivots import warm_up as warm_pivots  # noqa: E402
+from taskstack.hlp.kernels._proofs import highs_basis_proofs  # noqa: E402
 
 # The kernels a solve calls (:func:`taskstack.hlp.kernels.cached` reads their cache index).
 KERNELS = (
@@ -393,5 +407,11 @@ KERNELS = (
     adaptive_proofs,
     report_values,
     refresh_soft,
-    hqp_fill,
+    _hqp.hqp_fill,
+    _hqp.hqp_scaled_fill,
+    _hqp.hqp_point,
+    _hqp.hqp_answer,
+    _hqp_check.hqp_stationary,
+    highs_basis_proofs,
+    dual_pivots,
 )

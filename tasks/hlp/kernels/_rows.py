@@ -1,9 +1,9 @@
-"""The kernels (numba) over rows: the elastic LP's soft rows refreshed, DAQP's hierarchy
-filled (hqp), and what a result reports at x.
+"""The kernels (numba) over rows: the elastic LP's soft rows refreshed, and what a result
+reports at x (hqp's DAQP hierarchy: :mod:`._hqp`).
 
-:func:`refresh_soft` and :func:`hqp_fill` do numpy's element-wise products in numpy's order, so
-their numbers are the numpy path's bit for bit; :func:`report_values` sums its dot products in
-a loop, not as BLAS does (``KERNEL_MATCH_RELATIVE``): reports only, never a method's input.
+:func:`refresh_soft` does numpy's element-wise products in numpy's order, so its numbers are
+the numpy path's bit for bit; :func:`report_values` sums its dot products in a loop, not as
+BLAS does (``KERNEL_MATCH_RELATIVE``): reports only, never a method's input.
 """
 
 from __future__ import annotations
@@ -126,67 +126,3 @@ def refresh_soft(
         slack_cost[e] = cost
         values[pos_sum[e]] = cost
     return 1, mins
-
-
-@njit(cache=True, nogil=True)
-def hqp_fill(
-    As: np.ndarray,
-    lbs: np.ndarray,
-    ubs: np.ndarray,
-    inv: np.ndarray,
-    rel: np.ndarray,
-    D: np.ndarray,
-    d_norms: np.ndarray,
-    hard_A: np.ndarray,
-    hard_lb: np.ndarray,
-    hard_ub: np.ndarray,
-    x_lb: np.ndarray,
-    x_ub: np.ndarray,
-    M: np.ndarray,
-    lower: np.ndarray,
-    upper: np.ndarray,
-    sense: np.ndarray,
-    idx: np.ndarray,
-    rh: np.ndarray,
-    n_hard: int,
-    first: int,
-    eq_sense: int,
-) -> None:  # pragma: no cover - compiled
-    """``hqp._Layout.fill``: the step's numbers into DAQP's hierarchy arrays (``M``, bounds,
-    sense), the same products in the same order (bit for bit); ``D`` the damping rows
-    (none: zero rows)."""
-    m_t, n = As.shape
-    nh = hard_A.shape[0]
-    ncol = M.shape[1]
-    for i in range(nh):
-        for j in range(n):
-            M[i, j] = hard_A[i, j]
-    for i in range(m_t):
-        for j in range(n):
-            M[n_hard + i, j] = As[i, j] * inv[i]
-        t = rel[i] * rel[i]
-        M[n_hard + i, ncol - 1] = np.sqrt(max(1.0 - t, 0.0))
-    last = inv[m_t - 1]
-    for i in range(D.shape[0]):
-        for j in range(n):
-            M[n_hard + m_t + i, j] = D[i, j] * last
-        r = d_norms[i] * last
-        M[n_hard + m_t + i, ncol - 1] = np.sqrt(max(1.0 - r * r, 0.0))
-    for j in range(n):
-        lower[j], upper[j] = x_lb[j], x_ub[j]
-    for i in range(nh):
-        lower[ncol + i], upper[ncol + i] = hard_lb[i], hard_ub[i]
-    s0 = ncol + n_hard
-    for i in range(m_t):
-        lower[s0 + i] = lbs[i] * inv[i]
-        upper[s0 + i] = ubs[i] * inv[i]
-    for e in range(idx.size):  # short rows: the scaled row moves to the hard part
-        i, h = idx[e], rh[e]
-        for j in range(n):
-            M[h, j] = M[n_hard + i, j]
-            M[n_hard + i, j] = 0.0
-        M[n_hard + i, ncol - 1] = 0.0
-        lower[ncol + h], upper[ncol + h] = lower[s0 + i], upper[s0 + i]
-        lower[s0 + i] = upper[s0 + i] = 0.0
-    for k in range(first):
-        sense[k] = eq_sense if lower[k] == upper[k] else 0

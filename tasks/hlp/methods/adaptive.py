@@ -18,6 +18,7 @@ from taskstack.hlp.backends.qp import make_qp
 from taskstack.hlp.elastic import ElasticLP
 from taskstack.hlp.methods.basis_proof import basis_proves_level, kept_basis_proves_levels
 from taskstack.hlp.methods.common import Outcome, PlanKept, Tally, failed, kept_bound
+from taskstack.hlp.methods.highs_basis import HighsBasisFactor, highs_basis_proves_levels
 from taskstack.hlp.methods.l2 import l2_step
 from taskstack.hlp.methods.slp import SequentialLP
 from taskstack.hlp.methods.wlp import level_weights
@@ -81,6 +82,7 @@ class AdaptiveWLP:
         self._fallback: SequentialLP | None = None
         self._raised = 0  # γ raises so far (the γ cache's key)
         self._gammas_kept = PlanKept()
+        self._highs_factor = HighsBasisFactor()
         self.basis_proofs = 0  # level checks proved by the WLP's basis (no LP solved)
         self.check_solves = 0  # level checks that solved their check LP
 
@@ -88,6 +90,15 @@ class AdaptiveWLP:
         """Forget the γ state."""
         self.gammas.clear()
         self._gammas_kept.clear()
+
+    @property
+    def lp(self) -> HighsLP:
+        """The kept HiGHS LP (the solver's fused kept-basis step loads it too)."""
+        return self._lp
+
+    def level_gammas(self, el: ElasticLP) -> np.ndarray:
+        """γ per level of ``el`` (read-only), as the next :meth:`solve` weights them."""
+        return self._gammas(el)
 
     def _gammas(self, el: ElasticLP) -> np.ndarray:
         """γ per level of ``el`` (read-only), kept per plan and problem object while the γ
@@ -187,8 +198,22 @@ class AdaptiveWLP:
             todo = [k for k in todo if pins[k] == math.inf]
         if not todo:
             return None
-        # HiGHS's basis (its order, its factor) only when the kept basis did not answer.
-        basic = lp.basic_variables() if unpinned and kept is None else None
+        basic = None  # HiGHS's basis (its order, its factor) when HiGHS answered
+        if unpinned and kept is None:
+            basic = lp.basic_variables()
+            # Refactored as a kept basis: the same compiled proofs as after one (else HiGHS's
+            # factor and the numpy proofs).
+            done = None if basic is None else \
+                highs_basis_proves_levels(self._highs_factor, el, basic, z, v, eps)  # fmt: skip
+            if done is not None:
+                basic = None
+                kept, fast = done
+                if fast is not None:
+                    first, proved = fast
+                    self.basis_proofs += proved
+                    if first < 0:
+                        return None
+                    todo = [k for k in todo if k >= first]
         provable = kept is not None or basic is not None
         for i in todo:
             if provable and basis_proves_level(el, basic, lp.btran, z, i, vs, ms,

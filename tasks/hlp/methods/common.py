@@ -50,6 +50,8 @@ class Outcome(NamedTuple):
     gammas: np.ndarray | None = None
     verification: Verification | None = None
     hard_violation: float | None = None  # at x, when the method measured it already
+    # SolveResult.violations at x (regularisation's entry last), when the method measured it
+    violations: tuple[float, ...] | None = None
 
 
 @dataclass

@@ -15,19 +15,24 @@ minimised. The backends, the scaling and the retries: :class:`LexLeastSquares`.
 from __future__ import annotations
 
 import time
+from types import ModuleType
 
 import numpy as np
 from taskstack.hlp import kernels
-from taskstack.hlp.backends.daqp import EQUALITY_SENSE, DaqpQP, Hierarchy, solve_hierarchy
+from taskstack.hlp.backends.daqp import DaqpQP, Hierarchy, solve_hierarchy
 from taskstack.hlp.backends.proxsuite import ProxQP
 from taskstack.hlp.backends.qp import QP_BACKENDS
 from taskstack.hlp.elastic import ElasticLP, kernel_layout
+from taskstack.hlp.methods import hqp_check
 from taskstack.hlp.methods.common import Outcome, Tally, failed
-from taskstack.hlp.methods.hqp_check import check_or_repair
+from taskstack.hlp.methods.hqp_check import check_or_repair, judged_levels, level_rows
+from taskstack.hlp.methods.hqp_hierarchy import HierarchyLayout, build_hierarchy, sqrt_factor
 from taskstack.hlp.model import BackendSolution, BackendStatus, LinearModel
 from taskstack.hlp.problem import Rows, row_norms
+from taskstack.hlp.result import Verification
 from taskstack.hlp.settings import Regularization
 from taskstack.tolerances import (
+    HQP_CHECK_FLOOR,
     HQP_DAMPING,
     HQP_DAQP_ATTEMPTS,
     HQP_FIX_TOL,
@@ -65,12 +70,16 @@ class LexLeastSquares:
     (DAQP's identity metric): with regularisation ``none`` the answer is the minimum-norm
     least-squares point.
 
-    In a control loop the hierarchy's arrays are kept (``_Layout``): allocated with their constant
-    entries when the structure is first seen (level sizes, short rows, damping) and refilled in
-    place each step, with the elastic plan's own row norms and without its LP numbers
-    (``ElasticLP(lp_values=False)``); a row without direction, or an empty level, takes the
-    general build. ``tests/hlp/test_hqp_backends.py`` checks the refilled arrays against the
-    general build to the bit.
+    In a control loop the hierarchy's arrays are kept (``HierarchyLayout``, module
+    ``hqp_hierarchy``): allocated with their constant entries when the structure is first seen
+    (level sizes, short rows, damping) and refilled in place each step, with the elastic plan's
+    own row norms and without its LP numbers (``ElasticLP(lp_values=False)``); a row without
+    direction, or an empty level, takes the general build. ``tests/hlp/test_hqp_backends.py``
+    checks the refilled arrays against the general build to the bit. With the kernels, the
+    fill and the answer's first judgement (its hard violation, the level check's gradient
+    test) are one compiled call each; the judgement also measures what the result reports
+    (each level's ℓ1 violation, ``½xᵀQx``: ``Outcome.violations``), so the solver builds the
+    result from it without a pass of its own.
 
     DAQP's dual active set can still fail on degenerate stacks (rank-deficient, duplicated rows)
     or return a point that misses a hard row by ~1e-8, erratically in its settings. So the call
@@ -79,7 +88,11 @@ class LexLeastSquares:
     is never returned. Measured on the feasible-hierarchy family (200 problems, 1–40 variables,
     levels scaled 10^±6): 185 answered at the first attempt, all 200 within six; without the
     retries 11 failed. When no attempt answers and the hard level alone is infeasible, the
-    status is INFEASIBLE (the solver then names the rows).
+    status is INFEASIBLE (the solver then names the rows). An answer on the hard level that the
+    level check (``hqp_check``) cannot verify also moves on to the next attempt before the exact
+    cascade runs: on 4 of 5000 dual-arm steps the first answer sat a few 1e-10 off its level's
+    stationarity, the cascade took ~10 ms (over the 2 ms budget) to confirm it, and the next
+    attempt's answer passed the check.
 
     **ProxSuite** (``qp_backend="proxsuite"``): the former cascade, one kept QP per level (each
     solve started cold: see the backend); a solved level's residuals become equalities (slabs
@@ -99,7 +112,10 @@ class LexLeastSquares:
         self.qp_backend = name
         self._qps: dict[int, ProxQP] = {}
         self._daqp = DaqpQP()
-        self._layout: _Layout | None = None
+        self._layout: HierarchyLayout | None = None
+        self._check_failed = False  # the level check failed on the DAQP answer of this call
+        # (plan, its soft rows, hqp_point's arguments after x and the norms)
+        self._point: tuple[ElasticLP, Rows, tuple[object, ...] | None] | None = None
         # (the plan's Q it was last asked for, √δ·Lᵀ, its row norms)
         self._damp: tuple[np.ndarray | None, np.ndarray, np.ndarray] | None = None
 
@@ -116,14 +132,12 @@ class LexLeastSquares:
         if tally.deadline is not None:
             deadline = min(deadline, tally.deadline)
         if self.qp_backend == "daqp":
+            self._check_failed = False
             out = self._solve_daqp(el, tally, deadline)
-        else:
-            out = self._solve_cascade(el, tally, deadline)
-        if out.status == BackendStatus.OPTIMAL:
-            return check_or_repair(el, out, deadline=deadline)
-        if time.perf_counter() < deadline:  # (an infeasible hard level fails the cascade too)
-            return check_or_repair(el, out, from_scratch=True, deadline=deadline)
-        return out
+            if out.verification is not None:  # the level check verified it already
+                return out
+            return _checked(el, out, deadline, check=not self._check_failed)
+        return _checked(el, self._solve_cascade(el, tally, deadline), deadline)
 
     # ------------------------------------------------------------------ DAQP
     def _solve_daqp(self, el: ElasticLP, tally: Tally, deadline: float) -> Outcome:
@@ -141,23 +155,39 @@ class LexLeastSquares:
                 return failed(sol, "HQP regularisation")
             return Outcome(BackendStatus.OPTIMAL, np.asarray(sol.z, dtype=float)[:n].copy())
         best: tuple[float, np.ndarray] | None = None
+        # the first answer on the hard level that the level check did not verify
+        unverified: Outcome | None = None
         last = None
         for rho, primal_tol in HQP_DAQP_ATTEMPTS:
             sol = tally.add(solve_hierarchy(h, time_limit_s=left, rho_soft=rho,
                                             primal_tol=primal_tol))  # fmt: skip
             last = sol
             if sol.status in (BackendStatus.TIME_LIMIT, BackendStatus.ITERATION_LIMIT):
-                return failed(sol, "HQP")  # the budget is spent: no retry
+                # the budget is spent: no retry
+                return failed(sol, "HQP") if unverified is None else unverified
             if sol.status == BackendStatus.OPTIMAL:
-                x = np.asarray(sol.z, dtype=float)[:n]
-                hard = el.hard_violation_at(x)
+                z = sol.z
+                assert z is not None
+                hard, verified, report = self._judge(el, z)
                 if hard <= HQP_HARD_RETRY:
-                    return Outcome(BackendStatus.OPTIMAL, x.copy(), hard_violation=hard)
-                if best is None or hard < best[0]:
-                    best = (hard, x.copy())
+                    x = z[:n]  # (z is this solve's own array)
+                    if verified:
+                        return Outcome(BackendStatus.OPTIMAL, x, hard_violation=hard,
+                                       verification=Verification.VERIFIED,
+                                       violations=report)  # fmt: skip
+                    # An answer a few 1e-10 off its level's stationarity (DAQP's soft rows
+                    # at this ρ) fails the check; another ρ's answer mostly passes it, at a
+                    # hierarchy solve's cost instead of the exact cascade's (milliseconds).
+                    if unverified is None:
+                        unverified = Outcome(BackendStatus.OPTIMAL, x, hard_violation=hard)
+                        self._check_failed = True
+                elif unverified is None and (best is None or hard < best[0]):
+                    best = (hard, z[:n].copy())
             left = deadline - time.perf_counter()
             if left <= 0.0:
                 break
+        if unverified is not None:  # no attempt verified: the repair decides from the first
+            return unverified
         if best is not None and best[0] <= L2_HARD:
             return Outcome(BackendStatus.OPTIMAL, best[1], hard_violation=best[0])
         # No usable answer: an infeasible hard level is the likely reason; say so when it is.
@@ -170,12 +200,69 @@ class LexLeastSquares:
         assert last is not None
         return failed(last, "HQP")
 
+    def _judge(self, el: ElasticLP, z: np.ndarray) -> tuple[float, bool, tuple[float, ...] | None]:
+        """At ``x = z[:n]``: the hard level's violation, whether the level check verifies
+        x (only asked where x meets the hard level: ``hqp_check.kkt_holds``), and what the
+        result reports at x (``SolveResult.violations``; None: the solver computes it). With
+        the kernels one call gives the violations, the report and, where every level's
+        gradient is under its floor (the control loop's usual step), the verdict; the rest is
+        ``kkt_holds``'s (its compiled multipliers first: a limit or a target out of reach)."""
+        n = el.n
+        if kernels.compiled() is not None and z.flags.c_contiguous:
+            args = self._point_args(el)
+            if args is not None:
+                hard, flat, reported = _hqp_kernels().hqp_answer(z, el.soft_norms, *args)
+                if hard > HQP_HARD_RETRY:
+                    return hard, False, None
+                report = tuple(args[-4].tolist()) if reported else None
+                if flat:
+                    return hard, True, report
+                return hard, hqp_check.kkt_holds(el, z[:n], judged_levels(el)), report
+        x = z[:n]
+        hard = el.hard_violation_at(x)
+        return hard, hard <= HQP_HARD_RETRY and hqp_check.kkt_holds(el, x, judged_levels(el)), None
+
+    def _point_args(self, el: ElasticLP) -> tuple[object, ...] | None:
+        """``hqp_answer``'s arguments after x and the row norms (the plan's arrays, the same
+        objects step after step: gathered again when the plan or its soft rows change), or
+        None when the rows are not in the kernel's layout or no judged level has rows."""
+        soft = el.soft_rows_shared()
+        kept = self._point
+        if kept is not None and kept[0] is el and kept[1] is soft:
+            return kept[2]
+        rows = level_rows(el)
+        args = None
+        if rows is not None and kernel_layout(soft):
+            m, starts = rows
+            hard_A, row_lb, row_ub = el.hard_rows_shared()
+            l2 = el.regularization is Regularization.L2 and el.Q is not None
+            Q = np.ascontiguousarray(el.Q, dtype=float) if l2 else _NO_Q
+            out = np.zeros(el.p + (1 if l2 else 0))  # the report's buffer
+            sizes = el.level_sizes
+            level_of_row = np.repeat(np.arange(len(sizes)), sizes)  # (the plan's soft rows)
+            args = (el.n, el.x_lb, el.x_ub, hard_A, row_lb, row_ub, soft.A, soft.lb, soft.ub,
+                    starts, m, HQP_CHECK_FLOOR, level_of_row, out,
+                    el.regularization is Regularization.L1, Q, ZERO_ROW_NORM)  # fmt: skip
+        self._point = (el, soft, args)
+        return args
+
     def _hierarchy(
         self, el: ElasticLP, damping: tuple[np.ndarray, np.ndarray] | None
     ) -> Hierarchy | None:
         """:func:`build_hierarchy`'s hierarchy, written into the kept layout of this plan while
         its structure holds (level sizes, which rows are short, damping); the general build
         where a level is empty or a row has no direction this step."""
+        lay = self._layout
+        # (a layout exists for this plan only where its levels all have rows: fixed per plan)
+        if (lay is not None and lay.el is el and lay.damped == (damping is not None)
+                and kernels.compiled() is not None):  # fmt: skip
+            _hqp = _hqp_kernels()
+            code = lay.fill_compiled(_hqp.hqp_scaled_fill, damping)
+            if code == _hqp.FILLED:
+                return lay.h
+            if code == _hqp.GENERAL:
+                return build_hierarchy(el, damping)
+            # (RESHAPE, the short rows changed; None, another layout: numpy below)
         st = el.soft_rows_shared()
         sizes = el.level_sizes
         total = st.A.shape[0]
@@ -184,9 +271,8 @@ class LexLeastSquares:
         norms = el.soft_norms
         if norms[norms.argmin()] < ZERO_ROW_NORM:  # left out of the hierarchy: the general build
             return build_hierarchy(el, damping)
-        lay = self._layout
         if lay is None or lay.el is not el or lay.sizes != sizes:
-            lay = self._layout = _Layout(el, sizes)
+            lay = self._layout = HierarchyLayout(el, sizes)
         inv = (1.0 / np.maximum.reduceat(norms, lay.starts)).take(lay.level_of_row)
         rel = norms * inv
         short = rel < HQP_PAD
@@ -208,7 +294,7 @@ class LexLeastSquares:
             ):
                 self._damp = (Q, cached[1], cached[2])  # the next call of this plan: `is`
                 return cached[1], cached[2]
-        factor = np.eye(el.n) if Q is None else _sqrt_factor(Q)
+        factor = np.eye(el.n) if Q is None else sqrt_factor(Q)
         D = np.ascontiguousarray(np.sqrt(HQP_DAMPING) * factor)  # (the kernel's layout)
         self._damp = (Q, D, row_norms(D))
         return D, self._damp[2]
@@ -268,195 +354,29 @@ class LexLeastSquares:
         return tally.add(self._qp(k).solve(model, time_limit_s=left))
 
 
-def _sqrt_factor(Q: np.ndarray) -> np.ndarray:
-    """``Lᵀ`` with ``LLᵀ = Q`` (Cholesky; an eigen square root when Q is only semidefinite)."""
-    try:
-        return np.linalg.cholesky(Q).T
-    except np.linalg.LinAlgError:
-        lam, V = np.linalg.eigh(0.5 * (Q + Q.T))
-        return np.sqrt(np.maximum(lam, 0.0))[:, None] * V.T
+_NO_Q = np.zeros((0, 0))  # hqp_answer's Q without ℓ2: no ½xᵀQx entry
+_kernel_module: list[ModuleType] = []
 
 
-def build_hierarchy(
-    el: ElasticLP, damping: tuple[np.ndarray, np.ndarray] | None
-) -> Hierarchy | None:
-    """The DAQP hierarchy of ``el``'s least-squares levels (module docstring), or None when no
-    level has a non-zero row.
+def _hqp_kernels() -> ModuleType:
+    """hqp's kernels (:mod:`taskstack.hlp.kernels._hqp`), imported once the kernels are on
+    (the import statement itself costs a microsecond per call)."""
+    if not _kernel_module:
+        from taskstack.hlp.kernels import _hqp
 
-    Args:
-        el: the compiled problem (its levels in problem units, hard rows, folded bounds).
-        damping: ``(√δ·Lᵀ, its row norms)`` to join the last level, or None.
-
-    Columns ``z = [x | e (residuals of short rows) | d]``, ``d`` fixed at 0. Level ``k``'s
-    rows and bounds are divided by ``ν_k`` (its largest row norm), then brought to norm 1: a
-    row of norm ``≥ HQP_PAD`` is padded to ``[a, √(1 − ‖a‖²)]`` on ``d``; a shorter one
-    (padding would cancel digits) gets a residual ``e`` instead (hard ``lb ≤ a·x − e ≤ ub``,
-    soft ``e = 0``). Either way DAQP sees row residuals ``v_j/ν_k``. All-zero rows are left
-    out (constant violation). Hard rows first: the elastic LP's, then the residuals'
-    definitions.
-    """
-    n = el.n
-    prob = el.problem
-    sizes = [lv.rows.A.shape[0] for lv in prob.levels]
-    total = sum(sizes)
-    if not total:
-        return None
-    st = prob.stacked
-    if st is not None and st.A.shape[0] == total:
-        A, lb, ub = st  # the problem's own buffer: no copy
-    else:
-        A = np.concatenate([lv.rows.A for lv in prob.levels]).reshape(total, n)
-        lb = np.concatenate([lv.rows.lb for lv in prob.levels])
-        ub = np.concatenate([lv.rows.ub for lv in prob.levels])
-    norms = row_norms(A)
-    if norms.min() <= 0.0:
-        keep = norms > 0.0
-        ends = np.cumsum(sizes)
-        sizes = [int(keep[e - m : e].sum()) for m, e in zip(sizes, ends, strict=True)]
-        A, lb, ub, norms = A[keep], lb[keep], ub[keep], norms[keep]
-    sizes = [m for m in sizes if m > 0]
-    if not sizes:
-        return None
-    m_t = A.shape[0]
-    starts = np.cumsum([0, *sizes[:-1]])
-    # Each level divided by its largest row norm ν_k: unit rows everywhere (levels scaled
-    # 1e6 apart made DAQP fail), the level's objective only scaled by 1/ν_k².
-    inv = 1.0 / np.repeat(np.maximum.reduceat(norms, starts), sizes)
-    A = A * inv[:, None]
-    lb, ub, rel = lb * inv, ub * inv, norms * inv
-    short = rel < HQP_PAD
-    n_e = int(np.count_nonzero(short))
-    n_d = 0 if damping is None else n
-    hard_A, hard_lb, hard_ub = el.hard_rows()
-    nh = hard_A.shape[0]
-    ncol = n + n_e + 1
-    n_hard = nh + n_e
-    M = np.zeros((n_hard + m_t + n_d, ncol))
-    M[:nh, :n] = hard_A
-    S = M[n_hard:]  # the soft rows (a view)
-    S[:m_t, :n] = A
-    S[:m_t, -1] = np.sqrt(np.maximum(1.0 - rel * rel, 0.0))
-    zeros_d = np.zeros(n_d)
-    if damping is not None:
-        D, d_norms = damping
-        S[m_t:, :n] = D * inv[-1]
-        d_rel = d_norms * inv[-1]
-        S[m_t:, -1] = np.sqrt(np.maximum(1.0 - d_rel * d_rel, 0.0))
-        sizes = [*sizes[:-1], sizes[-1] + n]
-    fill = np.empty(n_e)
-    lower = np.concatenate([el.x_lb, np.full(n_e, -np.inf), [0.0], hard_lb, fill, lb, zeros_d])
-    upper = np.concatenate([el.x_ub, np.full(n_e, np.inf), [0.0], hard_ub, fill, ub, zeros_d])
-    if n_e:  # residual variables: hard a·x − e ∈ [lb, ub], soft e = 0 (all per ν_k)
-        idx = np.flatnonzero(short)
-        cols = n + np.arange(n_e)
-        rh = nh + np.arange(n_e)
-        M[rh, :n] = A[idx]
-        M[rh, cols] = -1.0
-        S[idx, :n] = 0.0
-        S[idx, -1] = 0.0
-        S[idx, cols] = 1.0
-        lower[ncol + rh], upper[ncol + rh] = lb[idx], ub[idx]
-        lower[ncol + n_hard + idx] = upper[ncol + n_hard + idx] = 0.0
-    return Hierarchy(M, lower, upper, n_hard, sizes)
+        _kernel_module.append(_hqp)
+    return _kernel_module[0]
 
 
-class _Layout:
-    """The arrays of :func:`build_hierarchy`'s hierarchy for one plan, kept between steps.
-
-    What fixes the structure: the plan (its hard rows), the level sizes, which rows are short
-    (a residual variable each), whether damping rows join the last level. Constant entries (the
-    residuals' ±1, the fixed column ``d``, the damping rows' bounds, DAQP's break points) are
-    written when the structure is set; :meth:`fill` writes a step's numbers — the same ones
-    ``build_hierarchy`` computes — into the buffers.
-    """
-
-    def __init__(self, el: ElasticLP, sizes: tuple[int, ...]) -> None:
-        self.el, self.sizes = el, sizes
-        self.starts = np.cumsum([0, *sizes[:-1]])
-        self._no_damping = np.zeros((0, el.n))  # (C-contiguous: the kernel's one signature)
-        self.level_of_row = np.repeat(np.arange(len(sizes)), sizes)
-        self._key: tuple[bytes, bool] | None = None
-
-    def fits(self, short: np.ndarray, damped: bool) -> bool:
-        return self._key == (short.tobytes(), damped)
-
-    def shape_for(self, short: np.ndarray, damped: bool) -> None:
-        """Allocate the buffers and write the constant entries for this structure."""
-        el = self.el
-        n, nh, m_t = el.n, el.n_hard_rows, int(sum(self.sizes))
-        idx = np.flatnonzero(short)
-        n_e = idx.size
-        n_d = n if damped else 0
-        ncol, n_hard = n + n_e + 1, nh + n_e
-        M = np.zeros((n_hard + m_t + n_d, ncol))
-        cols, rh = n + np.arange(n_e), nh + np.arange(n_e)
-        M[rh, cols] = -1.0  # hard: a·x − e ∈ [lb, ub]
-        M[n_hard + idx, cols] = 1.0  # soft: e = 0
-        lower, upper = np.zeros(ncol + M.shape[0]), np.zeros(ncol + M.shape[0])
-        lower[n : n + n_e], upper[n : n + n_e] = -np.inf, np.inf  # e free; d and damping: 0
-        level_rows = [*self.sizes[:-1], self.sizes[-1] + n_d]
-        first = ncol + n_hard
-        self.h = Hierarchy(M, lower, upper, n_hard, level_rows, np.zeros(lower.size, np.intc),
-                           np.cumsum([first, *level_rows], dtype=np.intc))  # fmt: skip
-        self._idx, self._rh, self._first = idx, rh, first
-        self._rel, self._tmp = np.zeros(m_t + n_d), np.zeros(m_t + n_d)
-        self._key = (short.tobytes(), damped)
-
-    def fill(
-        self,
-        soft: Rows,
-        inv: np.ndarray,
-        rel: np.ndarray,
-        damping: tuple[np.ndarray, np.ndarray] | None,
-    ) -> Hierarchy:
-        """This step's hierarchy: ``soft`` (the problem's stacked rows) scaled by ``inv``
-        (``1/ν_k`` per row), ``rel`` their scaled norms (see :func:`build_hierarchy`)."""
-        h, el = self.h, self.el
-        M, lower, upper = h.A, h.lower, h.upper
-        n, nh, ncol, n_hard = el.n, el.n_hard_rows, M.shape[1], h.n_hard
-        m_t = inv.size
-        hard_A, hard_lb, hard_ub = el.hard_rows_shared()
-        kern = kernels.compiled()
-        if kern is not None and kernel_layout(soft):  # the same numbers in one compiled call
-            D, d_norms = (self._no_damping, inv[:0]) if damping is None else damping
-            assert h.sense is not None
-            kern.hqp_fill(soft.A, soft.lb, soft.ub, inv, rel, D, d_norms, hard_A, hard_lb,
-                          hard_ub, el.x_lb, el.x_ub, M, lower, upper, h.sense, self._idx,
-                          self._rh, n_hard, self._first, EQUALITY_SENSE)  # fmt: skip
-            return h
-        M[:nh, :n] = hard_A
-        S = M[n_hard:]
-        np.multiply(soft.A, inv[:, None], out=S[:m_t, :n])
-        r, t = self._rel, self._tmp  # every soft row's scaled norm, then the pad 1 − r²
-        r[:m_t] = rel
-        if damping is not None:
-            D, d_norms = damping
-            last = inv[-1]
-            np.multiply(D, last, out=S[m_t:, :n])
-            np.multiply(d_norms, last, out=r[m_t:])
-        np.multiply(r, r, out=t)
-        np.subtract(1.0, t, out=t)
-        np.maximum(t, 0.0, out=t)
-        np.sqrt(t, out=S[:, -1])
-        lower[:n], upper[:n] = el.x_lb, el.x_ub
-        lower[ncol : ncol + nh], upper[ncol : ncol + nh] = hard_lb, hard_ub
-        s0 = ncol + n_hard
-        np.multiply(soft.lb, inv, out=lower[s0 : s0 + m_t])
-        np.multiply(soft.ub, inv, out=upper[s0 : s0 + m_t])
-        idx = self._idx
-        if idx.size:  # short rows: their scaled row moves to the hard part, e = 0 stays soft
-            rh = self._rh
-            M[rh, :n] = S[idx, :n]
-            S[idx, :n] = 0.0
-            S[idx, -1] = 0.0
-            lower[ncol + rh], upper[ncol + rh] = lower[s0 + idx], upper[s0 + idx]
-            lower[s0 + idx] = upper[s0 + idx] = 0.0
-        first = self._first
-        sense = h.sense
-        assert sense is not None
-        np.equal(lower[:first], upper[:first], out=sense[:first], casting="unsafe")
-        sense[:first] *= EQUALITY_SENSE
-        return h
+def _checked(el: ElasticLP, out: Outcome, deadline: float, *, check: bool = True) -> Outcome:
+    """``out`` through the level check (:func:`check_or_repair`; ``check`` False: it failed on
+    ``out.x`` already); a failed answer repaired from scratch while time is left (an
+    infeasible hard level fails the cascade too)."""
+    if out.status == BackendStatus.OPTIMAL:
+        return check_or_repair(el, out, check=check, deadline=deadline)
+    if time.perf_counter() < deadline:
+        return check_or_repair(el, out, from_scratch=True, deadline=deadline)
+    return out
 
 
 def _hard_qp(el: ElasticLP) -> LinearModel:

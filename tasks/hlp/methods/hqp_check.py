@@ -19,7 +19,9 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+from taskstack.hlp import kernels
 from taskstack.hlp.elastic import ElasticLP
+from taskstack.hlp.elastic_fused import kernel_layout
 from taskstack.hlp.lexls_reference import TIME_LIMIT_MESSAGE, lexls_reference, residuals
 from taskstack.hlp.methods.common import Outcome
 from taskstack.hlp.model import BackendStatus
@@ -28,6 +30,7 @@ from taskstack.hlp.result import Verification
 from taskstack.hlp.settings import Regularization
 from taskstack.tolerances import (
     HQP_CHECK_FLOOR,
+    HQP_CHECK_PIVOT,
     HQP_CHECK_STATIONARITY,
     HQP_JUDGE_KEEP_ABS,
     HQP_JUDGE_KEEP_REL,
@@ -89,8 +92,9 @@ def kkt_holds(el: ElasticLP, x: np.ndarray, levels: int) -> bool:
     residual or is an equality, signed where a met inequality is at a bound). A level whose
     gradient is within the floor (met, or met to rounding: the usual case in a control loop)
     passes without a solve; the others take one least-squares solve each, on a prefix of one
-    stacked active matrix (the rows are in priority order). False means only "not shown here"
-    (the exact cascade then decides).
+    stacked active matrix (the rows are in priority order). With the kernels a compiled
+    search for signed multipliers answers first (``_compiled_holds``); only its True is taken.
+    False means only "not shown here" (the exact cascade then decides).
 
     Args:
         el: the compiled problem (its stacked soft rows, unit hard rows, folded box).
@@ -101,6 +105,8 @@ def kkt_holds(el: ElasticLP, x: np.ndarray, levels: int) -> bool:
     if plan is None:
         return True
     m, L, starts = plan
+    if _compiled_holds(el, x, m, starts):
+        return True
     A, lb, ub = el.soft_rows_shared()
     norms = el.soft_norms
     if A.shape[0] != m:
@@ -117,6 +123,37 @@ def kkt_holds(el: ElasticLP, x: np.ndarray, levels: int) -> bool:
         return True
     need = np.flatnonzero(g2 > floor * floor)
     return _active_stationary(el, x, ax, v, norms, starts, G, np.sqrt(g2), floor, need, sx)
+
+
+def _compiled_holds(el: ElasticLP, x: np.ndarray, m: int, starts: np.ndarray) -> bool:
+    """The check compiled (``_hqp_check.hqp_stationary``) where the kernels are on and the arrays
+    in their layout: True is its verdict (explicit multipliers, the same slack), False
+    leaves the verdict to the numpy check below. Without it the bounded least squares of
+    dependent active rows (scipy's, ~100 µs a level) cost a tracking mink step ~230 µs."""
+    if kernels.compiled() is None:
+        return False
+    soft, hard = el.soft_rows_shared(), el.hard_rows_shared()
+    if not (kernel_layout(soft) and kernel_layout(hard) and x.flags.c_contiguous
+            and x.dtype == np.float64):  # fmt: skip
+        return False
+    from taskstack.hlp.kernels import _hqp_check
+
+    return bool(_hqp_check.hqp_stationary(x, el.x_lb, el.x_ub, hard.A, hard.lb, hard.ub, soft.A,
+                                    soft.lb, soft.ub, el.soft_norms, starts, m,
+                                    HQP_CHECK_FLOOR, HQP_REF_ACTIVE, HQP_REF_RANK,
+                                    HQP_CHECK_STATIONARITY, HQP_CHECK_PIVOT))  # fmt: skip
+
+
+def judged_levels(el: ElasticLP) -> int:
+    """How many levels, from the first, the check judges: all but a damped last one."""
+    return len(el.level_sizes) - (0 if el.regularization is Regularization.NONE else 1)
+
+
+def level_rows(el: ElasticLP) -> tuple[int, np.ndarray] | None:
+    """The judged levels' row count and each one's first row (:func:`judged_levels`; None
+    without rows; shared: do not write)."""
+    plan = _level_sums(el.level_sizes, judged_levels(el))
+    return None if plan is None else (plan[0], plan[2])
 
 
 @lru_cache(maxsize=64)
@@ -211,7 +248,12 @@ def folded_problem(el: ElasticLP) -> HierarchicalProblem:
 
 
 def check_or_repair(
-    el: ElasticLP, out: Outcome, *, from_scratch: bool = False, deadline: float | None = None
+    el: ElasticLP,
+    out: Outcome,
+    *,
+    from_scratch: bool = False,
+    check: bool = True,
+    deadline: float | None = None,
 ) -> Outcome:
     """``out`` verified level by level (module docstring), corrected, or a failure.
 
@@ -219,15 +261,16 @@ def check_or_repair(
         el: the compiled problem.
         out: the backend's answer (OPTIMAL with x), or a failed one to repair.
         from_scratch: ``out`` carries no x: solve by the cascade alone (CORRECTED when it does).
+        check: False when :func:`kkt_holds` has already failed on ``out.x``: the repair
+            starts at once.
         deadline: ``time.perf_counter()`` of the call's end: a repair still running then is a
             ``TIME_LIMIT`` failure (no x), never an unverified answer.
     """
     n_levels = len(el.level_sizes)
     if not n_levels:
         return out._replace(verification=Verification.VERIFIED)
-    damped = el.regularization is not Regularization.NONE
-    judged = n_levels - (1 if damped else 0)
-    if not from_scratch and out.x is not None and kkt_holds(el, out.x, judged):
+    judged = judged_levels(el)
+    if check and not from_scratch and out.x is not None and kkt_holds(el, out.x, judged):
         return out._replace(verification=Verification.VERIFIED)
     problem = folded_problem(el)
     ref = lexls_reference(problem, deadline=deadline)

@@ -55,6 +55,15 @@ class WeightedLP:
         """:func:`default_gammas`, kept per plan and problem object."""
         return self._gammas_kept.get(el, self.gamma, lambda: default_gammas(el, self.gamma))
 
+    def level_gammas(self, el: ElasticLP) -> np.ndarray:
+        """γ per level of ``el`` (read-only; kept while the plan and its problem are)."""
+        return self._gammas(el)
+
+    @property
+    def lp(self) -> HighsLP:
+        """The kept HiGHS LP (the solver's fused step loads it too)."""
+        return self._lp
+
     def _c_buffer(self, el: ElasticLP) -> np.ndarray:
         """The cost vector's buffer (HighsLP.load copies it)."""
         if self._c.size != el.shape[1]:

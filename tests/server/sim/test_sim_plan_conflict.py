@@ -77,6 +77,7 @@ def test_an_inverted_limit_at_run_time_is_told_as_such(session) -> None:
     task = next(t for t in plan.stack.hard.tasks if t.name == "pl_x")
     task.lower[:] = 1.5
     task._limit2[1] = 1.5  # its kept (upper, lower) vector
+    plan.stack.refresh()  # changed in place: the fused fill's tables read again
     res = session.solver.solve(plan.stack.fill(session.stack_state()))
     assert res.status.value == "infeasible_hard"
     assert describe_conflict(plan, res.infeasible_rows) == (
