@@ -311,3 +311,21 @@ def test_the_numpy_path_runs_highs_as_before(monkeypatch: pytest.MonkeyPatch) ->
         assert ran > 0
     finally:
         kernels.set_enabled(before)
+
+
+def test_a_pivoted_basis_is_handed_to_highs_only_when_it_runs(with_kernels: None) -> None:
+    """The pivots leave their basis unbuilt as a ``HighsBasis`` (the next check reads the kept
+    form), and a later HiGHS run gets it: a hot start from it takes 0 iterations."""
+    rng = np.random.default_rng(29)
+    lp, changed = _refused_start(rng, pivots=1)
+    lp.load(changed)
+    sol = lp.solve()
+    assert sol.kept_pivots and lp._basis is None and lp._lazy
+    lp.load(changed)  # the same numbers again: the check answers from the kept form
+    assert lp.solve().kept_basis and lp._basis is None
+    lp.load(changed)
+    lp.check_basis = False  # HiGHS runs: it is handed the pivots' basis
+    lp._try_check = False
+    run = lp.solve()
+    assert not run.kept_basis and run.iterations == 0
+    assert abs(run.objective - sol.objective) <= 1e-9 * (1.0 + abs(sol.objective))

@@ -134,6 +134,7 @@ class HighsLP(FusedLoad):
         self.first_run_errors = 0  # solves whose first HiGHS run ended in an error status
         # how the pivots from a refused kept basis ended, by code (kept_pivots.PIVOT_OUTCOMES)
         self._call_open = False  # FusedLoad.adopt_refused started this call (load goes on)
+        self._lazy = False  # the current basis is the pivots' (_kept), its HighsBasis unbuilt
         self.pivot_outcomes = [0] * kept_pivots.PIVOT_OUTCOMES
         self._unscaled: bool | None = None  # the scaling option last set
         self._shape: tuple[int, int] | None = None
@@ -185,7 +186,7 @@ class HighsLP(FusedLoad):
         lp = model if isinstance(model, RowwiseLP) else to_rowwise(model)
         shape = lp.shape
         same = self._shape == shape
-        if basis is None and same:
+        if basis is None and same and not self._lazy:
             basis = self.basis()
         ncol = shape[1]
         own = self._model  # its buffers are refilled while the shape holds
@@ -219,9 +220,9 @@ class HighsLP(FusedLoad):
                            and shape[0] * shape[1] <= KEPT_BASIS_MAX_ENTRIES)  # fmt: skip
         if basis is not None and basis.valid and same:
             if basis is not self._basis:
-                self._basis, self._kept = basis, None
-        else:
-            self._basis, self._kept = None, None
+                self._basis, self._kept, self._lazy = basis, None, False
+        elif not (self._lazy and same):  # (the pivots' basis stays, its HighsBasis unbuilt)
+            self._basis, self._kept, self._lazy = None, None, False
 
     def _sync(self) -> None:
         """Pass the loaded LP (and the current basis) to HiGHS, if it does not hold them."""
@@ -242,11 +243,11 @@ class HighsLP(FusedLoad):
         self._synced = True
         self._rejected = status == highspy.HighsStatus.kError
         if self._rejected:
-            self._basis = self._kept = None
+            self._basis, self._kept, self._lazy = None, None, False
             return
         self._ncol = ncol
-        if self._basis is not None:
-            self._h.setBasis(self._basis)
+        if self._basis is not None or self._lazy:
+            self._h.setBasis(self.basis())
 
     def _choose_scaling(self, lp: RowwiseLP) -> None:
         """Scaling off for a well-ranged model, HiGHS's default otherwise (module docstring)."""
@@ -286,6 +287,13 @@ class HighsLP(FusedLoad):
 
     def basis(self) -> Basis:
         """The current basis (to restore later with ``set_basis``; do not modify it)."""
+        if self._basis is None and self._lazy:  # the pivots' basis, as HiGHS takes it
+            assert self._kept is not None and self._model is not None
+            basis = kept_pivots.highs_basis(self._kept.status, self._model.shape[1])
+            if len(self._kept_forms) >= _KEPT_FORMS:
+                del self._kept_forms[next(iter(self._kept_forms))]
+            self._kept_forms[id(basis)] = (basis, self._kept)
+            self._basis, self._lazy = basis, False
         if self._basis is None:
             self._basis = self._h.getBasis()
         return self._basis
@@ -322,6 +330,7 @@ class HighsLP(FusedLoad):
     def set_basis(self, basis: Basis) -> None:
         if basis.valid and basis is not self._basis:
             self._basis, self._kept, self._factor = basis, None, None
+            self._lazy = False
             if self._synced:
                 self._h.setBasis(basis)
 
@@ -343,7 +352,7 @@ class HighsLP(FusedLoad):
                                    "time limit")  # fmt: skip
         t0 = time.perf_counter()
         counts = self.pause.counts()
-        if self._try_check and self._basis is not None:
+        if self._try_check and (self._basis is not None or self._lazy):
             checked = self._check()
             if checked is not None:
                 self._factor = checked
@@ -377,6 +386,7 @@ class HighsLP(FusedLoad):
                 solver_time_s=sol.solver_time_s + retry.solver_time_s,
             )
         self._basis, self._kept = None, None  # HiGHS's, read when asked for
+        self._lazy = False
         if counts:
             self.pause.ran(sol.iterations if sol.status == BackendStatus.OPTIMAL else 1)
         return sol
@@ -397,10 +407,9 @@ class HighsLP(FusedLoad):
         self.pivot_outcomes[code] += 1
         if done is None:
             return None
-        if len(self._kept_forms) >= _KEPT_FORMS:
-            del self._kept_forms[next(iter(self._kept_forms))]
-        self._kept_forms[id(done.basis)] = (done.basis, done.kept)
-        self._basis, self._kept, self._factor = done.basis, done.kept, done.factor
+        # The HighsBasis of its statuses is made when HiGHS or a caller needs it (basis()).
+        self._basis, self._kept, self._factor = None, done.kept, done.factor
+        self._lazy = True
         return BackendSolution(BackendStatus.OPTIMAL, done.factor.z, done.factor.objective,
                                done.pivots, time.perf_counter() - t0, kept_basis=True,
                                kept_pivots=True)  # fmt: skip
@@ -418,7 +427,7 @@ class HighsLP(FusedLoad):
     def _check(self) -> CheckedBasis | None:
         """The kept basis checked against the loaded LP (None: not optimal, or not checked)."""
         lp = self._model
-        assert lp is not None and self._basis is not None
+        assert lp is not None and (self._basis is not None or self._lazy)
         if not self._in_range:
             return None  # HiGHS rejects the model
         if self._kept is None:

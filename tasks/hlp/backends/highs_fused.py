@@ -34,6 +34,8 @@ class FusedLoad:
                 or own.values is not csr[2] or lp.pause.pending()
                 or shape[0] * shape[1] > KEPT_BASIS_MAX_ENTRIES):  # fmt: skip
             return None
+        if lp._lazy:  # the pivots' basis (usable by construction)
+            return (lp._kept, own.c, lp._lbub) if lp._kept.usable else None
         basis = lp.basis()
         if not basis.valid:
             return None

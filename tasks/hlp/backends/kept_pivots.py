@@ -54,8 +54,7 @@ def set_enabled(flag: bool) -> None:
 class Pivoted(NamedTuple):
     """The optimal basis the pivots reached, in each form :class:`HighsLP` keeps."""
 
-    kept: KeptBasis
-    basis: highspy.HighsBasis
+    kept: KeptBasis  # its statuses (``kept.status``) make the HighsBasis when one is needed
     factor: CheckedBasis
     pivots: int
 
@@ -82,8 +81,7 @@ def pivot_kept(
     if code != PIVOTS_ACCEPTED:
         return code, int(pivots), None
     factor = CheckedBasis(u[:ncol], y, obj, lu, piv, open_sign)
-    done = Pivoted(KeptBasis.of_sets(status, ncol, sets), highs_basis(status, ncol), factor,
-                   int(pivots))  # fmt: skip
+    done = Pivoted(KeptBasis.of_sets(status, ncol, sets), factor, int(pivots))
     return code, done.pivots, done
 
 
