@@ -130,8 +130,9 @@ def _frame(k, a0, a1, a2, a3):  # type: ignore[no-untyped-def]
 def frame_jacobians(Jd, support, p0, p1, p2, p3, out):  # type: ignore[no-untyped-def]
     """``out[k]``: the 6×nv LOCAL_WORLD_ALIGNED Jacobian of frame slot ``k`` (origin ``p_k``)
     from the joint Jacobians ``Jd``, as Pinocchio's ``getFrameJacobian`` writes it: on the
-    frame's support columns ``v − p × ω`` over ``ω``, zero elsewhere."""
-    for k in range(out.shape[0]):
+    frame's support columns ``v − p × ω`` over ``ω``, zero elsewhere; only the frames
+    ``support`` has a row for (a stack without frames keeps one unused slot in ``out``)."""
+    for k in range(support.shape[0]):
         p = _frame(k, p0, p1, p2, p3)
         for c in range(out.shape[2]):
             if support[k, c]:
