@@ -24,6 +24,7 @@ from websockets.typing import Subprotocol
 VISER_PREFIX = "viser"
 START_TIMEOUT_S = 60.0  # [s] how long a request waits for its session's child to start
 UPSTREAM_TIMEOUT_S = 60.0  # [s] a reply of the child (its own deadlines are shorter)
+WS_OPEN_TIMEOUT_S = 10.0  # [s] the child's WebSocket handshake (it is running: ready above)
 # Hop-by-hop headers (RFC 9110 §7.6.1) and those the proxy sets itself.
 _DROP = frozenset(
     {"connection", "keep-alive", "proxy-authenticate", "proxy-authorization", "te", "trailer"}
@@ -130,7 +131,7 @@ async def forward_ws(websocket: WebSocket, session: Session, rest: str) -> None:
     offered = [Subprotocol(p) for p in websocket.scope.get("subprotocols", [])]
     try:
         upstream = await connect(url, subprotocols=offered or None, max_size=None,
-                                 compression=None, open_timeout=10)  # fmt: skip
+                                 compression=None, open_timeout=WS_OPEN_TIMEOUT_S)  # fmt: skip
     except (OSError, InvalidHandshake, InvalidURI, TimeoutError):
         await websocket.close(code=WS_NOT_READY)
         return

@@ -358,21 +358,10 @@ def dual_pivots(
 
 
 @njit(cache=True, nogil=True)
-def _checked(
-    starts: np.ndarray,
-    index: np.ndarray,
-    values: np.ndarray,
-    c: np.ndarray,
-    bounds: np.ndarray,
-    status: np.ndarray,
-    ptol: float,
-    dtol: float,
-    huge: float,
-):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
-    """:func:`check_basis` of the basis ``status``: ``((ok, u, y, lu, piv, open_sign,
-    objective), sets)``, ``sets`` = ``(src, rows, bc, col_pos, sign, free)`` its index sets as
-    ``KeptBasis`` makes them (and :meth:`KeptBasis.check_arrays` orders them)."""
-    nvar, ncol = status.size, c.size
+def status_sets(status: np.ndarray, ncol: int):  # type: ignore[no-untyped-def]  # pragma: no cover
+    """The index sets ``KeptBasis`` makes of the statuses ``status`` over ``[columns | rows]``,
+    in :meth:`KeptBasis.check_arrays`' order: ``(src, rows, bc, col_pos, sign, free)``."""
+    nvar = status.size
     bc, rows, col_pos = _split(status, ncol)
     src = np.empty(nvar, dtype=np.int64)
     sign = np.empty(nvar)
@@ -388,6 +377,25 @@ def _checked(
         if status[i] == _ZERO:
             free[nfree] = i
             nfree += 1
+    return src, rows, bc, col_pos, sign, free
+
+
+@njit(cache=True, nogil=True)
+def _checked(
+    starts: np.ndarray,
+    index: np.ndarray,
+    values: np.ndarray,
+    c: np.ndarray,
+    bounds: np.ndarray,
+    status: np.ndarray,
+    ptol: float,
+    dtol: float,
+    huge: float,
+):  # type: ignore[no-untyped-def]  # pragma: no cover - compiled
+    """:func:`check_basis` of the basis ``status``: ``((ok, u, y, lu, piv, open_sign,
+    objective), sets)``, ``sets`` = ``(src, rows, bc, col_pos, sign, free)`` its index sets as
+    ``KeptBasis`` makes them (and :meth:`KeptBasis.check_arrays` orders them)."""
+    src, rows, bc, col_pos, sign, free = status_sets(status, c.size)
     done = check_basis(starts, index, values, c, bounds, src, rows, bc, col_pos, sign, free, ptol,
                        dtol, huge, KEPT_BASIS_RESIDUAL_REL)  # fmt: skip
     return done, (src, rows, bc, col_pos, sign, free)

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 from taskstack.hlp.kernels._lp import adaptive_proofs, check_basis
+from taskstack.hlp.kernels._pivots import status_sets
 
 # HiGHS's basis statuses (kept_basis.LOWER, BASIC, UPPER, ZERO).
 _LOWER, _BASIC, _UPPER, _ZERO = 0, 1, 2, 3
@@ -67,38 +68,8 @@ def highs_basis_sets(
             status[i] = _UPPER
         else:
             status[i] = _ZERO
-    bc = np.empty(k, dtype=np.int64)
-    col_pos = np.full(ncol, -1, dtype=np.int64)
-    a = 0
-    for j in range(ncol):
-        if status[j] == _BASIC:
-            bc[a] = j
-            col_pos[j] = a
-            a += 1
-    nrows = 0
-    for r in range(nrow):
-        nrows += status[ncol + r] != _BASIC
-    rows = np.empty(nrows, dtype=np.int64)
-    a = 0
-    for r in range(nrow):
-        if status[ncol + r] != _BASIC:
-            rows[a] = r
-            a += 1
-    ok = ok and k > 0 and k == nrows
-    src = np.empty(nvar, dtype=np.int64)
-    sign = np.zeros(nvar)
-    nfree = 0
-    for i in range(nvar):
-        s = status[i]
-        src[i] = i if s == _LOWER else (i + nvar if s == _UPPER else 2 * nvar)
-        sign[i] = 1.0 if s == _LOWER else (-1.0 if s == _UPPER else 0.0)
-        nfree += s == _ZERO
-    free = np.empty(nfree, dtype=np.int64)
-    a = 0
-    for i in range(nvar):
-        if status[i] == _ZERO:
-            free[a] = i
-            a += 1
+    src, rows, bc, col_pos, sign, free = status_sets(status, ncol)
+    ok = ok and k > 0 and k == rows.size
     return ok, status, rows, bc, col_pos, src, sign, free
 
 
